@@ -1,0 +1,126 @@
+//! The one place obvhs is called: build a binary BVH over every triangle of the scene and
+//! flatten it into our own [`GpuBvhNode`] array, with the triangles gathered in leaf order.
+
+use std::time::{Duration, Instant};
+
+use obvhs::BvhBuildParams;
+use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::triangle::Triangle;
+
+use crate::error::Error;
+use crate::layout::{GpuBvhNode, MAX_BVH_DEPTH};
+
+/// obvhs's build presets, from fastest build to best traversal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum BvhPreset {
+    Fastest,
+    VeryFast,
+    #[default]
+    Fast,
+    Medium,
+    Slow,
+    VerySlow,
+}
+
+impl BvhPreset {
+    pub const ALL: [BvhPreset; 6] = [
+        BvhPreset::Fastest,
+        BvhPreset::VeryFast,
+        BvhPreset::Fast,
+        BvhPreset::Medium,
+        BvhPreset::Slow,
+        BvhPreset::VerySlow,
+    ];
+
+    fn params(self) -> BvhBuildParams {
+        match self {
+            BvhPreset::Fastest => BvhBuildParams::fastest_build(),
+            BvhPreset::VeryFast => BvhBuildParams::very_fast_build(),
+            BvhPreset::Fast => BvhBuildParams::fast_build(),
+            BvhPreset::Medium => BvhBuildParams::medium_build(),
+            BvhPreset::Slow => BvhBuildParams::slow_build(),
+            BvhPreset::VerySlow => BvhBuildParams::very_slow_build(),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            BvhPreset::Fastest => "fastest",
+            BvhPreset::VeryFast => "very-fast",
+            BvhPreset::Fast => "fast",
+            BvhPreset::Medium => "medium",
+            BvhPreset::Slow => "slow",
+            BvhPreset::VerySlow => "very-slow",
+        }
+    }
+}
+
+/// A flattened BVH over a triangle list.
+#[derive(Clone, Debug, Default)]
+pub struct FlatBvh {
+    /// `nodes[0]` is the root; empty when there are no triangles.
+    pub nodes: Vec<GpuBvhNode>,
+    /// For each triangle slot a leaf refers to, the index of the input triangle. With
+    /// spatial splits (the slow presets) one triangle may fill several slots.
+    pub primitive_order: Vec<u32>,
+    /// Number of inner nodes on the longest root-to-leaf path: the traversal stack size.
+    pub depth: u32,
+    /// Wall time of the build and the flattening.
+    pub build_time: Duration,
+}
+
+/// Builds the BVH of `triangles` (positions, world space) with `preset`.
+pub fn build(triangles: &[[glam::Vec3; 3]], preset: BvhPreset) -> Result<FlatBvh, Error> {
+    let start = Instant::now();
+    if triangles.is_empty() {
+        return Ok(FlatBvh::default());
+    }
+    let tris: Vec<Triangle> = triangles
+        .iter()
+        .map(|t| Triangle {
+            v0: t[0].into(),
+            v1: t[1].into(),
+            v2: t[2].into(),
+        })
+        .collect();
+    let bvh = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
+
+    let nodes: Vec<GpuBvhNode> = bvh
+        .nodes
+        .iter()
+        .map(|n| GpuBvhNode {
+            aabb_min: n.aabb.min.into(),
+            first: n.first_index,
+            aabb_max: n.aabb.max.into(),
+            count: n.prim_count,
+        })
+        .collect();
+    let depth = inner_depth(&nodes);
+    if depth as usize > MAX_BVH_DEPTH {
+        return Err(Error::Parameter(format!(
+            "the BVH is {depth} levels deep, more than the {MAX_BVH_DEPTH} traversal supports"
+        )));
+    }
+    Ok(FlatBvh {
+        nodes,
+        primitive_order: bvh.primitive_indices,
+        depth,
+        build_time: start.elapsed(),
+    })
+}
+
+/// The largest number of inner nodes on a root-to-leaf path.
+fn inner_depth(nodes: &[GpuBvhNode]) -> u32 {
+    let mut deepest = 0;
+    let mut stack = vec![(0u32, 0u32)];
+    while let Some((index, depth)) = stack.pop() {
+        let node = &nodes[index as usize];
+        if node.count == 0 {
+            stack.push((node.first, depth + 1));
+            stack.push((node.first + 1, depth + 1));
+        } else {
+            deepest = deepest.max(depth);
+        }
+    }
+    deepest
+}

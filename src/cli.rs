@@ -1,0 +1,251 @@
+//! The command line: clap definitions and one function per subcommand.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use specula::bvh::BvhPreset;
+use specula::scene::{self, Scene, ShadingMode};
+use specula::{RenderOptions, RenderStats, image_io, prepare};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "specula",
+    version,
+    about = "A ray tracer with the classic OpenGL lighting model"
+)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Render a scene (the built-in default when none is given) to a PNG.
+    Render(RenderArgs),
+    /// Print a scene's triangles, lights, materials, bounds and BVH statistics.
+    Info {
+        /// A .toml, .gltf or .glb scene.
+        scene: PathBuf,
+        /// BVH build preset.
+        #[arg(long, value_enum, default_value_t)]
+        bvh: BvhPreset,
+    },
+    /// Print a built-in scene as TOML.
+    Scene {
+        #[arg(value_enum)]
+        name: BuiltinScene,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum BuiltinScene {
+    /// The default scene `specula render` shows.
+    Default,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    /// The CPU reference renderer.
+    Cpu,
+}
+
+#[derive(Debug, clap::Args)]
+struct RenderArgs {
+    /// A .toml, .gltf or .glb scene; the built-in default scene when omitted.
+    scene: Option<PathBuf>,
+    /// Output PNG.
+    #[arg(short, long, default_value = "out.png")]
+    output: PathBuf,
+    /// Image width in pixels (overrides the scene's).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels (overrides the scene's).
+    #[arg(long)]
+    height: Option<u32>,
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: Backend,
+    /// Shade every mesh this way, whatever the scene says.
+    #[arg(long, value_enum)]
+    shading: Option<ShadingMode>,
+    /// Samples per pixel (jittered strata; 1 traces the pixel centre).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// glTF camera index (into the file's `cameras`).
+    #[arg(long)]
+    camera: Option<usize>,
+    /// Encode the PNG as sRGB (the default for glTF scenes).
+    #[arg(long, conflicts_with = "linear")]
+    srgb: bool,
+    /// Write the linear values as they are (the default for TOML scenes).
+    #[arg(long)]
+    linear: bool,
+    /// BVH build preset.
+    #[arg(long, value_enum, default_value_t)]
+    bvh: BvhPreset,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    match args.command {
+        Command::Render(r) => render(r),
+        Command::Info { scene, bvh } => info(&scene, bvh),
+        Command::Scene { name } => {
+            match name {
+                BuiltinScene::Default => print!("{}", scene::builtin::DEFAULT_SCENE_TOML),
+            }
+            Ok(())
+        }
+    }
+}
+
+fn load_scene(path: Option<&Path>, camera: Option<usize>) -> Result<Scene> {
+    let scene = match path {
+        None => {
+            if camera.is_some() {
+                bail!("--camera picks a glTF camera; the default scene has one camera");
+            }
+            scene::builtin::default_scene()?
+        }
+        Some(path) => {
+            let is_gltf = matches!(
+                path.extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_ascii_lowercase)
+                    .as_deref(),
+                Some("gltf" | "glb")
+            );
+            match camera {
+                Some(_) if !is_gltf => {
+                    bail!(
+                        "{}: --camera picks a glTF camera; this is not a glTF file",
+                        path.display()
+                    )
+                }
+                Some(_) => scene::gltf::load_with_camera(path, camera)?,
+                None => Scene::load(path)?,
+            }
+        }
+    };
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
+    Ok(scene)
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    let scene = load_scene(args.scene.as_deref(), args.camera)?;
+    let options = RenderOptions {
+        width: args.width,
+        height: args.height,
+        shading: args.shading,
+        spp: args.spp,
+        bvh_preset: args.bvh,
+    };
+    let prepared = prepare(&scene, &options)?;
+    let srgb = if args.srgb {
+        true
+    } else if args.linear {
+        false
+    } else {
+        scene.render.srgb
+    };
+
+    let rows = prepared.height() as u64;
+    let bar = progress_bar(rows);
+    let progress = |done: u64| bar.set_position(done);
+    let (image, stats) = match args.backend {
+        Backend::Cpu => specula::cpu::render(&prepared, &progress),
+    };
+    bar.finish_and_clear();
+    image_io::write_png(&args.output, &image, srgb)?;
+    print_summary(&args.output, &prepared, "cpu", &stats);
+    Ok(())
+}
+
+fn progress_bar(rows: u64) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} rendering {bar:40} {percent:>3}% {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    // Only renders that take longer than a moment show the bar.
+    bar.set_draw_target(ProgressDrawTarget::hidden());
+    let visible = bar.clone();
+    std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(750));
+        if !visible.is_finished() {
+            visible.set_draw_target(ProgressDrawTarget::stderr());
+        }
+    });
+    bar
+}
+
+fn print_summary(
+    output: &Path,
+    prepared: &specula::PreparedScene,
+    backend: &str,
+    stats: &RenderStats,
+) {
+    let mrays = stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6;
+    let gpu = stats
+        .gpu_seconds
+        .map(|s| format!(" (GPU {s:.3} s)"))
+        .unwrap_or_default();
+    eprintln!(
+        "{}: {}x{}, {} spp, {backend}, {:.3} s{gpu}, {mrays:.2} Mrays/s (camera rays)",
+        output.display(),
+        prepared.width(),
+        prepared.height(),
+        prepared.frame.spp,
+        stats.seconds,
+    );
+}
+
+fn info(path: &Path, preset: BvhPreset) -> Result<()> {
+    let scene = load_scene(Some(path), None)?;
+    let start = Instant::now();
+    let prepared = prepare(
+        &scene,
+        &RenderOptions {
+            bvh_preset: preset,
+            ..RenderOptions::default()
+        },
+    )
+    .with_context(|| format!("{}: preparing the scene", path.display()))?;
+    let prepare_time = start.elapsed();
+    let bounds = scene.bounds();
+    println!("scene:      {}", path.display());
+    println!("image:      {}x{}", scene.width, scene.height);
+    println!(
+        "geometry:   {} triangles in {} meshes, {} vertices, {} spheres, {} planes",
+        scene.triangle_count(),
+        scene.meshes.len(),
+        prepared.vertices.len(),
+        scene.spheres.len(),
+        scene.planes.len()
+    );
+    println!("lights:     {}", scene.lights.len());
+    println!("materials:  {}", scene.materials.len());
+    if bounds.is_empty() {
+        println!("bounds:     empty");
+    } else {
+        println!(
+            "bounds:     [{:.4}, {:.4}, {:.4}] to [{:.4}, {:.4}, {:.4}]",
+            bounds.min.x, bounds.min.y, bounds.min.z, bounds.max.x, bounds.max.y, bounds.max.z
+        );
+    }
+    println!(
+        "bvh:        {} nodes, depth {}, preset {}, built in {:.3} s (prepare {:.3} s)",
+        prepared.nodes.len(),
+        prepared.bvh_depth,
+        preset.name(),
+        prepared.bvh_build_time.as_secs_f64(),
+        prepare_time.as_secs_f64()
+    );
+    Ok(())
+}

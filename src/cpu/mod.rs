@@ -1,0 +1,101 @@
+//! The CPU reference renderer: the same arrays, rays and shading as the GPU kernel
+//! (`shaders/render.comp`), run over image rows with rayon.
+
+pub mod traverse;
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use crate::RenderStats;
+use crate::image_io::Image;
+use crate::layout::PROJECTION_ORTHOGRAPHIC;
+use crate::prepared::PreparedScene;
+use crate::sampling::pixel_sample_offset;
+use crate::shading;
+use traverse::{HIT_NONE, Ray};
+
+/// The primary ray through pixel `(x, y)` at sub-pixel offset `(sx, sy)` in `[0, 1)`,
+/// as `GpuFrame` documents it.
+pub fn primary_ray(scene: &PreparedScene, x: u32, y: u32, sx: f32, sy: f32) -> Ray {
+    let f = &scene.frame;
+    let px = 2.0 * (x as f32 + sx) / f.width as f32 - 1.0;
+    let py = 1.0 - 2.0 * (y as f32 + sy) / f.height as f32;
+    let eye = Vec3::from(f.eye);
+    let forward = Vec3::from(f.forward);
+    let offset = px * Vec3::from(f.right) + py * Vec3::from(f.up);
+    if f.projection == PROJECTION_ORTHOGRAPHIC {
+        Ray {
+            origin: eye + offset,
+            direction: forward,
+        }
+    } else {
+        Ray {
+            origin: eye,
+            direction: (forward + offset).normalize(),
+        }
+    }
+}
+
+/// The Gouraud pass: front and back colours of every vertex of a Gouraud-shaded mesh.
+/// Empty when there is none.
+pub fn vertex_pass(scene: &PreparedScene) -> Vec<[Vec3; 2]> {
+    if !scene.has_gouraud() {
+        return Vec::new();
+    }
+    (0..scene.vertices.len())
+        .into_par_iter()
+        .map(|i| shading::vertex_colors(scene, i))
+        .collect()
+}
+
+/// The colour of pixel `(x, y)`: the mean over its samples.
+pub fn render_pixel(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], x: u32, y: u32) -> Vec3 {
+    let spp = scene.frame.spp;
+    let pixel_index = y * scene.frame.width + x;
+    let mut sum = Vec3::ZERO;
+    for sample in 0..spp {
+        let (sx, sy) = pixel_sample_offset(pixel_index, sample, spp);
+        let ray = primary_ray(scene, x, y, sx, sy);
+        let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
+        sum += if hit.kind == HIT_NONE {
+            Vec3::from(scene.frame.background)
+        } else {
+            shading::shade_hit(scene, &ray, &hit, vertex_colors)
+        };
+    }
+    sum / spp as f32
+}
+
+/// Renders the whole frame. `progress` is told after each row.
+pub fn render(scene: &PreparedScene, progress: &(dyn Fn(u64) + Sync)) -> (Image, RenderStats) {
+    let start = Instant::now();
+    let (width, height) = (scene.width(), scene.height());
+    let vertex_colors = vertex_pass(scene);
+    let mut pixels = vec![Vec3::ZERO; width as usize * height as usize];
+    let rows_done = AtomicU64::new(0);
+    pixels
+        .par_chunks_mut(width as usize)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, pixel) in row.iter_mut().enumerate() {
+                *pixel = render_pixel(scene, &vertex_colors, x as u32, y as u32);
+            }
+            progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
+        });
+    let stats = RenderStats {
+        seconds: start.elapsed().as_secs_f64(),
+        gpu_seconds: None,
+        primary_rays: width as u64 * height as u64 * scene.frame.spp as u64,
+    };
+    (
+        Image {
+            width,
+            height,
+            pixels,
+        },
+        stats,
+    )
+}

@@ -1,0 +1,285 @@
+//! Every `#[repr(C)]` struct that crosses to the GPU, and the constants both sides share.
+//!
+//! This module is the one source of truth for what the shaders read. `build.rs` includes it
+//! and hands [`shader_defines`] to glslang as macro definitions, so a binding number or
+//! workgroup size cannot drift between Rust and GLSL; `shaders/common.glsl` declares the
+//! structs field by field in the same order, and `tests/layout.rs` checks the offsets
+//! against the compiled SPIR-V.
+//!
+//! All structs follow std430 rules with explicit padding: every `vec3` is followed by a
+//! scalar so that it occupies one 16-byte slot.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Descriptor binding of the uniform [`GpuFrame`].
+pub const BINDING_FRAME: u32 = 0;
+/// Descriptor binding of the `[GpuBvhNode]` storage buffer.
+pub const BINDING_NODES: u32 = 1;
+/// Descriptor binding of the `[GpuTriangle]` storage buffer (in BVH leaf order).
+pub const BINDING_TRIANGLES: u32 = 2;
+/// Descriptor binding of the `[GpuTriangleIndices]` storage buffer (in scene order).
+pub const BINDING_TRIANGLE_INDICES: u32 = 3;
+/// Descriptor binding of the `[GpuVertex]` storage buffer.
+pub const BINDING_VERTICES: u32 = 4;
+/// Descriptor binding of the `[u32]` per-vertex material buffer of the Gouraud pass.
+pub const BINDING_VERTEX_MATERIALS: u32 = 5;
+/// Descriptor binding of the `[GpuMaterial]` storage buffer.
+pub const BINDING_MATERIALS: u32 = 6;
+/// Descriptor binding of the `[GpuLight]` storage buffer.
+pub const BINDING_LIGHTS: u32 = 7;
+/// Descriptor binding of the `[GpuSphere]` storage buffer.
+pub const BINDING_SPHERES: u32 = 8;
+/// Descriptor binding of the `[GpuPlane]` storage buffer.
+pub const BINDING_PLANES: u32 = 9;
+/// Descriptor binding of the per-vertex Gouraud colours, `[vec4; 2]` (front, back) per vertex.
+pub const BINDING_VERTEX_COLORS: u32 = 10;
+/// Descriptor binding of the output image, one linear RGBA `vec4` per pixel.
+pub const BINDING_OUTPUT: u32 = 11;
+/// Number of descriptor bindings in the one descriptor set.
+pub const BINDING_COUNT: u32 = 12;
+
+/// Workgroup size of the render kernel in x and y (8 × 8 = 64 invocations: a multiple
+/// of lavapipe's subgroup size of 8 and of the 32/64 of real GPUs).
+pub const RENDER_WORKGROUP_SIZE: u32 = 8;
+/// Workgroup size of the per-vertex Gouraud pass.
+pub const VERTEX_WORKGROUP_SIZE: u32 = 64;
+/// Specialization constant id of the traversal stack size.
+pub const SPEC_STACK_SIZE: u32 = 0;
+/// Deepest BVH either traversal accepts; the GPU stack is sized from the real depth, the CPU
+/// keeps a fixed array of this size.
+pub const MAX_BVH_DEPTH: usize = 256;
+
+/// `GpuFrame::projection`: a pinhole camera.
+pub const PROJECTION_PERSPECTIVE: u32 = 0;
+/// `GpuFrame::projection`: parallel rays along `forward`.
+pub const PROJECTION_ORTHOGRAPHIC: u32 = 1;
+
+/// `GpuTriangle::shading`: one colour per triangle from its centroid and face normal.
+pub const SHADING_FLAT: u32 = 0;
+/// `GpuTriangle::shading`: colours evaluated at the vertices and interpolated.
+pub const SHADING_GOURAUD: u32 = 1;
+/// `GpuTriangle::shading`: normals interpolated and the model evaluated per pixel.
+pub const SHADING_PHONG: u32 = 2;
+
+/// `GpuFrame::specular_model`: `max(R·V, 0)^n`.
+pub const SPECULAR_PHONG: u32 = 0;
+/// `GpuFrame::specular_model`: `max(N·H, 0)^n`, what fixed-function OpenGL computes.
+pub const SPECULAR_BLINN: u32 = 1;
+
+/// `GpuLight::kind`: OpenGL light with `w = 0` (no attenuation, no spot).
+pub const LIGHT_GL_DIRECTIONAL: u32 = 0;
+/// `GpuLight::kind`: OpenGL positional light, optionally a spot.
+pub const LIGHT_GL_POSITIONAL: u32 = 1;
+/// `GpuLight::kind`: KHR_lights_punctual point light (inverse square with range window).
+pub const LIGHT_GLTF_POINT: u32 = 2;
+/// `GpuLight::kind`: KHR_lights_punctual spot light (point falloff times smooth cone).
+pub const LIGHT_GLTF_SPOT: u32 = 3;
+
+/// Marks "no material": a vertex outside any Gouraud-shaded mesh.
+pub const NO_MATERIAL: u32 = u32::MAX;
+
+/// One node of the binary BVH, 32 bytes.
+///
+/// An inner node has `count == 0` and its two children at `nodes[first]` and
+/// `nodes[first + 1]`; a leaf holds `count` triangles starting at `triangles[first]`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuBvhNode {
+    pub aabb_min: [f32; 3],
+    pub first: u32,
+    pub aabb_max: [f32; 3],
+    pub count: u32,
+}
+
+/// One triangle in BVH leaf order, 48 bytes: the positions the ray test reads, plus what
+/// the hit needs to find its vertices and material.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTriangle {
+    pub v0: [f32; 3],
+    /// Index of this triangle in scene order (into `GpuTriangleIndices`): the primitive id.
+    pub scene_index: u32,
+    pub v1: [f32; 3],
+    pub material: u32,
+    pub v2: [f32; 3],
+    /// One of the `SHADING_*` constants.
+    pub shading: u32,
+}
+
+/// The three vertex indices of a triangle, in scene order, 16 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTriangleIndices {
+    pub vertices: [u32; 3],
+    pub _pad: u32,
+}
+
+/// One mesh vertex in world space, 32 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuVertex {
+    pub position: [f32; 3],
+    pub u: f32,
+    /// Unit normal.
+    pub normal: [f32; 3],
+    pub v: f32,
+}
+
+/// The OpenGL material, 64 bytes. Colours are linear RGB.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuMaterial {
+    pub ambient: [f32; 3],
+    /// GL_SHININESS, the specular exponent.
+    pub shininess: f32,
+    pub diffuse: [f32; 3],
+    pub _pad0: u32,
+    pub specular: [f32; 3],
+    pub _pad1: u32,
+    pub emission: [f32; 3],
+    pub _pad2: u32,
+}
+
+/// One light, 112 bytes.
+///
+/// For `LIGHT_GL_DIRECTIONAL`, `position` is the unit direction *toward* the light.
+/// The attenuation factors apply to `LIGHT_GL_POSITIONAL` only; the cone fields to the spots:
+/// `spot_cos_cutoff` and `spot_exponent` to GL spots (`spot_cutoff_is_180` disables the cone),
+/// `cone_scale`/`cone_offset` (KHR_lights_punctual's `lightAngleScale`/`lightAngleOffset`)
+/// to glTF spots. `range` is the glTF range window, 0 for none.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLight {
+    pub position: [f32; 3],
+    /// One of the `LIGHT_*` constants.
+    pub kind: u32,
+    pub ambient: [f32; 3],
+    pub constant_attenuation: f32,
+    pub diffuse: [f32; 3],
+    pub linear_attenuation: f32,
+    pub specular: [f32; 3],
+    pub quadratic_attenuation: f32,
+    /// Unit spot axis.
+    pub spot_direction: [f32; 3],
+    pub spot_cos_cutoff: f32,
+    pub spot_exponent: f32,
+    pub range: f32,
+    pub cone_scale: f32,
+    pub cone_offset: f32,
+    /// 1 when GL_SPOT_CUTOFF is 180 (a plain point light), 0 otherwise.
+    pub spot_cutoff_is_180: u32,
+    pub _pad: [u32; 3],
+}
+
+/// An analytic sphere, 32 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuSphere {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub material: u32,
+    pub _pad: [u32; 3],
+}
+
+/// An infinite plane `dot(normal, x) + d = 0` with a unit normal, 32 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPlane {
+    pub normal: [f32; 3],
+    pub d: f32,
+    pub material: u32,
+    pub _pad: [u32; 3],
+}
+
+/// Camera and frame parameters, the uniform buffer, 128 bytes.
+///
+/// The primary ray through pixel `(x, y)` at sub-pixel offset `(sx, sy)` in `[0, 1)` is
+/// built from `px = 2 (x + sx) / width - 1`, `py = 1 - 2 (y + sy) / height`:
+/// perspective: origin `eye`, direction `normalize(forward + px·right + py·up)`;
+/// orthographic: origin `eye + px·right + py·up`, direction `forward`.
+/// `right` and `up` are pre-scaled by the half extent of the image plane.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuFrame {
+    pub eye: [f32; 3],
+    /// One of the `PROJECTION_*` constants.
+    pub projection: u32,
+    /// Unit view direction.
+    pub forward: [f32; 3],
+    pub width: u32,
+    pub right: [f32; 3],
+    pub height: u32,
+    pub up: [f32; 3],
+    /// Samples per pixel, at least 1.
+    pub spp: u32,
+    pub global_ambient: [f32; 3],
+    /// 1 to trace shadow rays, 0 to light every point fully.
+    pub shadows: u32,
+    pub background: [f32; 3],
+    /// One of the `SPECULAR_*` constants.
+    pub specular_model: u32,
+    pub light_count: u32,
+    pub sphere_count: u32,
+    pub plane_count: u32,
+    pub node_count: u32,
+    pub vertex_count: u32,
+    pub _pad: [u32; 3],
+}
+
+/// Push constants of the render kernel: the tile of the image this dispatch covers, 16 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTile {
+    pub origin_x: u32,
+    pub origin_y: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+const _: () = {
+    assert!(size_of::<GpuBvhNode>() == 32);
+    assert!(size_of::<GpuTriangle>() == 48);
+    assert!(size_of::<GpuTriangleIndices>() == 16);
+    assert!(size_of::<GpuVertex>() == 32);
+    assert!(size_of::<GpuMaterial>() == 64);
+    assert!(size_of::<GpuLight>() == 112);
+    assert!(size_of::<GpuSphere>() == 32);
+    assert!(size_of::<GpuPlane>() == 32);
+    assert!(size_of::<GpuFrame>() == 128);
+    assert!(size_of::<GpuTile>() == 16);
+};
+
+/// Every constant above as a `(NAME, value)` pair, handed to glslang as `#define`s by
+/// `build.rs`, so the shaders never spell a binding or a constant by hand.
+pub fn shader_defines() -> Vec<(&'static str, String)> {
+    let u = |v: u32| format!("{v}u");
+    vec![
+        ("BINDING_FRAME", u(BINDING_FRAME)),
+        ("BINDING_NODES", u(BINDING_NODES)),
+        ("BINDING_TRIANGLES", u(BINDING_TRIANGLES)),
+        ("BINDING_TRIANGLE_INDICES", u(BINDING_TRIANGLE_INDICES)),
+        ("BINDING_VERTICES", u(BINDING_VERTICES)),
+        ("BINDING_VERTEX_MATERIALS", u(BINDING_VERTEX_MATERIALS)),
+        ("BINDING_MATERIALS", u(BINDING_MATERIALS)),
+        ("BINDING_LIGHTS", u(BINDING_LIGHTS)),
+        ("BINDING_SPHERES", u(BINDING_SPHERES)),
+        ("BINDING_PLANES", u(BINDING_PLANES)),
+        ("BINDING_VERTEX_COLORS", u(BINDING_VERTEX_COLORS)),
+        ("BINDING_OUTPUT", u(BINDING_OUTPUT)),
+        ("RENDER_WORKGROUP_SIZE", u(RENDER_WORKGROUP_SIZE)),
+        ("VERTEX_WORKGROUP_SIZE", u(VERTEX_WORKGROUP_SIZE)),
+        ("SPEC_STACK_SIZE", u(SPEC_STACK_SIZE)),
+        ("PROJECTION_PERSPECTIVE", u(PROJECTION_PERSPECTIVE)),
+        ("PROJECTION_ORTHOGRAPHIC", u(PROJECTION_ORTHOGRAPHIC)),
+        ("SHADING_FLAT", u(SHADING_FLAT)),
+        ("SHADING_GOURAUD", u(SHADING_GOURAUD)),
+        ("SHADING_PHONG", u(SHADING_PHONG)),
+        ("SPECULAR_PHONG", u(SPECULAR_PHONG)),
+        ("SPECULAR_BLINN", u(SPECULAR_BLINN)),
+        ("LIGHT_GL_DIRECTIONAL", u(LIGHT_GL_DIRECTIONAL)),
+        ("LIGHT_GL_POSITIONAL", u(LIGHT_GL_POSITIONAL)),
+        ("LIGHT_GLTF_POINT", u(LIGHT_GLTF_POINT)),
+        ("LIGHT_GLTF_SPOT", u(LIGHT_GLTF_SPOT)),
+        ("NO_MATERIAL", u(NO_MATERIAL)),
+    ]
+}

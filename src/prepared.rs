@@ -1,0 +1,338 @@
+//! A [`Scene`] turned into the flat arrays both renderers read: exactly the buffers the
+//! GPU backend uploads, so that the CPU reference traverses and shades the same data.
+
+use std::time::Duration;
+
+use glam::Vec3;
+
+use crate::bvh::{self, BvhPreset};
+use crate::error::Error;
+use crate::layout::*;
+use crate::scene::{LightKind, Projection, Scene, ShadingMode, SpecularModel};
+
+/// Settings of one render that are not part of the scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderOptions {
+    /// Overrides the scene's image width.
+    pub width: Option<u32>,
+    /// Overrides the scene's image height.
+    pub height: Option<u32>,
+    /// Shades every mesh this way, whatever the scene says.
+    pub shading: Option<ShadingMode>,
+    /// Samples per pixel; `None` or 1 traces one ray through each pixel centre.
+    pub spp: Option<u32>,
+    pub bvh_preset: BvhPreset,
+}
+
+/// The scene as flat, GPU-ready arrays.
+#[derive(Clone, Debug, Default)]
+pub struct PreparedScene {
+    pub frame: GpuFrame,
+    pub nodes: Vec<GpuBvhNode>,
+    /// In BVH leaf order: a leaf's `first` indexes this array.
+    pub triangles: Vec<GpuTriangle>,
+    /// In scene order (`GpuTriangle::scene_index`).
+    pub triangle_indices: Vec<GpuTriangleIndices>,
+    pub vertices: Vec<GpuVertex>,
+    /// Per vertex: the material of its Gouraud-shaded mesh, or `NO_MATERIAL`.
+    pub vertex_materials: Vec<u32>,
+    pub materials: Vec<GpuMaterial>,
+    pub lights: Vec<GpuLight>,
+    pub spheres: Vec<GpuSphere>,
+    pub planes: Vec<GpuPlane>,
+    /// Traversal stack entries the BVH needs.
+    pub bvh_depth: u32,
+    pub bvh_build_time: Duration,
+    pub bvh_preset: BvhPreset,
+}
+
+/// Largest frame buffer, in pixels, any backend accepts (a 32k × 32k image).
+pub const MAX_PIXELS: u64 = 1 << 30;
+/// Largest sample count per pixel.
+pub const MAX_SPP: u32 = 1 << 16;
+
+impl PreparedScene {
+    pub fn width(&self) -> u32 {
+        self.frame.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.frame.height
+    }
+
+    /// Whether any vertex needs the Gouraud pass.
+    pub fn has_gouraud(&self) -> bool {
+        self.vertex_materials.iter().any(|&m| m != NO_MATERIAL)
+    }
+}
+
+/// Flattens `scene` for rendering with `options`.
+pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, Error> {
+    let width = options.width.unwrap_or(scene.width);
+    let height = options.height.unwrap_or(scene.height);
+    check_frame_size(width, height)?;
+    let spp = options.spp.unwrap_or(1);
+    if spp == 0 || spp > MAX_SPP {
+        return Err(Error::Parameter(format!(
+            "--spp {spp} must be between 1 and {MAX_SPP}"
+        )));
+    }
+
+    let mut vertices = Vec::new();
+    let mut vertex_materials = Vec::new();
+    let mut triangle_indices = Vec::new();
+    let mut positions = Vec::new();
+    let mut tri_material_shading = Vec::new();
+    for mesh in &scene.meshes {
+        let shading = options
+            .shading
+            .or(mesh.shading)
+            .unwrap_or(scene.render.shading);
+        let base = vertices.len() as u32;
+        for (i, (&p, &n)) in mesh.positions.iter().zip(&mesh.normals).enumerate() {
+            let uv = mesh.uvs.get(i).copied().unwrap_or_default();
+            vertices.push(GpuVertex {
+                position: p.into(),
+                u: uv.x,
+                normal: n.into(),
+                v: uv.y,
+            });
+            vertex_materials.push(if shading == ShadingMode::Gouraud {
+                mesh.material
+            } else {
+                NO_MATERIAL
+            });
+        }
+        for tri in &mesh.indices {
+            triangle_indices.push(GpuTriangleIndices {
+                vertices: tri.map(|i| base + i),
+                _pad: 0,
+            });
+            positions.push(tri.map(|i| mesh.positions[i as usize]));
+            tri_material_shading.push((mesh.material, shading_constant(shading)));
+        }
+    }
+    if vertices.len() as u64 >= u32::MAX as u64 || positions.len() as u64 >= u32::MAX as u64 {
+        return Err(Error::Parameter(format!(
+            "the scene has {} vertices and {} triangles; at most 2^32 - 1 of each",
+            vertices.len(),
+            positions.len()
+        )));
+    }
+
+    let flat = bvh::build(&positions, options.bvh_preset)?;
+    let triangles = flat
+        .primitive_order
+        .iter()
+        .map(|&i| {
+            let [v0, v1, v2] = positions[i as usize];
+            let (material, shading) = tri_material_shading[i as usize];
+            GpuTriangle {
+                v0: v0.into(),
+                scene_index: i,
+                v1: v1.into(),
+                material,
+                v2: v2.into(),
+                shading,
+            }
+        })
+        .collect();
+
+    let prepared = PreparedScene {
+        frame: frame(scene, width, height, spp, &flat.nodes, vertices.len()),
+        nodes: flat.nodes,
+        triangles,
+        triangle_indices,
+        vertices,
+        vertex_materials,
+        materials: scene
+            .materials
+            .iter()
+            .map(|m| GpuMaterial {
+                ambient: m.ambient.into(),
+                shininess: m.shininess,
+                diffuse: m.diffuse.into(),
+                specular: m.specular.into(),
+                emission: m.emission.into(),
+                ..GpuMaterial::default()
+            })
+            .collect(),
+        lights: scene.lights.iter().map(gpu_light).collect(),
+        spheres: scene
+            .spheres
+            .iter()
+            .map(|s| GpuSphere {
+                center: s.center.into(),
+                radius: s.radius,
+                material: s.material,
+                _pad: [0; 3],
+            })
+            .collect(),
+        planes: scene
+            .planes
+            .iter()
+            .map(|p| GpuPlane {
+                normal: p.normal.into(),
+                d: p.d,
+                material: p.material,
+                _pad: [0; 3],
+            })
+            .collect(),
+        bvh_depth: flat.depth,
+        bvh_build_time: flat.build_time,
+        bvh_preset: options.bvh_preset,
+    };
+    Ok(prepared)
+}
+
+/// Refuses sizes that are zero or whose frame buffer cannot be allocated.
+pub fn check_frame_size(width: u32, height: u32) -> Result<(), Error> {
+    if width == 0 || height == 0 {
+        return Err(Error::Parameter(format!(
+            "image size {width}x{height}: width and height must be at least 1"
+        )));
+    }
+    let pixels = width as u64 * height as u64;
+    if pixels > MAX_PIXELS {
+        return Err(Error::Parameter(format!(
+            "image size {width}x{height} is {pixels} pixels, more than the {MAX_PIXELS} supported"
+        )));
+    }
+    // The linear frame buffer (12 bytes a pixel) and the encoded image (up to 8).
+    let bytes = pixels * 20;
+    if let Some(available) = available_memory() {
+        if bytes > available {
+            return Err(Error::Parameter(format!(
+                "image size {width}x{height} needs {} MiB of frame buffer, more than the {} MiB of memory available",
+                bytes >> 20,
+                available >> 20
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// `MemAvailable` from `/proc/meminfo`, where there is one.
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+fn shading_constant(mode: ShadingMode) -> u32 {
+    match mode {
+        ShadingMode::Flat => SHADING_FLAT,
+        ShadingMode::Gouraud => SHADING_GOURAUD,
+        ShadingMode::Phong => SHADING_PHONG,
+    }
+}
+
+fn frame(
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    spp: u32,
+    nodes: &[GpuBvhNode],
+    vertex_count: usize,
+) -> GpuFrame {
+    let c = &scene.camera;
+    let forward = (c.target - c.eye).normalize();
+    let right = forward.cross(c.up).normalize();
+    let up = right.cross(forward);
+    let aspect = width as f32 / height as f32;
+    let (projection, half_height) = match c.projection {
+        Projection::Perspective { fov_y_deg } => {
+            (PROJECTION_PERSPECTIVE, (0.5 * fov_y_deg.to_radians()).tan())
+        }
+        Projection::Orthographic { half_height } => (PROJECTION_ORTHOGRAPHIC, half_height),
+    };
+    let r = &scene.render;
+    GpuFrame {
+        eye: c.eye.into(),
+        projection,
+        forward: forward.into(),
+        width,
+        right: (right * half_height * aspect).into(),
+        height,
+        up: (up * half_height).into(),
+        spp,
+        global_ambient: r.global_ambient.into(),
+        shadows: r.shadows as u32,
+        background: r.background.into(),
+        specular_model: match r.specular_model {
+            SpecularModel::Phong => SPECULAR_PHONG,
+            SpecularModel::Blinn => SPECULAR_BLINN,
+        },
+        light_count: scene.lights.len() as u32,
+        sphere_count: scene.spheres.len() as u32,
+        plane_count: scene.planes.len() as u32,
+        node_count: nodes.len() as u32,
+        vertex_count: vertex_count as u32,
+        _pad: [0; 3],
+    }
+}
+
+fn gpu_light(light: &crate::scene::Light) -> GpuLight {
+    let mut g = GpuLight {
+        ambient: light.ambient.into(),
+        diffuse: light.diffuse.into(),
+        specular: light.specular.into(),
+        constant_attenuation: 1.0,
+        spot_cutoff_is_180: 1,
+        spot_direction: [0.0, 0.0, -1.0],
+        spot_cos_cutoff: -1.0,
+        ..GpuLight::default()
+    };
+    match light.kind {
+        LightKind::Directional { direction } => {
+            g.kind = LIGHT_GL_DIRECTIONAL;
+            g.position = direction.normalize().into();
+        }
+        LightKind::Positional {
+            position,
+            spot,
+            constant_attenuation,
+            linear_attenuation,
+            quadratic_attenuation,
+        } => {
+            g.kind = LIGHT_GL_POSITIONAL;
+            g.position = position.into();
+            g.constant_attenuation = constant_attenuation;
+            g.linear_attenuation = linear_attenuation;
+            g.quadratic_attenuation = quadratic_attenuation;
+            g.spot_cutoff_is_180 = (spot.cutoff_deg == 180.0) as u32;
+            g.spot_direction = spot.direction.normalize_or_zero().into();
+            g.spot_cos_cutoff = spot.cutoff_deg.to_radians().cos();
+            g.spot_exponent = spot.exponent;
+        }
+        LightKind::GltfPoint { position, range } => {
+            g.kind = LIGHT_GLTF_POINT;
+            g.position = position.into();
+            g.range = range.unwrap_or(0.0);
+        }
+        LightKind::GltfSpot {
+            position,
+            direction,
+            inner_cone_angle,
+            outer_cone_angle,
+            range,
+        } => {
+            g.kind = LIGHT_GLTF_SPOT;
+            g.position = position.into();
+            g.range = range.unwrap_or(0.0);
+            g.spot_direction = direction.normalize_or_zero().into();
+            // KHR_lights_punctual's reference: lightAngleScale and lightAngleOffset.
+            let cos_outer = outer_cone_angle.cos();
+            let scale = 1.0 / (inner_cone_angle.cos() - cos_outer).max(0.001);
+            g.cone_scale = scale;
+            g.cone_offset = -cos_outer * scale;
+        }
+    }
+    g
+}
+
+/// Positions of a triangle in BVH order, as `Vec3`s.
+pub fn triangle_positions(t: &GpuTriangle) -> [Vec3; 3] {
+    [Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2)]
+}

@@ -1,0 +1,399 @@
+//! glTF 2.0 (`.gltf` and `.glb`) to [`Scene`].
+//!
+//! The node hierarchy is flattened into world-space meshes (one per primitive instance).
+//! Materials map from metallic/roughness to the OpenGL model with the formula in
+//! [`material_from_gltf`]; KHR_lights_punctual lights keep their own falloff.
+
+use std::path::Path;
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
+use gltf::khr_lights_punctual::Kind as GltfLightKind;
+use gltf::mesh::Mode;
+
+use super::{Bounds, Camera, Light, LightKind, Material, Mesh, Projection, Scene};
+use crate::error::Error;
+
+/// Height of the image when a glTF camera gives only an aspect ratio.
+const DEFAULT_HEIGHT: u32 = 600;
+
+/// Loads a glTF scene with its first camera (or a framing one) and its lights (or a
+/// headlight).
+pub fn load(path: &Path) -> Result<Scene, Error> {
+    load_with_camera(path, None)
+}
+
+/// Loads a glTF scene viewed through camera `camera` (an index into the file's
+/// `cameras`), or the first camera any node uses when `None`.
+pub fn load_with_camera(path: &Path, camera: Option<usize>) -> Result<Scene, Error> {
+    let mut scene = Scene::default();
+    scene.render.srgb = true;
+    let gltf = Document::open(path)?;
+    let instances = gltf.instances();
+    scene.meshes = gltf.meshes(&instances, &mut scene)?;
+
+    let camera_count = gltf.document.cameras().count();
+    if let Some(index) = camera {
+        if index >= camera_count {
+            return Err(Error::scene(
+                path,
+                format!("--camera {index}: the file has {camera_count} camera(s)"),
+            ));
+        }
+    }
+    let chosen = instances.iter().find_map(|(node, world)| {
+        let c = node.camera()?;
+        (camera.is_none() || camera == Some(c.index())).then_some((c, *world))
+    });
+    match chosen {
+        Some((c, world)) => {
+            let (camera, aspect) = camera_from_gltf(&c, &world);
+            scene.camera = camera;
+            if let Some(aspect) = aspect.filter(|a| a.is_finite() && *a > 0.0) {
+                scene.height = DEFAULT_HEIGHT;
+                scene.width = ((DEFAULT_HEIGHT as f32 * aspect).round() as u32).max(1);
+            }
+        }
+        None if camera.is_some() => {
+            return Err(Error::scene(path, "the chosen camera is used by no node"));
+        }
+        None => scene.camera = framing_camera(&scene.bounds(), 45.0),
+    }
+
+    for (node, world) in &instances {
+        if let Some(light) = node.light() {
+            scene.lights.push(light_from_gltf(&light, world));
+        }
+    }
+    if scene.lights.is_empty() {
+        scene.lights.push(headlight(&scene.camera));
+    }
+    scene.validate(path)?;
+    Ok(scene)
+}
+
+/// Loads only the meshes of a glTF file (for a TOML `[[mesh]] file = ...`), appending its
+/// materials to `scene.materials` and its warnings to `scene.warnings`.
+pub fn load_meshes_into(path: &Path, scene: &mut Scene) -> Result<Vec<Mesh>, Error> {
+    let gltf = Document::open(path)?;
+    let instances = gltf.instances();
+    gltf.meshes(&instances, scene)
+}
+
+/// A camera that frames `bounds` from the front and a little above, with the given
+/// vertical field of view: what a glTF without a camera gets.
+pub fn framing_camera(bounds: &Bounds, fov_y_deg: f32) -> Camera {
+    if bounds.is_empty() {
+        return Camera::default();
+    }
+    let center = bounds.center();
+    let radius = (0.5 * (bounds.max - bounds.min).length()).max(1e-3);
+    let distance = radius / (0.5 * fov_y_deg.to_radians()).sin();
+    Camera {
+        eye: center + Vec3::new(0.0, 0.5, 1.0).normalize() * distance,
+        target: center,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y_deg },
+    }
+}
+
+/// The light a glTF without lights gets: a white directional light shining along the
+/// view direction, as if mounted on the camera.
+pub fn headlight(camera: &Camera) -> Light {
+    Light {
+        kind: LightKind::Directional {
+            direction: (camera.eye - camera.target).normalize(),
+        },
+        ..Light::default()
+    }
+}
+
+/// Maps a glTF metallic/roughness material to the OpenGL model:
+/// - `ambient = base`;
+/// - `diffuse = base · (1 − metallic · (1 − roughness))`: a smooth metal has no diffuse
+///   lobe, and a rough one scatters its colour as broadly as a diffuse surface does;
+/// - `specular = mix(0.04, base, metallic) · (1 − roughness)`: the Fresnel reflectance at
+///   normal incidence, fading as the highlight spreads into the diffuse term;
+/// - `shininess = clamp(2 / α² − 2, 0, 128)` with `α = roughness²`, the Phong exponent
+///   whose lobe matches a Beckmann distribution of that roughness (Walter et al. 2007);
+/// - `emission = emissive_factor`.
+pub fn material_from_gltf(material: &gltf::Material) -> Material {
+    let pbr = material.pbr_metallic_roughness();
+    let [r, g, b, _] = pbr.base_color_factor();
+    let base = Vec3::new(r, g, b);
+    let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
+    let roughness = pbr.roughness_factor().clamp(0.0, 1.0);
+    let alpha = roughness * roughness;
+    let shininess = if alpha > 0.0 {
+        (2.0 / (alpha * alpha) - 2.0).clamp(0.0, 128.0)
+    } else {
+        128.0
+    };
+    Material {
+        name: material.name().unwrap_or("").to_string(),
+        ambient: base,
+        diffuse: base * (1.0 - metallic * (1.0 - roughness)),
+        specular: Vec3::splat(0.04).lerp(base, metallic) * (1.0 - roughness),
+        shininess,
+        emission: Vec3::from(material.emissive_factor()),
+    }
+}
+
+fn camera_from_gltf(camera: &gltf::Camera, world: &Mat4) -> (Camera, Option<f32>) {
+    let eye = world.transform_point3(Vec3::ZERO);
+    let forward = world.transform_vector3(-Vec3::Z).normalize_or_zero();
+    let up = world.transform_vector3(Vec3::Y).normalize_or_zero();
+    let (projection, aspect) = match camera.projection() {
+        gltf::camera::Projection::Perspective(p) => (
+            Projection::Perspective {
+                fov_y_deg: p.yfov().to_degrees(),
+            },
+            p.aspect_ratio(),
+        ),
+        gltf::camera::Projection::Orthographic(o) => (
+            Projection::Orthographic {
+                half_height: o.ymag().abs(),
+            },
+            Some(o.xmag().abs() / o.ymag().abs()),
+        ),
+    };
+    (
+        Camera {
+            eye,
+            target: eye + forward,
+            up,
+            projection,
+        },
+        aspect,
+    )
+}
+
+fn light_from_gltf(light: &gltf::khr_lights_punctual::Light, world: &Mat4) -> Light {
+    let color = Vec3::from(light.color()) * light.intensity();
+    let position = world.transform_point3(Vec3::ZERO);
+    let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
+    let range = light.range();
+    let kind = match light.kind() {
+        GltfLightKind::Directional => LightKind::Directional {
+            direction: -direction,
+        },
+        GltfLightKind::Point => LightKind::GltfPoint { position, range },
+        GltfLightKind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => LightKind::GltfSpot {
+            position,
+            direction,
+            inner_cone_angle,
+            outer_cone_angle,
+            range,
+        },
+    };
+    Light {
+        kind,
+        ambient: Vec3::ZERO,
+        diffuse: color,
+        specular: color,
+    }
+}
+
+/// A parsed glTF file with its buffers loaded (images are not loaded: missing image
+/// files must not stop a render).
+struct Document<'p> {
+    path: &'p Path,
+    document: gltf::Document,
+    buffers: Vec<gltf::buffer::Data>,
+}
+
+impl<'p> Document<'p> {
+    fn open(path: &'p Path) -> Result<Self, Error> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let gltf = gltf::Gltf::from_slice(&bytes)
+            .map_err(|e| Error::scene(path, format!("malformed glTF: {e}")))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob)
+            .map_err(|e| Error::scene(path, format!("cannot load a buffer: {e}")))?;
+        Ok(Document {
+            path,
+            document: gltf.document,
+            buffers,
+        })
+    }
+
+    /// Every node of the default scene (or the first) with its world transform.
+    fn instances(&self) -> Vec<(gltf::Node<'_>, Mat4)> {
+        let mut out = Vec::new();
+        let scene = self
+            .document
+            .default_scene()
+            .or_else(|| self.document.scenes().next());
+        let mut stack: Vec<(gltf::Node, Mat4)> = match scene {
+            Some(s) => s.nodes().map(|n| (n, Mat4::IDENTITY)).collect(),
+            None => Vec::new(),
+        };
+        // The glTF validator forbids cycles, but a malformed file may still have one: bound
+        // the walk by the node count so that it cannot hang.
+        let limit = self.document.nodes().count().max(1) * 64;
+        while let Some((node, parent)) = stack.pop() {
+            if out.len() >= limit {
+                break;
+            }
+            let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+            for child in node.children() {
+                stack.push((child, world));
+            }
+            out.push((node, world));
+        }
+        out
+    }
+
+    /// The world-space meshes of every instance, appending materials and warnings to `scene`.
+    fn meshes(
+        &self,
+        instances: &[(gltf::Node<'_>, Mat4)],
+        scene: &mut Scene,
+    ) -> Result<Vec<Mesh>, Error> {
+        let fail = |message: String| Error::scene(self.path, message);
+        self.warn_about_images(scene);
+        let first_material = scene.materials.len() as u32;
+        scene
+            .materials
+            .extend(self.document.materials().map(|m| material_from_gltf(&m)));
+
+        let mut meshes = Vec::new();
+        for (node, world) in instances {
+            let Some(mesh) = node.mesh() else { continue };
+            let normal_matrix = Mat3::from_mat4(*world).inverse().transpose();
+            for primitive in mesh.primitives() {
+                let what = format!("mesh {} primitive {}", mesh.index(), primitive.index());
+                let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
+                let positions: Vec<Vec3> = reader
+                    .read_positions()
+                    .ok_or_else(|| fail(format!("{what} has no POSITION attribute")))?
+                    .map(|p| world.transform_point3(Vec3::from(p)))
+                    .collect();
+                let normals: Vec<Vec3> = reader
+                    .read_normals()
+                    .map(|ns| ns.map(|n| normal_matrix * Vec3::from(n)).collect())
+                    .unwrap_or_default();
+                let uvs: Vec<Vec2> = reader
+                    .read_tex_coords(0)
+                    .map(|t| t.into_f32().map(Vec2::from).collect())
+                    .unwrap_or_default();
+                let vertex_indices: Vec<u32> = match reader.read_indices() {
+                    Some(indices) => indices.into_u32().collect(),
+                    None => (0..positions.len() as u32).collect(),
+                };
+                let indices = match triangles(primitive.mode(), &vertex_indices) {
+                    Some(t) => t,
+                    None => {
+                        scene.warnings.push(format!(
+                            "{}: {what} draws {:?}, not triangles: skipped",
+                            self.path.display(),
+                            primitive.mode()
+                        ));
+                        continue;
+                    }
+                };
+                let uvs = if uvs.len() == positions.len() {
+                    uvs
+                } else {
+                    Vec::new()
+                };
+                let mut out = Mesh {
+                    name: mesh.name().unwrap_or("").to_string(),
+                    positions,
+                    normals,
+                    uvs,
+                    indices,
+                    material: primitive
+                        .material()
+                        .index()
+                        .map_or(0, |i| first_material + i as u32),
+                    shading: None,
+                };
+                super::finish_mesh(&mut out).map_err(|m| fail(format!("{what}: {m}")))?;
+                meshes.push(out);
+            }
+        }
+        Ok(meshes)
+    }
+
+    fn warn_about_images(&self, scene: &mut Scene) {
+        let base = self.path.parent().unwrap_or(Path::new("."));
+        let mut missing = Vec::new();
+        let mut present = 0;
+        for image in self.document.images() {
+            match image.source() {
+                gltf::image::Source::Uri { uri, .. }
+                    if !uri.starts_with("data:") && !base.join(percent_decode(uri)).exists() =>
+                {
+                    missing.push(uri.to_string())
+                }
+                _ => present += 1,
+            }
+        }
+        if !missing.is_empty() {
+            scene.warnings.push(format!(
+                "{}: {} image file(s) missing ({}); using the material factors",
+                self.path.display(),
+                missing.len(),
+                missing.join(", ")
+            ));
+        }
+        if present > 0 {
+            scene.warnings.push(format!(
+                "{}: textures are not sampled yet; using the material factors",
+                self.path.display()
+            ));
+        }
+    }
+}
+
+/// Triangle index triples for a primitive mode, or `None` for points and lines.
+fn triangles(mode: Mode, indices: &[u32]) -> Option<Vec<[u32; 3]>> {
+    match mode {
+        Mode::Triangles => Some(
+            indices
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect(),
+        ),
+        Mode::TriangleStrip => Some(
+            (2..indices.len())
+                .map(|i| {
+                    if i % 2 == 0 {
+                        [indices[i - 2], indices[i - 1], indices[i]]
+                    } else {
+                        [indices[i - 1], indices[i - 2], indices[i]]
+                    }
+                })
+                .collect(),
+        ),
+        Mode::TriangleFan => Some(
+            (2..indices.len())
+                .map(|i| [indices[0], indices[i - 1], indices[i]])
+                .collect(),
+        ),
+        _ => None,
+    }
+}
+
+/// Decodes `%XX` escapes of a relative URI into a file name.
+fn percent_decode(uri: &str) -> String {
+    let bytes = uri.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).unwrap_or("");
+            if let Ok(v) = u8::from_str_radix(hex, 16) {
+                out.push(v);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(bytes[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}

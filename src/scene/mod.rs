@@ -1,0 +1,647 @@
+//! The in-memory scene that every loader produces and both renderers read.
+//!
+//! Everything here is in world space and linear RGB. Defaults are OpenGL's, so that
+//! `glLightfv`/`glMaterialfv` code ports one to one.
+
+pub mod builtin;
+pub mod gltf;
+pub mod toml;
+
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+
+use crate::error::Error;
+
+/// How a mesh's triangles are shaded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ShadingMode {
+    /// One colour per triangle, from its centroid and face normal.
+    Flat,
+    /// The model evaluated at the three vertices, colours interpolated.
+    Gouraud,
+    /// Normals interpolated, the model evaluated per pixel.
+    #[default]
+    Phong,
+}
+
+/// Which specular term the model uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpecularModel {
+    /// `max(R·V, 0)^n`, the lecture's model.
+    #[default]
+    Phong,
+    /// `max(N·H, 0)^n`, what fixed-function OpenGL computes.
+    Blinn,
+}
+
+/// How the camera projects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// A pinhole camera with the vertical field of view in degrees.
+    Perspective { fov_y_deg: f32 },
+    /// Parallel rays; `half_height` is half the image plane's height in world units
+    /// (glTF's `ymag`). The half width follows from the image's aspect ratio.
+    Orthographic { half_height: f32 },
+}
+
+/// The camera: a viewer at `eye` looking at `target`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Vec3,
+    pub projection: Projection,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera {
+            eye: Vec3::new(0.0, 0.0, 5.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y_deg: 45.0 },
+        }
+    }
+}
+
+/// Scene-wide render settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Shading of meshes that do not choose their own.
+    pub shading: ShadingMode,
+    pub specular_model: SpecularModel,
+    /// GL_LIGHT_MODEL_AMBIENT.
+    pub global_ambient: Vec3,
+    /// Colour of rays that hit nothing.
+    pub background: Vec3,
+    /// Trace shadow rays; without them every light reaches every point.
+    pub shadows: bool,
+    /// Encode PNG output as sRGB; otherwise the linear values are written as they are.
+    pub srgb: bool,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            shading: ShadingMode::Phong,
+            specular_model: SpecularModel::Phong,
+            global_ambient: Vec3::splat(0.2),
+            background: Vec3::ZERO,
+            shadows: true,
+            srgb: false,
+        }
+    }
+}
+
+/// The OpenGL material (GL_AMBIENT, GL_DIFFUSE, GL_SPECULAR, GL_SHININESS, GL_EMISSION).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    /// Specular exponent, 0 or more (OpenGL allows up to 128; more is accepted).
+    pub shininess: f32,
+    pub emission: Vec3,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            name: String::new(),
+            ambient: Vec3::splat(0.2),
+            diffuse: Vec3::splat(0.8),
+            specular: Vec3::ZERO,
+            shininess: 0.0,
+            emission: Vec3::ZERO,
+        }
+    }
+}
+
+/// An OpenGL spot cone (GL_SPOT_DIRECTION, GL_SPOT_CUTOFF, GL_SPOT_EXPONENT).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spot {
+    /// Unit axis of the cone.
+    pub direction: Vec3,
+    /// Half-angle of the cone in degrees, 0 to 90; 180 means no cone.
+    pub cutoff_deg: f32,
+    /// 0 to 128.
+    pub exponent: f32,
+}
+
+/// What kind of light, and where.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// GL_POSITION with w = 0: `direction` is the unit vector toward the light.
+    Directional { direction: Vec3 },
+    /// GL_POSITION with w ≠ 0: a point light, a spot when `spot.cutoff_deg` is not 180,
+    /// attenuated by `1 / (constant + linear·d + quadratic·d²)`.
+    Positional {
+        position: Vec3,
+        spot: Spot,
+        constant_attenuation: f32,
+        linear_attenuation: f32,
+        quadratic_attenuation: f32,
+    },
+    /// KHR_lights_punctual point light: falls off as `window(d) / d²`, where the window
+    /// is `clamp(1 − (d / range)⁴, 0, 1)²` with a range, 1 without.
+    GltfPoint { position: Vec3, range: Option<f32> },
+    /// KHR_lights_punctual spot light: a glTF point light times a smooth cone between the
+    /// inner and outer angles (radians), squared as the extension's reference code does.
+    GltfSpot {
+        position: Vec3,
+        /// Unit axis of the cone.
+        direction: Vec3,
+        inner_cone_angle: f32,
+        outer_cone_angle: f32,
+        range: Option<f32>,
+    },
+}
+
+/// A light with OpenGL's three colours. glTF lights put `colour × intensity` in diffuse
+/// and specular and have no ambient.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    pub kind: LightKind,
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+}
+
+impl Default for Light {
+    /// GL_LIGHT0: a white directional light along +z (toward the viewer).
+    fn default() -> Self {
+        Light {
+            kind: LightKind::Directional { direction: Vec3::Z },
+            ambient: Vec3::ZERO,
+            diffuse: Vec3::ONE,
+            specular: Vec3::ONE,
+        }
+    }
+}
+
+/// An analytic sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    pub center: Vec3,
+    pub radius: f32,
+    /// Index into `Scene::materials`.
+    pub material: u32,
+}
+
+/// An infinite plane `dot(normal, x) + d = 0` with a unit normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plane {
+    pub normal: Vec3,
+    pub d: f32,
+    /// Index into `Scene::materials`.
+    pub material: u32,
+}
+
+/// A triangle mesh in world space. `normals` has one unit normal per position (loaders
+/// fill it in with [`vertex_normals`] when the file has none); `uvs` is empty or has one
+/// entry per position.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub name: String,
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+    pub indices: Vec<[u32; 3]>,
+    /// Index into `Scene::materials`.
+    pub material: u32,
+    /// `None` uses `RenderSettings::shading`.
+    pub shading: Option<ShadingMode>,
+}
+
+/// Everything a renderer needs to make an image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    pub width: u32,
+    pub height: u32,
+    pub render: RenderSettings,
+    /// `materials[0]` is OpenGL's default material, used by objects that name none.
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    pub spheres: Vec<Sphere>,
+    pub planes: Vec<Plane>,
+    pub meshes: Vec<Mesh>,
+    /// What a loader could not honour but rendered around (a missing texture, ...), for
+    /// the caller to show.
+    pub warnings: Vec<String>,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            camera: Camera::default(),
+            width: 800,
+            height: 600,
+            render: RenderSettings::default(),
+            materials: vec![Material {
+                name: "default".into(),
+                ..Material::default()
+            }],
+            lights: Vec::new(),
+            spheres: Vec::new(),
+            planes: Vec::new(),
+            meshes: Vec::new(),
+            warnings: Vec::new(),
+        }
+    }
+}
+
+/// Axis-aligned bounds of a set of points; empty when `min > max`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Bounds {
+    pub const EMPTY: Bounds = Bounds {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
+
+    pub fn is_empty(&self) -> bool {
+        self.min.cmpgt(self.max).any()
+    }
+
+    pub fn extend(&mut self, p: Vec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    pub fn center(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+}
+
+impl Scene {
+    /// Loads a scene, choosing the loader by extension: `.toml`, `.gltf` or `.glb`.
+    pub fn load(path: &Path) -> Result<Scene, Error> {
+        let extension = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match extension.as_deref() {
+            Some("toml") => toml::load(path),
+            Some("gltf" | "glb") => gltf::load(path),
+            _ => Err(Error::scene(
+                path,
+                "unknown scene format (expected .toml, .gltf or .glb)",
+            )),
+        }
+    }
+
+    /// Number of triangles over all meshes.
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(|m| m.indices.len()).sum()
+    }
+
+    /// Bounds of the finite geometry: mesh vertices and spheres (planes are infinite).
+    pub fn bounds(&self) -> Bounds {
+        let mut bounds = Bounds::EMPTY;
+        for mesh in &self.meshes {
+            for &p in &mesh.positions {
+                bounds.extend(p);
+            }
+        }
+        for sphere in &self.spheres {
+            bounds.extend(sphere.center - Vec3::splat(sphere.radius));
+            bounds.extend(sphere.center + Vec3::splat(sphere.radius));
+        }
+        bounds
+    }
+
+    /// Checks every invariant the renderers rely on. `source` names the scene in messages.
+    pub fn validate(&self, source: &Path) -> Result<(), Error> {
+        let fail = |message: String| Err(Error::scene(source, message));
+        if self.width == 0 || self.height == 0 {
+            return fail(format!(
+                "image size {}x{} must be at least 1x1",
+                self.width, self.height
+            ));
+        }
+        let c = &self.camera;
+        if !(c.eye.is_finite() && c.target.is_finite() && c.up.is_finite()) {
+            return fail("camera: non-finite number".into());
+        }
+        let view = c.target - c.eye;
+        if view.length_squared() == 0.0 {
+            return fail("camera: eye and target are the same point".into());
+        }
+        if c.up.cross(view).length_squared()
+            <= 1e-12 * view.length_squared() * c.up.length_squared()
+        {
+            return fail("camera: up is parallel to the view direction (or zero)".into());
+        }
+        match c.projection {
+            Projection::Perspective { fov_y_deg } => {
+                if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
+                    return fail(format!(
+                        "camera: fov_y_deg {fov_y_deg} must be between 0 and 180 (exclusive)"
+                    ));
+                }
+            }
+            Projection::Orthographic { half_height } => {
+                if !(half_height > 0.0 && half_height.is_finite()) {
+                    return fail(format!(
+                        "camera: half_height {half_height} must be positive"
+                    ));
+                }
+            }
+        }
+        let r = &self.render;
+        if !(r.global_ambient.is_finite() && r.background.is_finite()) {
+            return fail("render: non-finite colour".into());
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            let what = format!("material {i} ({})", m.name);
+            if !(m.ambient.is_finite()
+                && m.diffuse.is_finite()
+                && m.specular.is_finite()
+                && m.emission.is_finite()
+                && m.shininess.is_finite())
+            {
+                return fail(format!("{what}: non-finite number"));
+            }
+            if m.shininess < 0.0 {
+                return fail(format!("{what}: shininess {} is negative", m.shininess));
+            }
+        }
+        for (i, l) in self.lights.iter().enumerate() {
+            validate_light(l).or_else(|message| fail(format!("light {i}: {message}")))?;
+        }
+        let material_count = self.materials.len() as u32;
+        for (i, s) in self.spheres.iter().enumerate() {
+            if !(s.center.is_finite() && s.radius.is_finite()) {
+                return fail(format!("sphere {i}: non-finite number"));
+            }
+            if s.radius <= 0.0 {
+                return fail(format!("sphere {i}: radius {} must be positive", s.radius));
+            }
+            if s.material >= material_count {
+                return fail(format!(
+                    "sphere {i}: material index {} out of range",
+                    s.material
+                ));
+            }
+        }
+        for (i, p) in self.planes.iter().enumerate() {
+            if !(p.normal.is_finite() && p.d.is_finite()) {
+                return fail(format!("plane {i}: non-finite number"));
+            }
+            if (p.normal.length() - 1.0).abs() > 1e-4 {
+                return fail(format!("plane {i}: normal is not a unit vector"));
+            }
+            if p.material >= material_count {
+                return fail(format!(
+                    "plane {i}: material index {} out of range",
+                    p.material
+                ));
+            }
+        }
+        for (i, m) in self.meshes.iter().enumerate() {
+            validate_mesh(m, material_count)
+                .or_else(|message| fail(format!("mesh {i} ({}): {message}", m.name)))?;
+        }
+        Ok(())
+    }
+}
+
+fn validate_light(l: &Light) -> Result<(), String> {
+    if !(l.ambient.is_finite() && l.diffuse.is_finite() && l.specular.is_finite()) {
+        return Err("non-finite colour".into());
+    }
+    match l.kind {
+        LightKind::Directional { direction } => {
+            if !direction.is_finite() || direction.length_squared() == 0.0 {
+                return Err("direction must be finite and non-zero".into());
+            }
+        }
+        LightKind::Positional {
+            position,
+            spot,
+            constant_attenuation,
+            linear_attenuation,
+            quadratic_attenuation,
+        } => {
+            let attenuation = [
+                constant_attenuation,
+                linear_attenuation,
+                quadratic_attenuation,
+            ];
+            if !position.is_finite()
+                || !spot.direction.is_finite()
+                || !spot.cutoff_deg.is_finite()
+                || !spot.exponent.is_finite()
+                || attenuation.iter().any(|a| !a.is_finite())
+            {
+                return Err("non-finite number".into());
+            }
+            validate_spot(&spot)?;
+            if attenuation.iter().any(|&a| a < 0.0) {
+                return Err("attenuation factors must not be negative".into());
+            }
+            if attenuation.iter().all(|&a| a == 0.0) {
+                return Err("attenuation factors are all zero (infinite light)".into());
+            }
+        }
+        LightKind::GltfPoint { position, range } => {
+            if !position.is_finite() || range.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
+                return Err("position and range must be finite, range positive".into());
+            }
+        }
+        LightKind::GltfSpot {
+            position,
+            direction,
+            inner_cone_angle,
+            outer_cone_angle,
+            range,
+        } => {
+            if !position.is_finite()
+                || !direction.is_finite()
+                || !(inner_cone_angle.is_finite() && outer_cone_angle.is_finite())
+                || range.is_some_and(|r| !(r.is_finite() && r > 0.0))
+            {
+                return Err("non-finite number or non-positive range".into());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// GL_SPOT_CUTOFF in [0, 90] or exactly 180, GL_SPOT_EXPONENT in [0, 128].
+pub(crate) fn validate_spot(spot: &Spot) -> Result<(), String> {
+    if !((0.0..=90.0).contains(&spot.cutoff_deg) || spot.cutoff_deg == 180.0) {
+        return Err(format!(
+            "spot_cutoff {} is outside [0, 90] and not 180",
+            spot.cutoff_deg
+        ));
+    }
+    if !(0.0..=128.0).contains(&spot.exponent) {
+        return Err(format!(
+            "spot_exponent {} is outside [0, 128]",
+            spot.exponent
+        ));
+    }
+    if spot.cutoff_deg != 180.0 && spot.direction.length_squared() == 0.0 {
+        return Err("spot_direction is zero".into());
+    }
+    Ok(())
+}
+
+fn validate_mesh(m: &Mesh, material_count: u32) -> Result<(), String> {
+    if m.material >= material_count {
+        return Err(format!("material index {} out of range", m.material));
+    }
+    if m.normals.len() != m.positions.len() {
+        return Err(format!(
+            "{} normals for {} positions",
+            m.normals.len(),
+            m.positions.len()
+        ));
+    }
+    if !m.uvs.is_empty() && m.uvs.len() != m.positions.len() {
+        return Err(format!(
+            "{} uvs for {} positions",
+            m.uvs.len(),
+            m.positions.len()
+        ));
+    }
+    if let Some(i) = m.positions.iter().position(|p| !p.is_finite()) {
+        return Err(format!("position {i} is not finite"));
+    }
+    if let Some(i) = m.normals.iter().position(|n| !n.is_finite()) {
+        return Err(format!("normal {i} is not finite"));
+    }
+    if let Some(i) = m.uvs.iter().position(|uv| !uv.is_finite()) {
+        return Err(format!("uv {i} is not finite"));
+    }
+    let n = m.positions.len() as u32;
+    if let Some((t, tri)) = m
+        .indices
+        .iter()
+        .enumerate()
+        .find(|(_, tri)| tri.iter().any(|&i| i >= n))
+    {
+        return Err(format!(
+            "triangle {t} has index {:?} out of range for {n} vertices",
+            tri
+        ));
+    }
+    Ok(())
+}
+
+/// Per-vertex normals as Gouraud defined them: the normalised sum of the normals of the
+/// faces around each vertex, each face weighted by its area (the unnormalised cross
+/// product). A vertex on no face gets +z.
+pub fn vertex_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut sums = vec![Vec3::ZERO; positions.len()];
+    for tri in indices {
+        let [a, b, c] = tri.map(|i| positions[i as usize]);
+        let face = (b - a).cross(c - a);
+        for &i in tri {
+            sums[i as usize] += face;
+        }
+    }
+    sums.into_iter()
+        .map(|n| n.try_normalize().unwrap_or(Vec3::Z))
+        .collect()
+}
+
+/// Drops triangles with zero area (or repeated indices): they can never be hit and have
+/// no normal. Returns how many were dropped.
+pub fn drop_degenerate_triangles(mesh: &mut Mesh) -> usize {
+    let before = mesh.indices.len();
+    let positions = &mesh.positions;
+    mesh.indices.retain(|tri| {
+        let [a, b, c] = tri.map(|i| positions[i as usize]);
+        let area2 = (b - a).cross(c - a).length_squared();
+        area2 > 0.0 && area2.is_finite()
+    });
+    before - mesh.indices.len()
+}
+
+/// Normalises a mesh that came from a loader: validates indices and positions, drops
+/// degenerate triangles, fills in missing normals, and renormalises given ones.
+pub(crate) fn finish_mesh(mesh: &mut Mesh) -> Result<(), String> {
+    validate_mesh_indices(mesh)?;
+    drop_degenerate_triangles(mesh);
+    if mesh.normals.is_empty() {
+        mesh.normals = vertex_normals(&mesh.positions, &mesh.indices);
+    } else {
+        for n in &mut mesh.normals {
+            *n = n.try_normalize().unwrap_or(Vec3::Z);
+        }
+    }
+    Ok(())
+}
+
+fn validate_mesh_indices(mesh: &Mesh) -> Result<(), String> {
+    if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
+        return Err(format!("position {i} is not finite"));
+    }
+    let n = mesh.positions.len() as u32;
+    if let Some((t, tri)) = mesh
+        .indices
+        .iter()
+        .enumerate()
+        .find(|(_, tri)| tri.iter().any(|&i| i >= n))
+    {
+        return Err(format!(
+            "triangle {t} has index {tri:?} out of range for {n} vertices"
+        ));
+    }
+    if !mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len() {
+        return Err(format!(
+            "{} normals for {} positions",
+            mesh.normals.len(),
+            mesh.positions.len()
+        ));
+    }
+    if let Some(i) = mesh.normals.iter().position(|p| !p.is_finite()) {
+        return Err(format!("normal {i} is not finite"));
+    }
+    Ok(())
+}
+
+/// A UV sphere of `slices` segments around the axis and `stacks` from pole to pole, with
+/// exact normals (as gluSphere makes it).
+pub fn uv_sphere(center: Vec3, radius: f32, slices: u32, stacks: u32) -> Mesh {
+    let mut mesh = Mesh::default();
+    for j in 0..=stacks {
+        let theta = std::f32::consts::PI * j as f32 / stacks as f32;
+        for i in 0..=slices {
+            let phi = std::f32::consts::TAU * i as f32 / slices as f32;
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
+            mesh.positions.push(center + radius * n);
+            mesh.normals.push(n);
+            mesh.uvs.push(Vec2::new(
+                i as f32 / slices as f32,
+                j as f32 / stacks as f32,
+            ));
+        }
+    }
+    let row = slices + 1;
+    for j in 0..stacks {
+        for i in 0..slices {
+            let a = j * row + i;
+            let b = a + row;
+            mesh.indices.push([a, b, a + 1]);
+            mesh.indices.push([a + 1, b, b + 1]);
+        }
+    }
+    drop_degenerate_triangles(&mut mesh);
+    mesh
+}

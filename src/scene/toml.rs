@@ -1,0 +1,509 @@
+//! Specula's own scene format: TOML whose names and defaults mirror `glLightfv` and
+//! `glMaterialfv`. The README's "Scene format" section is the reference.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::{Mat3, Vec3};
+use serde::Deserialize;
+
+use super::{
+    Camera, Light, LightKind, Material, Mesh, Plane, Projection, RenderSettings, Scene,
+    ShadingMode, SpecularModel, Sphere, Spot,
+};
+use crate::error::Error;
+
+/// Reads and parses a `.toml` scene; relative mesh files resolve against its folder.
+pub fn load(path: &Path) -> Result<Scene, Error> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    parse(&text, path, base)
+}
+
+/// Parses scene text. `source` names it in messages; `base` is the folder mesh files
+/// are relative to.
+pub fn parse(text: &str, source: &Path, base: &Path) -> Result<Scene, Error> {
+    let file: SceneFile = ::toml::from_str(text).map_err(|e| {
+        let message = e.message().trim().replace('\n', " ");
+        match e.span() {
+            Some(span) => {
+                let (line, column) = line_column(text, span.start);
+                Error::scene(source, format!("line {line}, column {column}: {message}"))
+            }
+            None => Error::scene(source, message),
+        }
+    })?;
+    let scene = file.into_scene(source, base)?;
+    scene.validate(source)?;
+    Ok(scene)
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
+
+/// An RGB colour, written as `[r, g, b]` or `[r, g, b, a]` (alpha ignored).
+#[derive(Clone, Copy, Debug)]
+struct Rgb(Vec3);
+
+impl<'de> Deserialize<'de> for Rgb {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<f32>::deserialize(d)?;
+        match v.as_slice() {
+            [r, g, b] | [r, g, b, _] => Ok(Rgb(Vec3::new(*r, *g, *b))),
+            _ => Err(serde::de::Error::custom(format!(
+                "a colour has 3 or 4 components, not {}",
+                v.len()
+            ))),
+        }
+    }
+}
+
+/// `scale = 2.0` or `scale = [sx, sy, sz]`.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(untagged)]
+enum Scale {
+    Uniform(f32),
+    PerAxis([f32; 3]),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    camera: Option<CameraEntry>,
+    #[serde(default)]
+    render: RenderEntry,
+    #[serde(default)]
+    material: Vec<MaterialEntry>,
+    #[serde(default)]
+    light: Vec<LightEntry>,
+    #[serde(default)]
+    sphere: Vec<SphereEntry>,
+    #[serde(default)]
+    plane: Vec<PlaneEntry>,
+    #[serde(default)]
+    mesh: Vec<MeshEntry>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "lowercase")]
+enum ProjectionName {
+    Perspective,
+    Orthographic,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraEntry {
+    #[serde(default = "default_eye")]
+    eye: [f32; 3],
+    #[serde(default)]
+    target: [f32; 3],
+    #[serde(default = "default_up")]
+    up: [f32; 3],
+    #[serde(default = "default_fov")]
+    fov_y_deg: f32,
+    #[serde(default = "default_projection")]
+    projection: ProjectionName,
+    /// Half the image plane's height for an orthographic camera.
+    #[serde(default = "default_half_height")]
+    half_height: f32,
+    width: Option<u32>,
+    height: Option<u32>,
+}
+
+fn default_eye() -> [f32; 3] {
+    [0.0, 0.0, 5.0]
+}
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn default_fov() -> f32 {
+    45.0
+}
+fn default_projection() -> ProjectionName {
+    ProjectionName::Perspective
+}
+fn default_half_height() -> f32 {
+    1.0
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RenderEntry {
+    shading: Option<ShadingMode>,
+    specular_model: Option<SpecularModel>,
+    global_ambient: Option<Rgb>,
+    background: Option<Rgb>,
+    shadows: Option<bool>,
+    srgb: Option<bool>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MaterialEntry {
+    name: String,
+    ambient: Option<Rgb>,
+    diffuse: Option<Rgb>,
+    specular: Option<Rgb>,
+    shininess: Option<f32>,
+    emission: Option<Rgb>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightEntry {
+    position: Option<[f32; 4]>,
+    ambient: Option<Rgb>,
+    diffuse: Option<Rgb>,
+    specular: Option<Rgb>,
+    spot_direction: Option<[f32; 3]>,
+    spot_exponent: Option<f32>,
+    spot_cutoff: Option<f32>,
+    constant_attenuation: Option<f32>,
+    linear_attenuation: Option<f32>,
+    quadratic_attenuation: Option<f32>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SphereEntry {
+    center: [f32; 3],
+    radius: f32,
+    material: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlaneEntry {
+    normal: [f32; 3],
+    #[serde(default)]
+    d: f32,
+    material: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UvSphereEntry {
+    #[serde(default)]
+    center: [f32; 3],
+    #[serde(default = "default_radius")]
+    radius: f32,
+    #[serde(default = "default_slices")]
+    slices: u32,
+    #[serde(default = "default_stacks")]
+    stacks: u32,
+}
+
+fn default_radius() -> f32 {
+    1.0
+}
+fn default_slices() -> u32 {
+    32
+}
+fn default_stacks() -> u32 {
+    16
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MeshEntry {
+    /// A glTF file, relative to the scene file.
+    file: Option<String>,
+    uv_sphere: Option<UvSphereEntry>,
+    /// An inline mesh: positions, triangles as index triples, optional normals.
+    positions: Option<Vec<[f32; 3]>>,
+    indices: Option<Vec<[u32; 3]>>,
+    normals: Option<Vec<[f32; 3]>>,
+    material: Option<String>,
+    shading: Option<ShadingMode>,
+    translate: Option<[f32; 3]>,
+    scale: Option<Scale>,
+    /// Rotation in degrees about x, then y, then z.
+    rotate: Option<[f32; 3]>,
+}
+
+impl SceneFile {
+    fn into_scene(self, source: &Path, base: &Path) -> Result<Scene, Error> {
+        let fail = |message: String| Error::scene(source, message);
+        let mut scene = Scene::default();
+
+        let defaults = RenderSettings::default();
+        let r = self.render;
+        scene.render = RenderSettings {
+            shading: r.shading.unwrap_or(defaults.shading),
+            specular_model: r.specular_model.unwrap_or(defaults.specular_model),
+            global_ambient: r.global_ambient.map_or(defaults.global_ambient, |c| c.0),
+            background: r.background.map_or(defaults.background, |c| c.0),
+            shadows: r.shadows.unwrap_or(defaults.shadows),
+            srgb: r.srgb.unwrap_or(defaults.srgb),
+        };
+
+        let mut material_index = HashMap::new();
+        for (i, m) in self.material.into_iter().enumerate() {
+            let d = Material::default();
+            let index = scene.materials.len() as u32;
+            if material_index.insert(m.name.clone(), index).is_some() {
+                return Err(fail(format!(
+                    "material {i}: name \"{}\" used twice",
+                    m.name
+                )));
+            }
+            scene.materials.push(Material {
+                name: m.name,
+                ambient: m.ambient.map_or(d.ambient, |c| c.0),
+                diffuse: m.diffuse.map_or(d.diffuse, |c| c.0),
+                specular: m.specular.map_or(d.specular, |c| c.0),
+                shininess: m.shininess.unwrap_or(d.shininess),
+                emission: m.emission.map_or(d.emission, |c| c.0),
+            });
+        }
+        let lookup = |what: &str, name: &Option<String>| -> Result<u32, Error> {
+            match name {
+                None => Ok(0),
+                Some(name) => material_index
+                    .get(name)
+                    .copied()
+                    .ok_or_else(|| fail(format!("{what}: unknown material \"{name}\""))),
+            }
+        };
+
+        for (i, l) in self.light.into_iter().enumerate() {
+            scene.lights.push(
+                l.into_light()
+                    .map_err(|message| fail(format!("light {i}: {message}")))?,
+            );
+        }
+        for (i, s) in self.sphere.iter().enumerate() {
+            scene.spheres.push(Sphere {
+                center: Vec3::from(s.center),
+                radius: s.radius,
+                material: lookup(&format!("sphere {i}"), &s.material)?,
+            });
+        }
+        for (i, p) in self.plane.iter().enumerate() {
+            let normal = Vec3::from(p.normal);
+            let length = normal.length();
+            if !(length > 0.0 && length.is_finite()) {
+                return Err(fail(format!(
+                    "plane {i}: normal must be non-zero and finite"
+                )));
+            }
+            scene.planes.push(Plane {
+                normal: normal / length,
+                d: p.d / length,
+                material: lookup(&format!("plane {i}"), &p.material)?,
+            });
+        }
+        for (i, m) in self.mesh.into_iter().enumerate() {
+            let what = format!("mesh {i}");
+            let material = match &m.material {
+                Some(_) => Some(lookup(&what, &m.material)?),
+                None => None,
+            };
+            let meshes = m.build(&mut scene, base, material).map_err(|e| match e {
+                MeshError::Message(message) => fail(format!("{what}: {message}")),
+                MeshError::Scene(e) => e,
+            })?;
+            scene.meshes.extend(meshes);
+        }
+
+        match self.camera {
+            Some(c) => {
+                scene.camera = Camera {
+                    eye: Vec3::from(c.eye),
+                    target: Vec3::from(c.target),
+                    up: Vec3::from(c.up),
+                    projection: match c.projection {
+                        ProjectionName::Perspective => Projection::Perspective {
+                            fov_y_deg: c.fov_y_deg,
+                        },
+                        ProjectionName::Orthographic => Projection::Orthographic {
+                            half_height: c.half_height,
+                        },
+                    },
+                };
+                scene.width = c.width.unwrap_or(scene.width);
+                scene.height = c.height.unwrap_or(scene.height);
+            }
+            None => scene.camera = super::gltf::framing_camera(&scene.bounds(), 45.0),
+        }
+        Ok(scene)
+    }
+}
+
+impl LightEntry {
+    fn into_light(self) -> Result<Light, String> {
+        let d = Light::default();
+        let [x, y, z, w] = self.position.unwrap_or([0.0, 0.0, 1.0, 0.0]);
+        let xyz = Vec3::new(x, y, z);
+        let kind = if w == 0.0 {
+            let length = xyz.length();
+            if !(length > 0.0 && length.is_finite()) {
+                return Err("directional light (w = 0) needs a non-zero direction".into());
+            }
+            LightKind::Directional {
+                direction: xyz / length,
+            }
+        } else {
+            let axis = Vec3::from(self.spot_direction.unwrap_or([0.0, 0.0, -1.0]));
+            let spot = Spot {
+                direction: axis.try_normalize().unwrap_or(Vec3::ZERO),
+                cutoff_deg: self.spot_cutoff.unwrap_or(180.0),
+                exponent: self.spot_exponent.unwrap_or(0.0),
+            };
+            super::validate_spot(&spot)?;
+            LightKind::Positional {
+                position: xyz / w,
+                spot,
+                constant_attenuation: self.constant_attenuation.unwrap_or(1.0),
+                linear_attenuation: self.linear_attenuation.unwrap_or(0.0),
+                quadratic_attenuation: self.quadratic_attenuation.unwrap_or(0.0),
+            }
+        };
+        Ok(Light {
+            kind,
+            ambient: self.ambient.map_or(d.ambient, |c| c.0),
+            diffuse: self.diffuse.map_or(d.diffuse, |c| c.0),
+            specular: self.specular.map_or(d.specular, |c| c.0),
+        })
+    }
+}
+
+enum MeshError {
+    Message(String),
+    Scene(Error),
+}
+
+impl From<String> for MeshError {
+    fn from(message: String) -> Self {
+        MeshError::Message(message)
+    }
+}
+
+impl MeshEntry {
+    /// The mesh's object-to-world transform for positions: translate · rotate · scale.
+    fn transform(&self) -> Result<(Mat3, Vec3), String> {
+        let scale = match self.scale {
+            None => Vec3::ONE,
+            Some(Scale::Uniform(s)) => Vec3::splat(s),
+            Some(Scale::PerAxis(s)) => Vec3::from(s),
+        };
+        if !scale.is_finite() || scale.cmpeq(Vec3::ZERO).any() {
+            return Err("scale must be finite and non-zero".into());
+        }
+        let [rx, ry, rz] = self.rotate.unwrap_or([0.0; 3]).map(f32::to_radians);
+        let rotation =
+            Mat3::from_rotation_z(rz) * Mat3::from_rotation_y(ry) * Mat3::from_rotation_x(rx);
+        let linear = rotation * Mat3::from_diagonal(scale);
+        let translate = Vec3::from(self.translate.unwrap_or([0.0; 3]));
+        if !linear.is_finite() || !translate.is_finite() {
+            return Err("transform has a non-finite number".into());
+        }
+        Ok((linear, translate))
+    }
+
+    fn build(
+        self,
+        scene: &mut Scene,
+        base: &Path,
+        material: Option<u32>,
+    ) -> Result<Vec<Mesh>, MeshError> {
+        let (linear, translate) = self.transform()?;
+        let sources = [
+            self.file.is_some(),
+            self.uv_sphere.is_some(),
+            self.positions.is_some(),
+        ];
+        if sources.iter().filter(|&&s| s).count() != 1 {
+            return Err("give exactly one of file, uv_sphere or positions"
+                .to_string()
+                .into());
+        }
+        if self.positions.is_none() && (self.indices.is_some() || self.normals.is_some()) {
+            return Err("indices and normals belong to an inline mesh (positions)"
+                .to_string()
+                .into());
+        }
+        let mut meshes = if let Some(file) = &self.file {
+            let path = base.join(file);
+            super::gltf::load_meshes_into(&path, scene).map_err(MeshError::Scene)?
+        } else if let Some(s) = &self.uv_sphere {
+            if s.slices < 3 || s.stacks < 2 {
+                return Err("uv_sphere needs at least 3 slices and 2 stacks"
+                    .to_string()
+                    .into());
+            }
+            if !(s.radius > 0.0 && s.radius.is_finite()) {
+                return Err("uv_sphere radius must be positive".to_string().into());
+            }
+            if (s.slices as u64 + 1) * (s.stacks as u64 + 1) > u32::MAX as u64 / 2 {
+                return Err("uv_sphere has too many slices and stacks"
+                    .to_string()
+                    .into());
+            }
+            vec![super::uv_sphere(
+                Vec3::from(s.center),
+                s.radius,
+                s.slices,
+                s.stacks,
+            )]
+        } else {
+            let positions: Vec<Vec3> = self
+                .positions
+                .unwrap_or_default()
+                .into_iter()
+                .map(Vec3::from)
+                .collect();
+            let indices = match self.indices {
+                Some(indices) => indices,
+                None => {
+                    if positions.len() % 3 != 0 {
+                        return Err(format!(
+                            "{} positions without indices is not a whole number of triangles",
+                            positions.len()
+                        )
+                        .into());
+                    }
+                    (0..positions.len() as u32 / 3)
+                        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+                        .collect()
+                }
+            };
+            let normals = self
+                .normals
+                .unwrap_or_default()
+                .into_iter()
+                .map(Vec3::from)
+                .collect();
+            let mut mesh = Mesh {
+                positions,
+                normals,
+                indices,
+                ..Mesh::default()
+            };
+            super::finish_mesh(&mut mesh)?;
+            vec![mesh]
+        };
+        let normal_matrix = linear.inverse().transpose();
+        for mesh in &mut meshes {
+            for p in &mut mesh.positions {
+                *p = linear * *p + translate;
+            }
+            for n in &mut mesh.normals {
+                *n = (normal_matrix * *n).try_normalize().unwrap_or(Vec3::Z);
+            }
+            if let Some(material) = material {
+                mesh.material = material;
+            }
+            if self.shading.is_some() {
+                mesh.shading = self.shading;
+            }
+            super::drop_degenerate_triangles(mesh);
+        }
+        Ok(meshes)
+    }
+}

@@ -1,0 +1,259 @@
+//! The illumination model and the three shading modes, as the CPU runs them. Mirrors
+//! `shaders/shading.glsl` function by function, with the same names.
+//!
+//! With N the unit normal, L the unit vector to the light, V the unit vector to the eye,
+//! R = 2(N·L)N − L and H = normalize(L + V), a point's colour is
+//!
+//! ```text
+//! emission + ambient_m·global_ambient
+//!   + Σ_i att_i·spot_i·(ambient_m·ambient_i
+//!        + vis_i·[max(N·L, 0)·diffuse_m·diffuse_i + f_i·spec_i·specular_m·specular_i])
+//! ```
+//!
+//! where `spec_i` is `max(R·V, 0)^n` or `max(N·H, 0)^n`, `f_i` is 0 when N·L ≤ 0, and
+//! `vis_i` is 0 when a shadow ray finds anything before the light.
+//!
+//! Where the two sides may legitimately differ by an ulp: `pow` (GLSL's may be computed as
+//! `exp2(n·log2(x))`), `normalize` (GLSL may use `inversesqrt`) and fused multiply-adds
+//! the shader compiler may form.
+
+use glam::Vec3;
+
+use crate::cpu::traverse::{self, HIT_PLANE, HIT_SPHERE, HIT_TRIANGLE, Hit, Ray};
+use crate::layout::*;
+use crate::prepared::PreparedScene;
+
+/// Shadow rays start this far from the surface, relative to the point's magnitude
+/// (`SHADOW_EPSILON · (1 + max |p_i|)`), along the geometric normal turned toward the side
+/// the incoming ray came from.
+pub const SHADOW_EPSILON: f32 = 1e-4;
+
+/// `x^n` as OpenGL defines it: `x^0 = 1` for every `x`, 0 included.
+pub fn pow_gl(x: f32, n: f32) -> f32 {
+    if n == 0.0 {
+        1.0
+    } else if x <= 0.0 {
+        0.0
+    } else {
+        x.powf(n)
+    }
+}
+
+/// The offset that lifts a shadow ray's origin off the surface at `p`.
+pub fn shadow_offset(p: Vec3) -> f32 {
+    SHADOW_EPSILON * (1.0 + p.abs().max_element())
+}
+
+/// Direction to the light, distance to it (infinite for directional lights), and the
+/// product of attenuation and spot factor at `p`.
+pub fn light_geometry(light: &GpuLight, p: Vec3) -> (Vec3, f32, f32) {
+    let position = Vec3::from(light.position);
+    if light.kind == LIGHT_GL_DIRECTIONAL {
+        return (position, f32::INFINITY, 1.0);
+    }
+    let to_light = position - p;
+    let distance = to_light.length();
+    let l = to_light / distance;
+    let spot_direction = Vec3::from(light.spot_direction);
+    let factor = if light.kind == LIGHT_GL_POSITIONAL {
+        let attenuation = 1.0
+            / (light.constant_attenuation
+                + light.linear_attenuation * distance
+                + light.quadratic_attenuation * distance * distance);
+        let spot = if light.spot_cutoff_is_180 != 0 {
+            1.0
+        } else {
+            let cos_angle = (-l).dot(spot_direction);
+            if cos_angle < light.spot_cos_cutoff {
+                0.0
+            } else {
+                pow_gl(cos_angle.max(0.0), light.spot_exponent)
+            }
+        };
+        attenuation * spot
+    } else {
+        // KHR_lights_punctual: inverse square, windowed by the range when there is one.
+        let mut attenuation = 1.0 / (distance * distance).max(1e-8);
+        if light.range > 0.0 {
+            let ratio = distance / light.range;
+            let window = (1.0 - ratio * ratio * ratio * ratio).clamp(0.0, 1.0);
+            attenuation *= window * window;
+        }
+        if light.kind == LIGHT_GLTF_SPOT {
+            let cos_angle = spot_direction.dot(-l);
+            let a = (cos_angle * light.cone_scale + light.cone_offset).clamp(0.0, 1.0);
+            attenuation *= a * a;
+        }
+        attenuation
+    };
+    (l, distance, factor)
+}
+
+/// The specular base `max(R·V, 0)` or `max(N·H, 0)`.
+pub fn specular_base(model: u32, n: Vec3, l: Vec3, v: Vec3) -> f32 {
+    if model == SPECULAR_BLINN {
+        let h = (l + v).normalize_or_zero();
+        n.dot(h).max(0.0)
+    } else {
+        let r = 2.0 * n.dot(l) * n - l;
+        r.dot(v).max(0.0)
+    }
+}
+
+/// The illumination model at `p` with unit normal `n` (already facing the viewer), unit
+/// direction to the viewer `v`, and `offset_normal`, the geometric normal on the viewer's
+/// side, along which shadow rays leave the surface.
+pub fn illuminate(
+    scene: &PreparedScene,
+    p: Vec3,
+    n: Vec3,
+    v: Vec3,
+    offset_normal: Vec3,
+    material: &GpuMaterial,
+) -> Vec3 {
+    let frame = &scene.frame;
+    let ambient_m = Vec3::from(material.ambient);
+    let diffuse_m = Vec3::from(material.diffuse);
+    let specular_m = Vec3::from(material.specular);
+    let mut color = Vec3::from(material.emission) + ambient_m * Vec3::from(frame.global_ambient);
+    let shadow_origin = p + offset_normal * shadow_offset(p);
+    for light in &scene.lights {
+        let (l, distance, factor) = light_geometry(light, p);
+        if factor <= 0.0 {
+            continue;
+        }
+        let mut term = ambient_m * Vec3::from(light.ambient);
+        let n_dot_l = n.dot(l);
+        if n_dot_l > 0.0 {
+            let visible = frame.shadows == 0
+                || !traverse::any_hit(
+                    scene,
+                    &Ray {
+                        origin: shadow_origin,
+                        direction: l,
+                    },
+                    distance,
+                );
+            if visible {
+                let spec = pow_gl(
+                    specular_base(frame.specular_model, n, l, v),
+                    material.shininess,
+                );
+                term += n_dot_l * diffuse_m * Vec3::from(light.diffuse)
+                    + spec * specular_m * Vec3::from(light.specular);
+            }
+        }
+        color += factor * term;
+    }
+    color
+}
+
+/// Unit direction from `p` to the viewer, for a point not on a primary ray.
+pub fn view_direction(scene: &PreparedScene, p: Vec3) -> Vec3 {
+    if scene.frame.projection == PROJECTION_ORTHOGRAPHIC {
+        -Vec3::from(scene.frame.forward)
+    } else {
+        (Vec3::from(scene.frame.eye) - p).normalize()
+    }
+}
+
+/// Front and back colours of vertex `index` for Gouraud shading: the model at the vertex
+/// with its normal, and with its normal flipped (GL_LIGHT_MODEL_TWO_SIDE's back colour).
+pub fn vertex_colors(scene: &PreparedScene, index: usize) -> [Vec3; 2] {
+    let material_index = scene.vertex_materials[index];
+    if material_index == NO_MATERIAL {
+        return [Vec3::ZERO; 2];
+    }
+    let vertex = &scene.vertices[index];
+    let material = &scene.materials[material_index as usize];
+    let p = Vec3::from(vertex.position);
+    let n = Vec3::from(vertex.normal);
+    let v = view_direction(scene, p);
+    [
+        illuminate(scene, p, n, v, n, material),
+        illuminate(scene, p, -n, v, -n, material),
+    ]
+}
+
+/// The colour seen along `ray` at `hit`. `vertex_colors` holds the Gouraud pass's
+/// front/back colours per vertex (empty when no mesh is Gouraud-shaded).
+pub fn shade_hit(scene: &PreparedScene, ray: &Ray, hit: &Hit, vertex_colors: &[[Vec3; 2]]) -> Vec3 {
+    let p = ray.origin + hit.t * ray.direction;
+    let v = -ray.direction;
+    match hit.kind {
+        HIT_SPHERE => {
+            let sphere = &scene.spheres[hit.index as usize];
+            let mut n = (p - Vec3::from(sphere.center)) / sphere.radius;
+            if n.dot(ray.direction) > 0.0 {
+                n = -n;
+            }
+            let material = &scene.materials[sphere.material as usize];
+            illuminate(scene, p, n, v, n, material)
+        }
+        HIT_PLANE => {
+            let plane = &scene.planes[hit.index as usize];
+            let mut n = Vec3::from(plane.normal);
+            if n.dot(ray.direction) > 0.0 {
+                n = -n;
+            }
+            let material = &scene.materials[plane.material as usize];
+            illuminate(scene, p, n, v, n, material)
+        }
+        HIT_TRIANGLE => shade_triangle(scene, ray, hit, p, vertex_colors),
+        _ => Vec3::from(scene.frame.background),
+    }
+}
+
+fn shade_triangle(
+    scene: &PreparedScene,
+    ray: &Ray,
+    hit: &Hit,
+    p: Vec3,
+    vertex_colors: &[[Vec3; 2]],
+) -> Vec3 {
+    let tri = &scene.triangles[hit.index as usize];
+    let [i0, i1, i2] = scene.triangle_indices[tri.scene_index as usize].vertices;
+    let [a, b, c] = [i0, i1, i2].map(|i| &scene.vertices[i as usize]);
+    let material = &scene.materials[tri.material as usize];
+    let v0 = Vec3::from(tri.v0);
+    let v1 = Vec3::from(tri.v1);
+    let v2 = Vec3::from(tri.v2);
+    // The face normal, turned to agree with the vertex normals, so that "front" means the
+    // side the mesh's normals point to whatever the winding.
+    let mut face_normal = (v1 - v0).cross(v2 - v0).normalize();
+    let normal_sum = Vec3::from(a.normal) + Vec3::from(b.normal) + Vec3::from(c.normal);
+    if face_normal.dot(normal_sum) < 0.0 {
+        face_normal = -face_normal;
+    }
+    let front = face_normal.dot(ray.direction) <= 0.0;
+    let toward_viewer = if front { face_normal } else { -face_normal };
+    let w = 1.0 - hit.u - hit.v;
+    match tri.shading {
+        SHADING_FLAT => {
+            let centroid = (v0 + v1 + v2) / 3.0;
+            let v = view_direction(scene, centroid);
+            let n = if face_normal.dot(v) >= 0.0 {
+                face_normal
+            } else {
+                -face_normal
+            };
+            illuminate(scene, centroid, n, v, n, material)
+        }
+        SHADING_GOURAUD => {
+            let side = if front { 0 } else { 1 };
+            w * vertex_colors[i0 as usize][side]
+                + hit.u * vertex_colors[i1 as usize][side]
+                + hit.v * vertex_colors[i2 as usize][side]
+        }
+        _ => {
+            let interpolated = w * Vec3::from(a.normal)
+                + hit.u * Vec3::from(b.normal)
+                + hit.v * Vec3::from(c.normal);
+            let mut n = interpolated.normalize_or_zero();
+            if !front {
+                n = -n;
+            }
+            illuminate(scene, p, n, -ray.direction, toward_viewer, material)
+        }
+    }
+}
