@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use specula::bvh::BvhPreset;
+use specula::gpu::{self, ContextOptions, DeviceSelector};
 use specula::scene::{self, Scene, ShadingMode};
 use specula::{RenderOptions, RenderStats, image_io, prepare};
 
@@ -34,6 +35,8 @@ enum Command {
         #[arg(long, value_enum, default_value_t)]
         bvh: BvhPreset,
     },
+    /// List the Vulkan devices and their limits.
+    Devices,
     /// Print a built-in scene as TOML.
     Scene {
         #[arg(value_enum)]
@@ -49,6 +52,10 @@ enum BuiltinScene {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum Backend {
+    /// The GPU when a Vulkan device is present, otherwise the CPU (with a warning).
+    Auto,
+    /// The Vulkan compute backend; fails when no device is present.
+    Gpu,
     /// The CPU reference renderer.
     Cpu,
 }
@@ -66,8 +73,11 @@ struct RenderArgs {
     /// Image height in pixels (overrides the scene's).
     #[arg(long)]
     height: Option<u32>,
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "auto")]
     backend: Backend,
+    /// Vulkan device: an index from `specula devices` or part of its name.
+    #[arg(long)]
+    device: Option<DeviceSelector>,
     /// Shade every mesh this way, whatever the scene says.
     #[arg(long, value_enum)]
     shading: Option<ShadingMode>,
@@ -92,6 +102,7 @@ pub fn run(args: Args) -> Result<()> {
     match args.command {
         Command::Render(r) => render(r),
         Command::Info { scene, bvh } => info(&scene, bvh),
+        Command::Devices => devices(),
         Command::Scene { name } => {
             match name {
                 BuiltinScene::Default => print!("{}", scene::builtin::DEFAULT_SCENE_TOML),
@@ -153,15 +164,65 @@ fn render(args: RenderArgs) -> Result<()> {
         scene.render.srgb
     };
 
-    let rows = prepared.height() as u64;
-    let bar = progress_bar(rows);
-    let progress = |done: u64| bar.set_position(done);
-    let (image, stats) = match args.backend {
-        Backend::Cpu => specula::cpu::render(&prepared, &progress),
+    let gpu = match args.backend {
+        Backend::Cpu => None,
+        Backend::Gpu => Some(gpu::Renderer::new(&ContextOptions {
+            device: args.device.clone(),
+            validation: false,
+        })?),
+        Backend::Auto => match gpu::Renderer::new(&ContextOptions {
+            device: args.device.clone(),
+            validation: false,
+        }) {
+            Ok(r) => Some(r),
+            Err(e) if args.device.is_none() => {
+                eprintln!("warning: rendering on the CPU: {e}");
+                None
+            }
+            Err(e) => return Err(e.into()),
+        },
     };
-    bar.finish_and_clear();
+    let (image, stats, backend) = match gpu {
+        Some(mut renderer) => {
+            let (image, stats) = renderer.render(&prepared)?;
+            let name = format!("gpu ({})", renderer.context().info.name);
+            (image, stats, name)
+        }
+        None => {
+            let bar = progress_bar(prepared.height() as u64);
+            let progress = |done: u64| bar.set_position(done);
+            let (image, stats) = specula::cpu::render(&prepared, &progress);
+            bar.finish_and_clear();
+            let threads = rayon::current_num_threads();
+            (image, stats, format!("cpu ({threads} threads)"))
+        }
+    };
     image_io::write_png(&args.output, &image, srgb)?;
-    print_summary(&args.output, &prepared, "cpu", &stats);
+    print_summary(&args.output, &prepared, &backend, &stats);
+    Ok(())
+}
+
+fn devices() -> Result<()> {
+    let devices = gpu::list_devices()?;
+    if devices.is_empty() {
+        bail!("no Vulkan device with a compute queue (install mesa-vulkan-drivers for lavapipe)");
+    }
+    for d in devices {
+        println!(
+            "{}: {} ({}, Vulkan {}, driver {})",
+            d.index, d.name, d.device_type, d.api_version, d.driver
+        );
+        println!(
+            "   maxStorageBufferRange {} MiB, maxComputeWorkGroupCount {:?}, maxComputeWorkGroupInvocations {}, maxPushConstantsSize {}, subgroup size {}, timestamp period {} ns, device-local memory {} MiB",
+            d.max_storage_buffer_range >> 20,
+            d.max_compute_work_group_count,
+            d.max_compute_work_group_invocations,
+            d.max_push_constants_size,
+            d.subgroup_size,
+            d.timestamp_period_ns,
+            d.device_local_bytes >> 20
+        );
+    }
     Ok(())
 }
 

@@ -226,7 +226,8 @@ pub struct GpuFrame {
     pub _pad: [u32; 3],
 }
 
-/// Push constants of the render kernel: the tile of the image this dispatch covers, 16 bytes.
+/// Push constants of the render kernel: the tile of the image this dispatch covers, and
+/// the first pixel of the output band bound for it, 32 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuTile {
@@ -234,6 +235,9 @@ pub struct GpuTile {
     pub origin_y: u32,
     pub width: u32,
     pub height: u32,
+    /// Image pixel index of element 0 of the bound output range.
+    pub output_first_pixel: u32,
+    pub _pad: [u32; 3],
 }
 
 const _: () = {
@@ -246,7 +250,7 @@ const _: () = {
     assert!(size_of::<GpuSphere>() == 32);
     assert!(size_of::<GpuPlane>() == 32);
     assert!(size_of::<GpuFrame>() == 128);
-    assert!(size_of::<GpuTile>() == 16);
+    assert!(size_of::<GpuTile>() == 32);
 };
 
 /// Every constant above as a `(NAME, value)` pair, handed to glslang as `#define`s by

@@ -8,6 +8,7 @@
 pub mod bvh;
 pub mod cpu;
 pub mod error;
+pub mod gpu;
 pub mod image_io;
 pub mod layout;
 pub mod prepared;

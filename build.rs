@@ -1,0 +1,87 @@
+//! Compiles `shaders/*.comp` to SPIR-V with shaderc (glslang), handing it every constant of
+//! `src/layout.rs` as a macro definition. A GLSL error fails the build with glslang's
+//! message and line.
+
+use std::path::{Path, PathBuf};
+
+#[path = "src/layout.rs"]
+#[allow(dead_code)]
+mod layout;
+
+/// Entry points: (source in shaders/, SPIR-V name in OUT_DIR, optimise).
+const SHADERS: &[(&str, &str, bool)] = &[
+    ("render.comp", "render.spv", true),
+    ("vertex.comp", "vertex.spv", true),
+    // Unoptimised, with every name kept: tests/layout.rs reads struct offsets from it.
+    ("render.comp", "render_reflect.spv", false),
+];
+
+fn main() {
+    let shader_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    println!("cargo:rerun-if-changed=src/layout.rs");
+    println!("cargo:rerun-if-changed=shaders");
+    let mut sources: Vec<_> = std::fs::read_dir(&shader_dir)
+        .expect("shaders/ exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    sources.sort();
+    for source in &sources {
+        println!("cargo:rerun-if-changed={}", source.display());
+    }
+
+    let compiler = shaderc::Compiler::new().expect("shaderc initialises");
+    for &(source_name, spv_name, optimise) in SHADERS {
+        let path = shader_dir.join(source_name);
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut options = shaderc::CompileOptions::new().expect("shaderc options");
+        options.set_target_env(
+            shaderc::TargetEnv::Vulkan,
+            shaderc::EnvVersion::Vulkan1_1 as u32,
+        );
+        options.set_source_language(shaderc::SourceLanguage::GLSL);
+        if optimise {
+            options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        } else {
+            options.set_optimization_level(shaderc::OptimizationLevel::Zero);
+            options.set_generate_debug_info();
+        }
+        for (name, value) in layout::shader_defines() {
+            options.add_macro_definition(name, Some(&value));
+        }
+        let include_dir = shader_dir.clone();
+        options.set_include_callback(move |requested, _kind, _from, _depth| {
+            let path = include_dir.join(requested);
+            std::fs::read_to_string(&path)
+                .map(|content| shaderc::ResolvedInclude {
+                    resolved_name: path.display().to_string(),
+                    content,
+                })
+                .map_err(|e| format!("{}: {e}", path.display()))
+        });
+        let artifact = compiler.compile_into_spirv(
+            &text,
+            shaderc::ShaderKind::Compute,
+            &path.display().to_string(),
+            "main",
+            Some(&options),
+        );
+        match artifact {
+            Ok(artifact) => {
+                if artifact.get_num_warnings() > 0 {
+                    println!(
+                        "cargo:warning={}",
+                        artifact.get_warning_messages().replace('\n', " | ")
+                    );
+                }
+                std::fs::write(out_dir.join(spv_name), artifact.as_binary_u8())
+                    .expect("OUT_DIR is writable");
+            }
+            Err(e) => {
+                eprintln!("GLSL compile error in {source_name}:\n{e}");
+                std::process::exit(1);
+            }
+        }
+    }
+}

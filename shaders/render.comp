@@ -1,0 +1,42 @@
+#version 460
+// One invocation per pixel of the tile in the push constants: primary rays, closest hit,
+// shading with shadow rays, the mean over the pixel's samples. Mirrors src/cpu/mod.rs.
+
+layout(local_size_x = RENDER_WORKGROUP_SIZE, local_size_y = RENDER_WORKGROUP_SIZE) in;
+
+#include "common.glsl"
+#include "traverse.glsl"
+#include "sampling.glsl"
+#include "shading.glsl"
+
+
+// The band of image rows this dispatch writes, bound at a dynamic offset (a whole image
+// may exceed maxStorageBufferRange): element 0 is pixel `tile.output_first_pixel`.
+layout(set = 0, binding = BINDING_OUTPUT, std430) writeonly buffer OutputBuffer { vec4 pixels[]; };
+
+Ray primary_ray(uint x, uint y, vec2 offset) {
+    float px = 2.0 * (float(x) + offset.x) / float(frame.width) - 1.0;
+    float py = 1.0 - 2.0 * (float(y) + offset.y) / float(frame.height);
+    vec3 image_offset = px * frame.right + py * frame.up;
+    if (frame.projection == PROJECTION_ORTHOGRAPHIC) {
+        return Ray(frame.eye + image_offset, frame.forward);
+    }
+    return Ray(frame.eye, normalize(frame.forward + image_offset));
+}
+
+void main() {
+    uvec2 local = gl_GlobalInvocationID.xy;
+    if (local.x >= tile.width || local.y >= tile.height) {
+        return;
+    }
+    uint x = tile.origin_x + local.x;
+    uint y = tile.origin_y + local.y;
+    uint pixel_index = y * frame.width + x;
+    vec3 sum = vec3(0.0);
+    for (uint s = 0u; s < frame.spp; ++s) {
+        Ray ray = primary_ray(x, y, pixel_sample_offset(pixel_index, s, frame.spp));
+        Hit hit = closest_hit(ray, INFINITY);
+        sum += hit.kind == HIT_NONE ? frame.background : shade_hit(ray, hit);
+    }
+    pixels[pixel_index - tile.output_first_pixel] = vec4(sum / float(frame.spp), 1.0);
+}

@@ -1,0 +1,228 @@
+// Ray queries: closest hit and any hit against planes, spheres and the BVH's triangles.
+// Mirrors src/cpu/traverse.rs function by function.
+
+const uint HIT_NONE = 0u;
+const uint HIT_TRIANGLE = 1u;
+const uint HIT_SPHERE = 2u;
+const uint HIT_PLANE = 3u;
+
+struct Ray {
+    vec3 origin;
+    vec3 direction;
+};
+
+struct Hit {
+    float t;
+    uint kind;
+    uint index;
+    float u;
+    float v;
+};
+
+Hit hit_none(float t_max) {
+    return Hit(t_max, HIT_NONE, 0u, 0.0, 0.0);
+}
+
+float safe_inverse_component(float c) {
+    if (abs(c) < 1e-20) {
+        return (floatBitsToUint(c) & 0x80000000u) != 0u ? -1e20 : 1e20;
+    }
+    return 1.0 / c;
+}
+
+vec3 safe_inverse(vec3 d) {
+    return vec3(safe_inverse_component(d.x), safe_inverse_component(d.y), safe_inverse_component(d.z));
+}
+
+float intersect_aabb(vec3 origin, vec3 inv_dir, GpuBvhNode node, float t_max) {
+    vec3 t0 = (node.aabb_min - origin) * inv_dir;
+    vec3 t1 = (node.aabb_max - origin) * inv_dir;
+    vec3 lo = min(t0, t1);
+    vec3 hi = max(t0, t1);
+    float t_near = max(max(max(lo.x, lo.y), lo.z), 0.0);
+    float t_far = min(min(min(hi.x, hi.y), hi.z), t_max);
+    return t_near <= t_far ? t_near : INFINITY;
+}
+
+// Möller–Trumbore, both faces. Returns true with (t, u, v) on a hit at 0 < t < t_max.
+bool intersect_triangle(Ray ray, GpuTriangle tri, float t_max, out vec3 tuv) {
+    tuv = vec3(0.0);
+    vec3 e1 = tri.v1 - tri.v0;
+    vec3 e2 = tri.v2 - tri.v0;
+    vec3 p = cross(ray.direction, e2);
+    float det = dot(e1, p);
+    if (det == 0.0) {
+        return false;
+    }
+    float inv_det = 1.0 / det;
+    vec3 s = ray.origin - tri.v0;
+    float u = dot(s, p) * inv_det;
+    if (!(u >= 0.0 && u <= 1.0)) {
+        return false;
+    }
+    vec3 q = cross(s, e1);
+    float v = dot(ray.direction, q) * inv_det;
+    if (v < 0.0 || u + v > 1.0) {
+        return false;
+    }
+    float t = dot(e2, q) * inv_det;
+    tuv = vec3(t, u, v);
+    return t > 0.0 && t < t_max;
+}
+
+bool intersect_sphere(Ray ray, GpuSphere sphere, float t_max, out float t) {
+    t = 0.0;
+    vec3 oc = ray.origin - sphere.center;
+    float b = dot(oc, ray.direction);
+    float c = dot(oc, oc) - sphere.radius * sphere.radius;
+    float discriminant = b * b - c;
+    if (discriminant < 0.0) {
+        return false;
+    }
+    float root = sqrt(discriminant);
+    float t_near = -b - root;
+    if (t_near > 0.0 && t_near < t_max) {
+        t = t_near;
+        return true;
+    }
+    float t_far = -b + root;
+    t = t_far;
+    return t_far > 0.0 && t_far < t_max;
+}
+
+bool intersect_plane(Ray ray, GpuPlane plane, float t_max, out float t) {
+    float denominator = dot(plane.normal, ray.direction);
+    t = 0.0;
+    if (denominator == 0.0) {
+        return false;
+    }
+    t = -(dot(plane.normal, ray.origin) + plane.d) / denominator;
+    return t > 0.0 && t < t_max;
+}
+
+void traverse_closest(Ray ray, inout Hit hit) {
+    if (frame.node_count == 0u) {
+        return;
+    }
+    vec3 inv_dir = safe_inverse(ray.direction);
+    if (intersect_aabb(ray.origin, inv_dir, nodes[0], hit.t) == INFINITY) {
+        return;
+    }
+    uint stack[STACK_SIZE];
+    uint stack_size = 0u;
+    uint current = 0u;
+    for (;;) {
+        GpuBvhNode node = nodes[current];
+        bool descended = false;
+        if (node.count > 0u) {
+            for (uint i = node.first; i < node.first + node.count; ++i) {
+                vec3 tuv;
+                if (intersect_triangle(ray, triangles[i], hit.t, tuv)) {
+                    hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
+                }
+            }
+        } else {
+            uint left = node.first;
+            uint right = node.first + 1u;
+            float t_left = intersect_aabb(ray.origin, inv_dir, nodes[left], hit.t);
+            float t_right = intersect_aabb(ray.origin, inv_dir, nodes[right], hit.t);
+            if (t_left != INFINITY || t_right != INFINITY) {
+                descended = true;
+                if (t_left == INFINITY) {
+                    current = right;
+                } else if (t_right == INFINITY) {
+                    current = left;
+                } else if (t_left <= t_right) {
+                    stack[stack_size++] = right;
+                    current = left;
+                } else {
+                    stack[stack_size++] = left;
+                    current = right;
+                }
+            }
+        }
+        if (!descended) {
+            if (stack_size == 0u) {
+                return;
+            }
+            current = stack[--stack_size];
+        }
+    }
+}
+
+bool traverse_any(Ray ray, float t_max) {
+    if (frame.node_count == 0u) {
+        return false;
+    }
+    vec3 inv_dir = safe_inverse(ray.direction);
+    if (intersect_aabb(ray.origin, inv_dir, nodes[0], t_max) == INFINITY) {
+        return false;
+    }
+    uint stack[STACK_SIZE];
+    uint stack_size = 0u;
+    uint current = 0u;
+    for (;;) {
+        GpuBvhNode node = nodes[current];
+        bool descended = false;
+        if (node.count > 0u) {
+            for (uint i = node.first; i < node.first + node.count; ++i) {
+                vec3 tuv;
+                if (intersect_triangle(ray, triangles[i], t_max, tuv)) {
+                    return true;
+                }
+            }
+        } else {
+            uint left = node.first;
+            uint right = node.first + 1u;
+            bool hit_left = intersect_aabb(ray.origin, inv_dir, nodes[left], t_max) != INFINITY;
+            bool hit_right = intersect_aabb(ray.origin, inv_dir, nodes[right], t_max) != INFINITY;
+            if (hit_left || hit_right) {
+                descended = true;
+                current = hit_left ? left : right;
+                if (hit_left && hit_right) {
+                    stack[stack_size++] = right;
+                }
+            }
+        }
+        if (!descended) {
+            if (stack_size == 0u) {
+                return false;
+            }
+            current = stack[--stack_size];
+        }
+    }
+}
+
+Hit closest_hit(Ray ray, float t_max) {
+    Hit hit = hit_none(t_max);
+    for (uint i = 0u; i < frame.plane_count; ++i) {
+        float t;
+        if (intersect_plane(ray, planes[i], hit.t, t)) {
+            hit = Hit(t, HIT_PLANE, i, 0.0, 0.0);
+        }
+    }
+    for (uint i = 0u; i < frame.sphere_count; ++i) {
+        float t;
+        if (intersect_sphere(ray, spheres[i], hit.t, t)) {
+            hit = Hit(t, HIT_SPHERE, i, 0.0, 0.0);
+        }
+    }
+    traverse_closest(ray, hit);
+    return hit;
+}
+
+bool any_hit(Ray ray, float t_max) {
+    for (uint i = 0u; i < frame.plane_count; ++i) {
+        float t;
+        if (intersect_plane(ray, planes[i], t_max, t)) {
+            return true;
+        }
+    }
+    for (uint i = 0u; i < frame.sphere_count; ++i) {
+        float t;
+        if (intersect_sphere(ray, spheres[i], t_max, t)) {
+            return true;
+        }
+    }
+    return traverse_any(ray, t_max);
+}

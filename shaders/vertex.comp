@@ -1,0 +1,32 @@
+#version 460
+// The Gouraud pass: the illumination model at every vertex of a Gouraud-shaded mesh, with
+// its normal (front colour) and with its normal flipped (back colour). Mirrors
+// shading::vertex_colors in src/shading.rs.
+
+layout(local_size_x = VERTEX_WORKGROUP_SIZE) in;
+
+#include "common.glsl"
+#include "traverse.glsl"
+#include "shading.glsl"
+
+void main() {
+    if (gl_GlobalInvocationID.x >= tile.width) {
+        return;
+    }
+    uint index = tile.origin_x + gl_GlobalInvocationID.x;
+    if (index >= frame.vertex_count) {
+        return;
+    }
+    uint material_index = vertex_materials[index];
+    if (material_index == NO_MATERIAL) {
+        vertex_colors[2u * index] = vec4(0.0);
+        vertex_colors[2u * index + 1u] = vec4(0.0);
+        return;
+    }
+    GpuVertex vertex = vertices[index];
+    GpuMaterial material = materials[material_index];
+    vec3 v = view_direction(vertex.position);
+    vec3 n = vertex.normal;
+    vertex_colors[2u * index] = vec4(illuminate(vertex.position, n, v, n, material), 1.0);
+    vertex_colors[2u * index + 1u] = vec4(illuminate(vertex.position, -n, v, -n, material), 1.0);
+}

@@ -1,0 +1,418 @@
+//! The one Vulkan context: instance, physical device, device, compute queue and allocator,
+//! destroyed in reverse creation order after `device_wait_idle`.
+
+use std::ffi::{CStr, c_void};
+use std::mem::ManuallyDrop;
+use std::sync::Mutex;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::vk_error;
+use crate::error::Error;
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// Validation-layer messages (warnings and errors) received so far.
+static VALIDATION_MESSAGES: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// Takes the validation-layer messages received so far.
+pub fn take_validation_messages() -> Vec<String> {
+    std::mem::take(
+        &mut *VALIDATION_MESSAGES
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()),
+    )
+}
+
+/// Which device to use: an index into `specula devices`' list, or a (case-insensitive)
+/// substring of its name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum DeviceSelector {
+    Index(usize),
+    Name(String),
+}
+
+impl std::str::FromStr for DeviceSelector {
+    type Err = std::convert::Infallible;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s.parse() {
+            Ok(i) => DeviceSelector::Index(i),
+            Err(_) => DeviceSelector::Name(s.to_string()),
+        })
+    }
+}
+
+/// How to create the context.
+#[derive(Clone, Debug, Default)]
+pub struct ContextOptions {
+    pub device: Option<DeviceSelector>,
+    /// Enable `VK_LAYER_KHRONOS_validation` when it is installed (also enabled by the
+    /// environment variable `SPECULA_VALIDATION=1`).
+    pub validation: bool,
+}
+
+/// What `specula devices` shows of a device.
+#[derive(Clone, Debug)]
+pub struct DeviceInfo {
+    pub index: usize,
+    pub name: String,
+    pub device_type: String,
+    pub driver: String,
+    pub api_version: String,
+    pub max_storage_buffer_range: u32,
+    pub max_compute_work_group_count: [u32; 3],
+    pub max_compute_work_group_invocations: u32,
+    pub max_push_constants_size: u32,
+    pub min_storage_buffer_offset_alignment: u64,
+    pub subgroup_size: u32,
+    pub timestamp_period_ns: f32,
+    pub device_local_bytes: u64,
+    /// Lower is preferred: discrete, integrated, virtual, CPU, other.
+    rank: u32,
+}
+
+/// Owns every Vulkan object that lives as long as the renderer.
+pub struct Context {
+    _entry: ash::Entry,
+    pub(crate) instance: ash::Instance,
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    pub info: DeviceInfo,
+    pub(crate) device: ash::Device,
+    pub(crate) queue: vk::Queue,
+    pub(crate) queue_family: u32,
+    pub(crate) timestamps: bool,
+    pub(crate) allocator: ManuallyDrop<Allocator>,
+    /// Whether validation was requested and the layer found.
+    pub validation: bool,
+}
+
+fn load_entry() -> Result<ash::Entry, Error> {
+    // SAFETY: loading the Vulkan loader library runs its initialisers; the loader is
+    // designed to be loaded this way and we keep `Entry` alive as long as any object.
+    unsafe { ash::Entry::load() }.map_err(|e| {
+        Error::Gpu(format!(
+            "no Vulkan loader ({e}); install libvulkan1 and a driver such as mesa-vulkan-drivers"
+        ))
+    })
+}
+
+fn create_instance(entry: &ash::Entry, validation: bool) -> Result<(ash::Instance, bool), Error> {
+    // SAFETY: plain query of the loader.
+    let layers = unsafe { entry.enumerate_instance_layer_properties() }
+        .map_err(vk_error("listing instance layers"))?;
+    let has_layer = layers
+        .iter()
+        .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
+    let validation = validation && has_layer;
+    let app = vk::ApplicationInfo::default()
+        .application_name(c"specula")
+        .api_version(vk::API_VERSION_1_1);
+    let layer_names = [VALIDATION_LAYER.as_ptr()];
+    let extension_names = [ash::ext::debug_utils::NAME.as_ptr()];
+    let mut info = vk::InstanceCreateInfo::default().application_info(&app);
+    if validation {
+        info = info
+            .enabled_layer_names(&layer_names)
+            .enabled_extension_names(&extension_names);
+    }
+    // SAFETY: `info` and everything it points to outlive the call.
+    let instance = unsafe { entry.create_instance(&info, None) }
+        .map_err(vk_error("creating the Vulkan instance"))?;
+    Ok((instance, validation))
+}
+
+unsafe extern "system" fn debug_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    _user: *mut c_void,
+) -> vk::Bool32 {
+    // SAFETY: the layer passes a valid callback-data pointer whose message is a C string.
+    let message = unsafe {
+        data.as_ref()
+            .and_then(|d| d.message_as_c_str())
+            .map(|m| m.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    VALIDATION_MESSAGES
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .push(format!("{severity:?}: {message}"));
+    vk::FALSE
+}
+
+fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> DeviceInfo {
+    // SAFETY: `pd` came from this instance's enumeration.
+    let props = unsafe { instance.get_physical_device_properties(pd) };
+    let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup);
+    // SAFETY: Vulkan 1.1 core query into structures we own.
+    unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
+    let driver = if props.api_version >= vk::API_VERSION_1_2 {
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: the device reports Vulkan 1.2, where driver properties are core.
+        unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
+        let name = driver
+            .driver_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned());
+        let info = driver
+            .driver_info_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned());
+        match (name, info) {
+            (Ok(n), Ok(i)) if !i.is_empty() => format!("{n} {i}"),
+            (Ok(n), _) => n,
+            _ => String::from("unknown"),
+        }
+    } else {
+        format!("driver version {:#x}", props.driver_version)
+    };
+    // SAFETY: as above.
+    let memory = unsafe { instance.get_physical_device_memory_properties(pd) };
+    let device_local_bytes = memory.memory_heaps[..memory.memory_heap_count as usize]
+        .iter()
+        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+        .map(|h| h.size)
+        .sum();
+    let (device_type, rank) = match props.device_type {
+        vk::PhysicalDeviceType::DISCRETE_GPU => ("discrete GPU", 0),
+        vk::PhysicalDeviceType::INTEGRATED_GPU => ("integrated GPU", 1),
+        vk::PhysicalDeviceType::VIRTUAL_GPU => ("virtual GPU", 2),
+        vk::PhysicalDeviceType::CPU => ("CPU", 3),
+        _ => ("other", 4),
+    };
+    let v = props.api_version;
+    DeviceInfo {
+        index,
+        name: props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        device_type: device_type.to_string(),
+        driver,
+        api_version: format!(
+            "{}.{}.{}",
+            vk::api_version_major(v),
+            vk::api_version_minor(v),
+            vk::api_version_patch(v)
+        ),
+        max_storage_buffer_range: props.limits.max_storage_buffer_range,
+        max_compute_work_group_count: props.limits.max_compute_work_group_count,
+        max_compute_work_group_invocations: props.limits.max_compute_work_group_invocations,
+        max_push_constants_size: props.limits.max_push_constants_size,
+        min_storage_buffer_offset_alignment: props.limits.min_storage_buffer_offset_alignment,
+        subgroup_size: subgroup.subgroup_size,
+        timestamp_period_ns: props.limits.timestamp_period,
+        device_local_bytes,
+        rank,
+    }
+}
+
+fn compute_queue_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<(u32, bool)> {
+    // SAFETY: `pd` came from this instance's enumeration.
+    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+    families
+        .iter()
+        .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
+        .map(|i| (i as u32, families[i].timestamp_valid_bits > 0))
+}
+
+/// Every Vulkan device with a compute queue, in enumeration order.
+pub fn list_devices() -> Result<Vec<DeviceInfo>, Error> {
+    let entry = load_entry()?;
+    let (instance, _) = create_instance(&entry, false)?;
+    // SAFETY: plain enumeration on a live instance.
+    let result = unsafe { instance.enumerate_physical_devices() }
+        .map_err(vk_error("listing devices"))
+        .map(|pds| {
+            pds.iter()
+                .enumerate()
+                .filter(|(_, pd)| compute_queue_family(&instance, **pd).is_some())
+                .map(|(i, pd)| describe(&instance, i, *pd))
+                .collect()
+        });
+    // SAFETY: nothing created from the instance is alive any more.
+    unsafe { instance.destroy_instance(None) };
+    result
+}
+
+impl Context {
+    pub fn new(options: &ContextOptions) -> Result<Context, Error> {
+        let validation_wanted =
+            options.validation || std::env::var("SPECULA_VALIDATION").is_ok_and(|v| v == "1");
+        let entry = load_entry()?;
+        let (instance, validation) = create_instance(&entry, validation_wanted)?;
+        let debug = if validation {
+            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+                .message_severity(
+                    vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                        | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                )
+                .message_type(
+                    vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                )
+                .pfn_user_callback(Some(debug_callback));
+            // SAFETY: the callback is a plain function valid for the program's life.
+            let messenger = unsafe { loader.create_debug_utils_messenger(&info, None) }
+                .map_err(vk_error("creating the debug messenger"))?;
+            Some((loader, messenger))
+        } else {
+            None
+        };
+        match Self::with_instance(entry, instance, debug, validation, options) {
+            Ok(ctx) => Ok(ctx),
+            Err((e, instance, debug)) => {
+                // SAFETY: creation failed before any device existed; tear down what we made.
+                unsafe {
+                    if let Some((loader, messenger)) = debug {
+                        loader.destroy_debug_utils_messenger(messenger, None);
+                    }
+                    instance.destroy_instance(None);
+                }
+                Err(e)
+            }
+        }
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn with_instance(
+        entry: ash::Entry,
+        instance: ash::Instance,
+        debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+        validation: bool,
+        options: &ContextOptions,
+    ) -> Result<
+        Context,
+        (
+            Error,
+            ash::Instance,
+            Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+        ),
+    > {
+        macro_rules! attempt {
+            ($e:expr) => {
+                match $e {
+                    Ok(v) => v,
+                    Err(e) => return Err((e, instance, debug)),
+                }
+            };
+        }
+        // SAFETY: plain enumeration on a live instance.
+        let pds = attempt!(
+            unsafe { instance.enumerate_physical_devices() }.map_err(vk_error("listing devices"))
+        );
+        let mut candidates: Vec<(DeviceInfo, vk::PhysicalDevice, u32, bool)> = pds
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &pd)| {
+                let (family, timestamps) = compute_queue_family(&instance, pd)?;
+                Some((describe(&instance, i, pd), pd, family, timestamps))
+            })
+            .collect();
+        if candidates.is_empty() {
+            return Err((
+                Error::Gpu(
+                    "no Vulkan device with a compute queue (install mesa-vulkan-drivers for lavapipe)"
+                        .into(),
+                ),
+                instance,
+                debug,
+            ));
+        }
+        let chosen = match &options.device {
+            None => {
+                candidates.sort_by_key(|c| (c.0.rank, c.0.index));
+                0
+            }
+            Some(DeviceSelector::Index(i)) => attempt!(
+                candidates
+                    .iter()
+                    .position(|c| c.0.index == *i)
+                    .ok_or_else(|| {
+                        Error::Gpu(format!(
+                            "--device {i}: no such device ({} found; see `specula devices`)",
+                            pds.len()
+                        ))
+                    })
+            ),
+            Some(DeviceSelector::Name(name)) => {
+                let lower = name.to_lowercase();
+                attempt!(
+                    candidates
+                        .iter()
+                        .position(|c| c.0.name.to_lowercase().contains(&lower))
+                        .ok_or_else(|| Error::Gpu(format!(
+                            "--device {name}: no device name contains it (see `specula devices`)"
+                        )))
+                )
+            }
+        };
+        let (info, physical_device, queue_family, timestamps) = candidates.swap_remove(chosen);
+        let priorities = [1.0];
+        let queue_info = vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities);
+        let device_info =
+            vk::DeviceCreateInfo::default().queue_create_infos(std::slice::from_ref(&queue_info));
+        // SAFETY: `device_info` and its pointers outlive the call.
+        let device = attempt!(
+            unsafe { instance.create_device(physical_device, &device_info, None) }
+                .map_err(vk_error("creating the device"))
+        );
+        // SAFETY: queue 0 of a family we requested one queue from.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: the device has no objects yet.
+                unsafe { device.destroy_device(None) };
+                return Err((
+                    Error::Gpu(format!("creating the memory allocator: {e}")),
+                    instance,
+                    debug,
+                ));
+            }
+        };
+        Ok(Context {
+            _entry: entry,
+            instance,
+            debug,
+            info,
+            device,
+            queue,
+            queue_family,
+            timestamps,
+            allocator: ManuallyDrop::new(allocator),
+            validation,
+        })
+    }
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: every resource made from the device was destroyed by value before the
+        // context drops (buffers, pipelines and pools are never kept past a render); we wait
+        // for the device, then destroy in reverse creation order.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some((loader, messenger)) = self.debug.take() {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}

@@ -1,0 +1,148 @@
+//! The descriptor set layout, pipeline layout and the two compute pipelines (the Gouraud
+//! vertex pass and the render kernel), specialised with the traversal stack size.
+
+use ash::vk;
+
+use super::context::Context;
+use super::vk_error;
+use crate::error::Error;
+use crate::layout::*;
+
+const RENDER_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/render.spv"));
+const VERTEX_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/vertex.spv"));
+/// The render kernel compiled without optimisation, names kept: for layout reflection.
+pub const RENDER_REFLECT_SPV: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/render_reflect.spv"));
+
+/// The descriptor type of each binding, in binding order.
+pub fn descriptor_type(binding: u32) -> vk::DescriptorType {
+    match binding {
+        BINDING_FRAME => vk::DescriptorType::UNIFORM_BUFFER,
+        BINDING_OUTPUT => vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
+        _ => vk::DescriptorType::STORAGE_BUFFER,
+    }
+}
+
+/// Layouts and pipelines for one traversal stack size.
+pub struct Pipelines {
+    pub set_layout: vk::DescriptorSetLayout,
+    pub layout: vk::PipelineLayout,
+    pub render: vk::Pipeline,
+    pub vertex: vk::Pipeline,
+    pub stack_size: u32,
+}
+
+impl Context {
+    pub fn create_pipelines(&self, stack_size: u32) -> Result<Pipelines, Error> {
+        let bindings: Vec<_> = (0..BINDING_COUNT)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(descriptor_type(b))
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        // SAFETY: valid create infos on a live device; each object is destroyed in
+        // `destroy_pipelines`, or here when a later step fails.
+        let set_layout = unsafe { self.device.create_descriptor_set_layout(&set_info, None) }
+            .map_err(vk_error("creating the descriptor set layout"))?;
+        let push_range = vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::COMPUTE,
+            offset: 0,
+            size: size_of::<GpuTile>() as u32,
+        };
+        let layouts = [set_layout];
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&layouts)
+            .push_constant_ranges(std::slice::from_ref(&push_range));
+        // SAFETY: as above.
+        let layout = match unsafe { self.device.create_pipeline_layout(&layout_info, None) } {
+            Ok(l) => l,
+            Err(e) => {
+                // SAFETY: unused.
+                unsafe { self.device.destroy_descriptor_set_layout(set_layout, None) };
+                return Err(vk_error("creating the pipeline layout")(e));
+            }
+        };
+        let render = self.create_compute_pipeline(layout, RENDER_SPV, stack_size);
+        let vertex = self.create_compute_pipeline(layout, VERTEX_SPV, stack_size);
+        match (render, vertex) {
+            (Ok(render), Ok(vertex)) => Ok(Pipelines {
+                set_layout,
+                layout,
+                render,
+                vertex,
+                stack_size,
+            }),
+            (render, vertex) => {
+                // SAFETY: none of these objects has been used.
+                unsafe {
+                    for p in [&render, &vertex].into_iter().flatten() {
+                        self.device.destroy_pipeline(*p, None);
+                    }
+                    self.device.destroy_pipeline_layout(layout, None);
+                    self.device.destroy_descriptor_set_layout(set_layout, None);
+                }
+                Err(render
+                    .and(vertex)
+                    .err()
+                    .unwrap_or_else(|| Error::Gpu("pipeline".into())))
+            }
+        }
+    }
+
+    fn create_compute_pipeline(
+        &self,
+        layout: vk::PipelineLayout,
+        spv: &[u8],
+        stack_size: u32,
+    ) -> Result<vk::Pipeline, Error> {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spv))
+            .map_err(|e| Error::Gpu(format!("embedded SPIR-V is invalid: {e}")))?;
+        let module_info = vk::ShaderModuleCreateInfo::default().code(&words);
+        // SAFETY: the SPIR-V was produced by glslang at build time.
+        let module = unsafe { self.device.create_shader_module(&module_info, None) }
+            .map_err(vk_error("creating a shader module"))?;
+        let entries = [vk::SpecializationMapEntry {
+            constant_id: SPEC_STACK_SIZE,
+            offset: 0,
+            size: 4,
+        }];
+        let data = stack_size.to_ne_bytes();
+        let specialization = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(c"main")
+            .specialization_info(&specialization);
+        let info = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout);
+        // SAFETY: all pointers in `info` outlive the call.
+        let result = unsafe {
+            self.device
+                .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
+        };
+        // SAFETY: the module is no longer needed once the pipeline exists (or failed).
+        unsafe { self.device.destroy_shader_module(module, None) };
+        match result {
+            Ok(pipelines) => Ok(pipelines[0]),
+            Err((_, e)) => Err(vk_error("creating a compute pipeline")(e)),
+        }
+    }
+
+    pub fn destroy_pipelines(&self, p: Pipelines) {
+        // SAFETY: called only when no submitted work uses these objects.
+        unsafe {
+            self.device.destroy_pipeline(p.render, None);
+            self.device.destroy_pipeline(p.vertex, None);
+            self.device.destroy_pipeline_layout(p.layout, None);
+            self.device
+                .destroy_descriptor_set_layout(p.set_layout, None);
+        }
+    }
+}

@@ -1,0 +1,677 @@
+//! Upload a prepared scene, dispatch the Gouraud pass and the render kernel tile by tile,
+//! and read the image back with one copy.
+
+use std::time::Instant;
+
+use ash::vk;
+use bytemuck::Pod;
+use glam::Vec3;
+use gpu_allocator::MemoryLocation;
+
+use super::buffers::Buffer;
+use super::context::{Context, ContextOptions};
+use super::pipeline::{Pipelines, descriptor_type};
+use super::vk_error;
+use crate::RenderStats;
+use crate::error::Error;
+use crate::image_io::Image;
+use crate::layout::*;
+use crate::prepared::PreparedScene;
+
+/// Pixels per side of the tile one dispatch covers: short enough dispatches for a desktop
+/// GPU's watchdog, and far below `maxComputeWorkGroupCount` (65535 workgroups).
+pub const TILE_SIZE: u32 = 256;
+
+/// Bytes of one output pixel (linear RGBA, f32).
+const PIXEL_BYTES: u64 = 16;
+
+/// The GPU backend: a Vulkan context and pipelines for the last stack size used.
+pub struct Renderer {
+    // Declared before `context` so that it is dropped... explicitly in `Drop`.
+    pipelines: Option<Pipelines>,
+    context: Context,
+}
+
+/// Tag of the staging buffer in [`SceneBuffers`] (the others are tagged by binding).
+const TAG_STAGING: u32 = 100;
+/// Tag of the host-visible read-back buffer.
+const TAG_READBACK: u32 = 101;
+
+/// The buffers of one scene, tagged by binding number (or `TAG_*`).
+#[derive(Default)]
+struct SceneBuffers {
+    buffers: Vec<(u32, Buffer)>,
+}
+
+impl SceneBuffers {
+    fn get(&self, tag: u32) -> &Buffer {
+        // Every tag is created by `upload` before any lookup; a miss is a bug here.
+        &self
+            .buffers
+            .iter()
+            .find(|(t, _)| *t == tag)
+            .expect("buffer created by upload")
+            .1
+    }
+}
+
+impl Renderer {
+    pub fn new(options: &ContextOptions) -> Result<Renderer, Error> {
+        Ok(Renderer {
+            pipelines: None,
+            context: Context::new(options)?,
+        })
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.context
+    }
+
+    /// Renders `scene`; the stats carry wall time (upload, dispatch and read-back) and
+    /// device time from timestamp queries.
+    pub fn render(&mut self, scene: &PreparedScene) -> Result<(Image, RenderStats), Error> {
+        let start = Instant::now();
+        let bands = OutputBands::new(scene, &self.context)?;
+        self.check_limits(scene)?;
+        let stack_size = scene.bvh_depth.max(1);
+        if self.pipelines.as_ref().map(|p| p.stack_size) != Some(stack_size) {
+            if let Some(old) = self.pipelines.take() {
+                self.context.destroy_pipelines(old);
+            }
+            self.pipelines = Some(self.context.create_pipelines(stack_size)?);
+        }
+        let buffers = self.upload(scene, &bands)?;
+        let result = self.dispatch(scene, &bands, &buffers);
+        let image = result.and_then(|gpu_seconds| {
+            let mapped = buffers.get(TAG_READBACK).mapped()?;
+            let pixel_count = scene.width() as usize * scene.height() as usize;
+            let floats: &[[f32; 4]] =
+                bytemuck::cast_slice(&mapped[..pixel_count * PIXEL_BYTES as usize]);
+            let pixels = floats.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+            Ok((
+                Image {
+                    width: scene.width(),
+                    height: scene.height(),
+                    pixels,
+                },
+                gpu_seconds,
+            ))
+        });
+        self.destroy_scene_buffers(buffers);
+        let (image, gpu_seconds) = image?;
+        let stats = RenderStats {
+            seconds: start.elapsed().as_secs_f64(),
+            gpu_seconds,
+            primary_rays: scene.width() as u64 * scene.height() as u64 * scene.frame.spp as u64,
+        };
+        Ok((image, stats))
+    }
+
+    /// Bytes of device memory the scene's buffers take.
+    pub fn device_bytes(scene: &PreparedScene) -> u64 {
+        let storage: u64 = storage_arrays(scene)
+            .iter()
+            .map(|(_, b)| b.len().max(16) as u64)
+            .sum();
+        storage
+            + size_of::<GpuFrame>() as u64
+            + vertex_colors_bytes(scene)
+            + scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES
+    }
+
+    fn check_limits(&self, scene: &PreparedScene) -> Result<(), Error> {
+        let limit = self.context.info.max_storage_buffer_range as u64;
+        let mut arrays: Vec<(&str, u64)> = storage_arrays(scene)
+            .iter()
+            .map(|(b, bytes)| (binding_name(*b), bytes.len() as u64))
+            .collect();
+        arrays.push(("vertex colours", vertex_colors_bytes(scene)));
+        for (name, bytes) in arrays {
+            if bytes > limit {
+                return Err(Error::Gpu(format!(
+                    "the scene is too large for {}: its {name} buffer needs {} MiB, the device allows {} MiB per storage buffer (maxStorageBufferRange); use --backend cpu",
+                    self.context.info.name,
+                    bytes.div_ceil(1 << 20),
+                    limit >> 20
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn upload(
+        &mut self,
+        scene: &PreparedScene,
+        bands: &OutputBands,
+    ) -> Result<SceneBuffers, Error> {
+        let mut made = SceneBuffers::default();
+        let result = self.try_upload(scene, bands, &mut made);
+        if let Some(index) = made.buffers.iter().position(|(t, _)| *t == TAG_STAGING) {
+            let (_, staging) = made.buffers.swap_remove(index);
+            self.context.destroy_buffer(staging);
+        }
+        match result {
+            Ok(()) => Ok(made),
+            Err(e) => {
+                self.destroy_scene_buffers(made);
+                Err(e)
+            }
+        }
+    }
+
+    fn try_upload(
+        &mut self,
+        scene: &PreparedScene,
+        bands: &OutputBands,
+        made: &mut SceneBuffers,
+    ) -> Result<(), Error> {
+        let ctx = &mut self.context;
+        let storage_usage =
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+        let mut uploads: Vec<(u32, &[u8], vk::BufferUsageFlags)> = storage_arrays(scene)
+            .into_iter()
+            .map(|(b, bytes)| (b, bytes, storage_usage))
+            .collect();
+        uploads.push((
+            BINDING_FRAME,
+            bytemuck::bytes_of(&scene.frame),
+            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+        ));
+        let total: u64 = uploads.iter().map(|(_, b, _)| b.len() as u64).sum();
+        let staging = ctx.create_buffer(
+            "staging",
+            total,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        )?;
+        made.buffers.push((TAG_STAGING, staging));
+        let mut regions = Vec::new();
+        let mut offset = 0u64;
+        for &(binding, bytes, usage) in &uploads {
+            let buffer = ctx.create_buffer(
+                binding_name(binding),
+                bytes.len() as u64,
+                usage,
+                MemoryLocation::GpuOnly,
+            )?;
+            if !bytes.is_empty() {
+                regions.push((
+                    buffer.buffer,
+                    vk::BufferCopy {
+                        src_offset: offset,
+                        dst_offset: 0,
+                        size: bytes.len() as u64,
+                    },
+                ));
+            }
+            made.buffers.push((binding, buffer));
+            offset += bytes.len() as u64;
+        }
+        {
+            let staging = made
+                .buffers
+                .iter_mut()
+                .find(|(t, _)| *t == TAG_STAGING)
+                .map(|(_, b)| b)
+                .ok_or_else(|| Error::Gpu("staging buffer".into()))?;
+            let mapped = staging.mapped_mut()?;
+            let mut offset = 0usize;
+            for &(_, bytes, _) in &uploads {
+                mapped[offset..offset + bytes.len()].copy_from_slice(bytes);
+                offset += bytes.len();
+            }
+        }
+        let vertex_colors = ctx.create_buffer(
+            "vertex colours",
+            vertex_colors_bytes(scene),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuOnly,
+        )?;
+        made.buffers.push((BINDING_VERTEX_COLORS, vertex_colors));
+        let output = ctx.create_buffer(
+            "output",
+            bands.buffer_bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        made.buffers.push((BINDING_OUTPUT, output));
+        let readback = ctx.create_buffer(
+            "read-back",
+            scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        made.buffers.push((TAG_READBACK, readback));
+        let staging_buffer = made.get(TAG_STAGING).buffer;
+        ctx.submit_and_wait(|device, cb| {
+            for (dst, region) in &regions {
+                // SAFETY: both buffers are alive and the region lies within them.
+                unsafe { device.cmd_copy_buffer(cb, staging_buffer, *dst, &[*region]) };
+            }
+            let barrier = vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::UNIFORM_READ);
+            // SAFETY: recording state; a global barrier.
+            unsafe {
+                device.cmd_pipeline_barrier(
+                    cb,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::DependencyFlags::empty(),
+                    &[barrier],
+                    &[],
+                    &[],
+                )
+            };
+        })
+    }
+
+    fn destroy_scene_buffers(&mut self, buffers: SceneBuffers) {
+        for (_, b) in buffers.buffers {
+            self.context.destroy_buffer(b);
+        }
+    }
+
+    /// Records and runs the Gouraud pass, the tiles and the read-back copy; returns the
+    /// device time where timestamps are supported.
+    fn dispatch(
+        &self,
+        scene: &PreparedScene,
+        bands: &OutputBands,
+        buffers: &SceneBuffers,
+    ) -> Result<Option<f64>, Error> {
+        let ctx = &self.context;
+        let device = &ctx.device;
+        let pipelines = self
+            .pipelines
+            .as_ref()
+            .ok_or_else(|| Error::Gpu("no pipelines".into()))?;
+        let sizes: Vec<vk::DescriptorPoolSize> = [
+            vk::DescriptorType::UNIFORM_BUFFER,
+            vk::DescriptorType::STORAGE_BUFFER,
+            vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
+        ]
+        .into_iter()
+        .map(|ty| vk::DescriptorPoolSize {
+            ty,
+            descriptor_count: (0..BINDING_COUNT)
+                .filter(|&b| descriptor_type(b) == ty)
+                .count() as u32,
+        })
+        .collect();
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info; the pool is destroyed below, after the work is done.
+        let pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
+            .map_err(vk_error("creating the descriptor pool"))?;
+        let query_pool = if ctx.timestamps {
+            let info = vk::QueryPoolCreateInfo::default()
+                .query_type(vk::QueryType::TIMESTAMP)
+                .query_count(2);
+            // SAFETY: as above.
+            unsafe { device.create_query_pool(&info, None) }.ok()
+        } else {
+            None
+        };
+        let result = (|| {
+            let layouts = [pipelines.set_layout];
+            let alloc_info = vk::DescriptorSetAllocateInfo::default()
+                .descriptor_pool(pool)
+                .set_layouts(&layouts);
+            // SAFETY: the pool has room for exactly this set.
+            let set = unsafe { device.allocate_descriptor_sets(&alloc_info) }
+                .map_err(vk_error("allocating the descriptor set"))?[0];
+            let infos: Vec<(u32, vk::DescriptorBufferInfo)> = (0..BINDING_COUNT)
+                .map(|binding| {
+                    let range = if binding == BINDING_OUTPUT {
+                        bands.band_bytes
+                    } else {
+                        vk::WHOLE_SIZE
+                    };
+                    let buffer = buffers.get(binding).buffer;
+                    (
+                        binding,
+                        vk::DescriptorBufferInfo {
+                            buffer,
+                            offset: 0,
+                            range,
+                        },
+                    )
+                })
+                .collect();
+            let writes: Vec<vk::WriteDescriptorSet> = infos
+                .iter()
+                .map(|(binding, info)| {
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(set)
+                        .dst_binding(*binding)
+                        .descriptor_type(descriptor_type(*binding))
+                        .buffer_info(std::slice::from_ref(info))
+                })
+                .collect();
+            // SAFETY: every buffer in `writes` is alive; the set is not in use.
+            unsafe { device.update_descriptor_sets(&writes, &[]) };
+
+            ctx.submit_and_wait(|device, cb| {
+                // SAFETY: recording into a command buffer in the recording state; every
+                // object referenced stays alive until the fence signals.
+                unsafe {
+                    if let Some(q) = query_pool {
+                        device.cmd_reset_query_pool(cb, q, 0, 2);
+                        device.cmd_write_timestamp(cb, vk::PipelineStageFlags::TOP_OF_PIPE, q, 0);
+                    }
+                    if scene.has_gouraud() {
+                        device.cmd_bind_pipeline(
+                            cb,
+                            vk::PipelineBindPoint::COMPUTE,
+                            pipelines.vertex,
+                        );
+                        device.cmd_bind_descriptor_sets(
+                            cb,
+                            vk::PipelineBindPoint::COMPUTE,
+                            pipelines.layout,
+                            0,
+                            &[set],
+                            &[0],
+                        );
+                        // One dispatch per slice of vertices that fits maxComputeWorkGroupCount;
+                        // the push constants' origin_x is the slice's first vertex.
+                        let slice = ctx.info.max_compute_work_group_count[0].min(65535)
+                            * VERTEX_WORKGROUP_SIZE;
+                        let vertex_count = scene.vertices.len() as u32;
+                        for first in (0..vertex_count).step_by(slice as usize) {
+                            let count = slice.min(vertex_count - first);
+                            let tile = GpuTile {
+                                origin_x: first,
+                                width: count,
+                                height: 1,
+                                ..GpuTile::default()
+                            };
+                            device.cmd_push_constants(
+                                cb,
+                                pipelines.layout,
+                                vk::ShaderStageFlags::COMPUTE,
+                                0,
+                                bytemuck::bytes_of(&tile),
+                            );
+                            device.cmd_dispatch(cb, count.div_ceil(VERTEX_WORKGROUP_SIZE), 1, 1);
+                        }
+                        let barrier = vk::MemoryBarrier::default()
+                            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                            .dst_access_mask(vk::AccessFlags::SHADER_READ);
+                        device.cmd_pipeline_barrier(
+                            cb,
+                            vk::PipelineStageFlags::COMPUTE_SHADER,
+                            vk::PipelineStageFlags::COMPUTE_SHADER,
+                            vk::DependencyFlags::empty(),
+                            &[barrier],
+                            &[],
+                            &[],
+                        );
+                    }
+                    device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, pipelines.render);
+                    for band in 0..bands.count {
+                        let first_row = band * bands.rows;
+                        let last_row = (first_row + bands.rows).min(scene.height());
+                        let dynamic_offset = (band as u64 * bands.band_bytes) as u32;
+                        device.cmd_bind_descriptor_sets(
+                            cb,
+                            vk::PipelineBindPoint::COMPUTE,
+                            pipelines.layout,
+                            0,
+                            &[set],
+                            &[dynamic_offset],
+                        );
+                        for tile_y in (first_row..last_row).step_by(TILE_SIZE as usize) {
+                            for tile_x in (0..scene.width()).step_by(TILE_SIZE as usize) {
+                                let tile = GpuTile {
+                                    origin_x: tile_x,
+                                    origin_y: tile_y,
+                                    width: TILE_SIZE.min(scene.width() - tile_x),
+                                    height: TILE_SIZE.min(last_row - tile_y),
+                                    output_first_pixel: first_row * scene.width(),
+                                    _pad: [0; 3],
+                                };
+                                device.cmd_push_constants(
+                                    cb,
+                                    pipelines.layout,
+                                    vk::ShaderStageFlags::COMPUTE,
+                                    0,
+                                    bytemuck::bytes_of(&tile),
+                                );
+                                device.cmd_dispatch(
+                                    cb,
+                                    tile.width.div_ceil(RENDER_WORKGROUP_SIZE),
+                                    tile.height.div_ceil(RENDER_WORKGROUP_SIZE),
+                                    1,
+                                );
+                            }
+                        }
+                    }
+                    let barrier = vk::MemoryBarrier::default()
+                        .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                        .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
+                    device.cmd_pipeline_barrier(
+                        cb,
+                        vk::PipelineStageFlags::COMPUTE_SHADER,
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::DependencyFlags::empty(),
+                        &[barrier],
+                        &[],
+                        &[],
+                    );
+                    if let Some(q) = query_pool {
+                        device.cmd_write_timestamp(
+                            cb,
+                            vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                            q,
+                            1,
+                        );
+                    }
+                    let image_bytes = scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES;
+                    device.cmd_copy_buffer(
+                        cb,
+                        buffers.get(BINDING_OUTPUT).buffer,
+                        buffers.get(TAG_READBACK).buffer,
+                        &[vk::BufferCopy {
+                            src_offset: 0,
+                            dst_offset: 0,
+                            size: image_bytes,
+                        }],
+                    );
+                    let barrier = vk::MemoryBarrier::default()
+                        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                        .dst_access_mask(vk::AccessFlags::HOST_READ);
+                    device.cmd_pipeline_barrier(
+                        cb,
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::PipelineStageFlags::HOST,
+                        vk::DependencyFlags::empty(),
+                        &[barrier],
+                        &[],
+                        &[],
+                    );
+                }
+            })?;
+            let gpu_seconds = query_pool.and_then(|q| {
+                let mut stamps = [0u64; 2];
+                // SAFETY: both queries were written by the completed submission.
+                unsafe {
+                    device.get_query_pool_results(q, 0, &mut stamps, vk::QueryResultFlags::TYPE_64)
+                }
+                .ok()
+                .map(|_| {
+                    stamps[1].saturating_sub(stamps[0]) as f64
+                        * ctx.info.timestamp_period_ns as f64
+                        * 1e-9
+                })
+            });
+            Ok(gpu_seconds)
+        })();
+        // SAFETY: the submission has completed (or never started); nothing uses the pools.
+        unsafe {
+            if let Some(q) = query_pool {
+                device.destroy_query_pool(q, None);
+            }
+            device.destroy_descriptor_pool(pool, None);
+        }
+        result
+    }
+}
+
+impl Context {
+    /// Records one command buffer with `record`, submits it, and waits for it.
+    pub(crate) fn submit_and_wait(
+        &self,
+        record: impl FnOnce(&ash::Device, vk::CommandBuffer),
+    ) -> Result<(), Error> {
+        let device = &self.device;
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(self.queue_family)
+            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+        // SAFETY: valid create info; destroyed at the end of this function.
+        let pool = unsafe { device.create_command_pool(&pool_info, None) }
+            .map_err(vk_error("creating a command pool"))?;
+        let result = (|| {
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(1);
+            // SAFETY: the pool is alive.
+            let cb = unsafe { device.allocate_command_buffers(&alloc) }
+                .map_err(vk_error("allocating a command buffer"))?[0];
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            // SAFETY: a freshly allocated command buffer.
+            unsafe { device.begin_command_buffer(cb, &begin) }
+                .map_err(vk_error("beginning a command buffer"))?;
+            record(device, cb);
+            // SAFETY: the command buffer is in the recording state.
+            unsafe { device.end_command_buffer(cb) }.map_err(vk_error("recording commands"))?;
+            // SAFETY: valid create info; destroyed below.
+            let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
+                .map_err(vk_error("creating a fence"))?;
+            let cbs = [cb];
+            let submit = vk::SubmitInfo::default().command_buffers(&cbs);
+            // SAFETY: the command buffer is executable and the queue belongs to the device.
+            let submitted = unsafe { device.queue_submit(self.queue, &[submit], fence) }
+                .map_err(vk_error("submitting work"))
+                .and_then(|_| {
+                    // SAFETY: waiting on a fence of this device.
+                    unsafe { device.wait_for_fences(&[fence], true, u64::MAX) }
+                        .map_err(vk_error("waiting for the GPU"))
+                });
+            // SAFETY: the fence is signalled or was never submitted (on a submit error the
+            // queue may still hold it, so wait for idle first).
+            unsafe {
+                if submitted.is_err() {
+                    let _ = device.device_wait_idle();
+                }
+                device.destroy_fence(fence, None);
+            }
+            submitted
+        })();
+        // SAFETY: the command buffer has completed; destroying the pool frees it.
+        unsafe { device.destroy_command_pool(pool, None) };
+        result
+    }
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        if let Some(p) = self.pipelines.take() {
+            // SAFETY: no work is pending: every render waits for its submission.
+            unsafe {
+                let _ = self.context.device.device_wait_idle();
+            }
+            self.context.destroy_pipelines(p);
+        }
+    }
+}
+
+/// How the image is split into bands of rows, each bound at a dynamic offset so that no
+/// binding exceeds `maxStorageBufferRange`.
+struct OutputBands {
+    rows: u32,
+    count: u32,
+    band_bytes: u64,
+    buffer_bytes: u64,
+}
+
+impl OutputBands {
+    fn new(scene: &PreparedScene, ctx: &Context) -> Result<OutputBands, Error> {
+        let row_bytes = scene.width() as u64 * PIXEL_BYTES;
+        let limit = ctx.info.max_storage_buffer_range as u64;
+        let height = scene.height();
+        let rows = if row_bytes * height as u64 <= limit {
+            height
+        } else {
+            // Whole tiles per band keep every band offset a multiple of 256 × 16 bytes,
+            // more than any device's minStorageBufferOffsetAlignment.
+            let rows = (limit / row_bytes) as u32 / TILE_SIZE * TILE_SIZE;
+            if rows == 0 {
+                return Err(Error::Gpu(format!(
+                    "image width {} is too large for {}: {TILE_SIZE} rows need {} MiB, more than maxStorageBufferRange ({} MiB)",
+                    scene.width(),
+                    ctx.info.name,
+                    (row_bytes * TILE_SIZE as u64) >> 20,
+                    limit >> 20
+                )));
+            }
+            rows
+        };
+        let count = height.div_ceil(rows);
+        let band_bytes = rows as u64 * row_bytes;
+        Ok(OutputBands {
+            rows,
+            count,
+            band_bytes,
+            buffer_bytes: band_bytes * count as u64,
+        })
+    }
+}
+
+fn as_bytes<T: Pod>(items: &[T]) -> &[u8] {
+    bytemuck::cast_slice(items)
+}
+
+/// The scene's storage arrays with their bindings.
+fn storage_arrays(scene: &PreparedScene) -> Vec<(u32, &[u8])> {
+    vec![
+        (BINDING_NODES, as_bytes(&scene.nodes)),
+        (BINDING_TRIANGLES, as_bytes(&scene.triangles)),
+        (BINDING_TRIANGLE_INDICES, as_bytes(&scene.triangle_indices)),
+        (BINDING_VERTICES, as_bytes(&scene.vertices)),
+        (BINDING_VERTEX_MATERIALS, as_bytes(&scene.vertex_materials)),
+        (BINDING_MATERIALS, as_bytes(&scene.materials)),
+        (BINDING_LIGHTS, as_bytes(&scene.lights)),
+        (BINDING_SPHERES, as_bytes(&scene.spheres)),
+        (BINDING_PLANES, as_bytes(&scene.planes)),
+    ]
+}
+
+fn vertex_colors_bytes(scene: &PreparedScene) -> u64 {
+    if scene.has_gouraud() {
+        scene.vertices.len() as u64 * 32
+    } else {
+        16
+    }
+}
+
+fn binding_name(binding: u32) -> &'static str {
+    match binding {
+        BINDING_FRAME => "frame",
+        BINDING_NODES => "BVH nodes",
+        BINDING_TRIANGLES => "triangles",
+        BINDING_TRIANGLE_INDICES => "triangle indices",
+        BINDING_VERTICES => "vertices",
+        BINDING_VERTEX_MATERIALS => "vertex materials",
+        BINDING_MATERIALS => "materials",
+        BINDING_LIGHTS => "lights",
+        BINDING_SPHERES => "spheres",
+        BINDING_PLANES => "planes",
+        BINDING_VERTEX_COLORS => "vertex colours",
+        _ => "output",
+    }
+}
