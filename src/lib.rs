@@ -6,6 +6,7 @@
 //! [`gpu::Renderer`] turn those into an [`image_io::Image`].
 
 pub mod bvh;
+pub mod compare;
 pub mod cpu;
 pub mod error;
 pub mod gpu;

@@ -1,0 +1,363 @@
+//! The GPU backend against the CPU reference, on a matrix of scenes.
+//!
+//! The metric: both images are quantised to 8 bits as the PNG writer does, and per pixel
+//! the largest channel difference is taken. The bar: at most 0.1% of pixels differ by
+//! more than 2/255 and at most 0.01% by more than 8/255; and every pixel over 2/255 must
+//! be one where the backends may legitimately disagree: the CPU sees a different primitive
+//! or a different set of lit-and-visible lights somewhere in its 3×3 neighbourhood
+//! (a silhouette or a shadow edge), where an ulp of difference can flip the outcome.
+//! Beyond the bar, the RMSE over all channels must stay under 0.25 levels: the two
+//! backends run the same float operations, so a systematic error (a term off by 2%)
+//! shows there even while every pixel stays within 2/255.
+//!
+//! Every render runs with `VK_LAYER_KHRONOS_validation` when it is installed, and any
+//! validation message fails the test. Without a Vulkan device the tests say loudly that
+//! they skipped; under CI (`CI` set) a missing device is a failure.
+
+use std::path::Path;
+use std::sync::Mutex;
+
+use glam::Vec3;
+use specula::compare::compare;
+use specula::cpu::traverse::{self, HIT_NONE, Ray};
+use specula::gpu::{ContextOptions, Renderer, take_validation_messages};
+use specula::layout::NO_MATERIAL;
+use specula::scene::{Scene, ShadingMode};
+use specula::{PreparedScene, RenderOptions, prepare, shading};
+
+/// One renderer for the whole file: pipelines are reused, and the validation layer's
+/// start-up cost is paid once.
+static RENDERER: Mutex<Option<Result<Renderer, String>>> = Mutex::new(None);
+
+const WIDTH: u32 = 160;
+const HEIGHT: u32 = 120;
+
+fn with_renderer(f: impl FnOnce(&mut Renderer)) {
+    let mut guard = RENDERER.lock().unwrap_or_else(|e| e.into_inner());
+    let slot = guard.get_or_insert_with(|| {
+        Renderer::new(&ContextOptions {
+            device: None,
+            validation: true,
+        })
+        .map_err(|e| e.to_string())
+    });
+    match slot {
+        Ok(renderer) => {
+            if std::env::var_os("CI").is_some() {
+                assert!(
+                    renderer.context().validation,
+                    "CI must run the GPU tests under VK_LAYER_KHRONOS_validation (vulkan-validationlayers)"
+                );
+            }
+            f(renderer)
+        }
+        Err(e) => {
+            if std::env::var_os("CI").is_some() {
+                panic!("CI needs a Vulkan device (lavapipe) for the GPU tests: {e}");
+            }
+            eprintln!("\n*** SKIPPED: no Vulkan device, GPU-vs-CPU test not run: {e} ***\n");
+        }
+    }
+}
+
+/// What the CPU sees at a pixel centre: the primitive, and which lights light it.
+fn signature(scene: &PreparedScene, x: u32, y: u32) -> (u32, u32, u64) {
+    let ray = specula::cpu::primary_ray(scene, x, y, 0.5, 0.5);
+    let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
+    if hit.kind == HIT_NONE {
+        return (HIT_NONE, 0, 0);
+    }
+    let p = ray.origin + hit.t * ray.direction;
+    let n = -ray.direction;
+    let origin = p + n * shading::shadow_offset(p);
+    let mut mask = 0u64;
+    for (i, light) in scene.lights.iter().enumerate().take(64) {
+        let (l, distance, factor) = shading::light_geometry(light, p);
+        let visible = factor > 0.0
+            && !traverse::any_hit(
+                scene,
+                &Ray {
+                    origin,
+                    direction: l,
+                },
+                distance,
+            );
+        mask |= (visible as u64) << i;
+    }
+    (hit.kind, hit.index, mask)
+}
+
+/// Whether pixel `index` is on a silhouette or shadow edge as the CPU sees it.
+fn is_edge(scene: &PreparedScene, index: usize) -> bool {
+    let (w, h) = (scene.width() as i64, scene.height() as i64);
+    let (x, y) = (index as i64 % w, index as i64 / w);
+    let centre = signature(scene, x as u32, y as u32);
+    // Gouraud colours come from vertices: a shadow edge there moves with the vertices.
+    if centre.0 == traverse::HIT_TRIANGLE {
+        let tri = &scene.triangles[centre.1 as usize];
+        let indices = scene.triangle_indices[tri.scene_index as usize].vertices;
+        if indices
+            .iter()
+            .any(|&v| scene.vertex_materials[v as usize] != NO_MATERIAL)
+        {
+            return true;
+        }
+    }
+    for dy in -1..=1 {
+        for dx in -1..=1 {
+            let (nx, ny) = (x + dx, y + dy);
+            if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                continue;
+            }
+            if signature(scene, nx as u32, ny as u32) != centre {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// Renders `scene` on both backends and holds them to the bar.
+fn check(name: &str, scene: &Scene, options: RenderOptions) {
+    let options = RenderOptions {
+        width: options.width.or(Some(WIDTH)),
+        height: options.height.or(Some(HEIGHT)),
+        ..options
+    };
+    let prepared = prepare(scene, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let (cpu, _) = specula::cpu::render(&prepared, &|_| {});
+    with_renderer(|renderer| {
+        let (gpu, _) = renderer
+            .render(&prepared)
+            .unwrap_or_else(|e| panic!("{name}: GPU render failed: {e}"));
+        let messages = take_validation_messages();
+        assert!(
+            messages.is_empty(),
+            "{name}: validation messages:\n{}",
+            messages.join("\n")
+        );
+        let srgb = scene.render.srgb;
+        let c = compare(&gpu, &cpu, srgb, &[2, 8]);
+        let over_2 = c.fraction_over(2);
+        let over_8 = c.fraction_over(8);
+        let stray: Vec<usize> = c
+            .pixels_over(2)
+            .iter()
+            .copied()
+            .filter(|&i| !is_edge(&prepared, i))
+            .collect();
+        let report = format!(
+            "{name}: max difference {}/255, {:.4}% over 2/255, {:.4}% over 8/255, RMSE {:.4}, {} off-edge pixels over 2/255 (first: {:?})",
+            c.max_difference,
+            100.0 * over_2,
+            100.0 * over_8,
+            c.rmse,
+            stray.len(),
+            stray
+                .first()
+                .map(|&i| (i as u32 % prepared.width(), i as u32 / prepared.width()))
+        );
+        eprintln!("{report}");
+        assert!(over_2 <= 0.001, "{report}");
+        assert!(over_8 <= 0.0001, "{report}");
+        assert!(stray.is_empty(), "{report}");
+        assert!(c.rmse <= 0.25, "{report}");
+        // The images are not both blank: the bar would be met trivially.
+        let lit = cpu
+            .pixels
+            .iter()
+            .filter(|p| (**p - Vec3::from(prepared.frame.background)).abs().max_element() > 0.01)
+            .count();
+        assert!(
+            name.starts_with("empty") || lit > 0,
+            "{name}: the CPU image is only background"
+        );
+    });
+}
+
+fn toml_scene(text: &str) -> Scene {
+    specula::scene::toml::parse(text, Path::new("test.toml"), Path::new("tests/data"))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn gltf(path: &str) -> Scene {
+    Scene::load(Path::new(path)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A sphere over a plane with one light, the light given as TOML.
+fn lit_scene(light: &str, extra: &str) -> Scene {
+    toml_scene(&format!(
+        r#"
+        [camera]
+        eye = [0.0, 2.5, 6.0]
+        target = [0.0, 0.5, 0.0]
+        [[material]]
+        name = "shiny"
+        diffuse = [0.7, 0.3, 0.2]
+        specular = [0.8, 0.8, 0.8]
+        shininess = 30.0
+        [[plane]]
+        normal = [0.0, 1.0, 0.0]
+        [[sphere]]
+        center = [0.0, 1.0, 0.0]
+        radius = 1.0
+        material = "shiny"
+        [[mesh]]
+        uv_sphere = {{ center = [-2.2, 0.8, 0.5], radius = 0.8, slices = 12, stacks = 8 }}
+        material = "shiny"
+        [[light]]
+        {light}
+        {extra}
+        "#
+    ))
+}
+
+#[test]
+fn default_scene() {
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    check("default", &scene, RenderOptions::default());
+    check(
+        "default 320x180",
+        &scene,
+        RenderOptions {
+            width: Some(320),
+            height: Some(180),
+            ..RenderOptions::default()
+        },
+    );
+}
+
+#[test]
+fn default_scene_in_each_shading_mode() {
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    for mode in [ShadingMode::Flat, ShadingMode::Gouraud, ShadingMode::Phong] {
+        check(
+            &format!("default {mode:?}"),
+            &scene,
+            RenderOptions {
+                shading: Some(mode),
+                ..RenderOptions::default()
+            },
+        );
+    }
+}
+
+#[test]
+fn light_types() {
+    check(
+        "directional",
+        &lit_scene("position = [1.0, 2.0, 1.5, 0.0]", ""),
+        RenderOptions::default(),
+    );
+    check(
+        "point",
+        &lit_scene("position = [2.0, 4.0, 3.0, 1.0]\nambient = [0.1, 0.1, 0.1]", ""),
+        RenderOptions::default(),
+    );
+    check(
+        "spot",
+        &lit_scene(
+            "position = [0.0, 5.0, 1.0, 1.0]\nspot_direction = [0.0, -1.0, -0.2]\nspot_cutoff = 25.0\nspot_exponent = 8.0\nambient = [0.2, 0.2, 0.2]",
+            "",
+        ),
+        RenderOptions::default(),
+    );
+}
+
+#[test]
+fn attenuation_terms() {
+    for (name, terms) in [
+        ("constant", "constant_attenuation = 2.0"),
+        ("linear", "constant_attenuation = 0.0\nlinear_attenuation = 0.4"),
+        ("quadratic", "constant_attenuation = 0.0\nquadratic_attenuation = 0.08"),
+    ] {
+        check(
+            &format!("attenuation {name}"),
+            &lit_scene(&format!("position = [1.5, 3.5, 2.5, 1.0]\n{terms}"), ""),
+            RenderOptions::default(),
+        );
+    }
+}
+
+#[test]
+fn specular_models_and_settings() {
+    let light = "position = [1.0, 2.0, 2.0, 0.0]";
+    check(
+        "blinn",
+        &lit_scene(light, "[render]\nspecular_model = \"blinn\""),
+        RenderOptions::default(),
+    );
+    check(
+        "no shadows",
+        &lit_scene(light, "[render]\nshadows = false"),
+        RenderOptions::default(),
+    );
+    check(
+        "srgb, 4 spp",
+        &lit_scene(light, "[render]\nsrgb = true"),
+        RenderOptions {
+            spp: Some(4),
+            ..RenderOptions::default()
+        },
+    );
+}
+
+#[test]
+fn orthographic_and_empty() {
+    check(
+        "orthographic",
+        &toml_scene(
+            r#"
+            [camera]
+            projection = "orthographic"
+            half_height = 2.0
+            eye = [0.0, 3.0, 5.0]
+            [[sphere]]
+            center = [0.0, 0.0, 0.0]
+            radius = 1.0
+            [[plane]]
+            normal = [0.0, 1.0, 0.0]
+            d = 1.0
+            [[light]]
+            position = [2.0, 3.0, 1.0, 1.0]
+            "#,
+        ),
+        RenderOptions::default(),
+    );
+    check(
+        "empty",
+        &toml_scene("[render]\nbackground = [0.2, 0.3, 0.4]"),
+        RenderOptions::default(),
+    );
+}
+
+#[test]
+fn gltf_samples() {
+    for path in [
+        "tests/data/Box/Box.gltf",
+        "tests/data/Duck/Duck.gltf",
+        "tests/data/Lights/LightsPoint.gltf",
+        "tests/data/Lights/LightsSpot.gltf",
+        "tests/data/FlightHelmet/FlightHelmet.gltf",
+    ] {
+        check(path, &gltf(path), RenderOptions::default());
+    }
+    for camera in [0, 1] {
+        let scene = specula::scene::gltf::load_with_camera(
+            Path::new("tests/data/Cameras/Cameras.gltf"),
+            Some(camera),
+        )
+        .unwrap();
+        check(
+            &format!("Cameras camera {camera}"),
+            &scene,
+            RenderOptions::default(),
+        );
+    }
+}
+
+#[test]
+fn million_triangles() {
+    let path = "tests/data/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf";
+    check(path, &gltf(path), RenderOptions::default());
+}
