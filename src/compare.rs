@@ -21,7 +21,9 @@ impl Comparison {
         self.over
             .iter()
             .find(|(t, _)| *t == threshold)
-            .map_or(0.0, |(_, p)| p.len() as f64 / self.pixel_count.max(1) as f64)
+            .map_or(0.0, |(_, p)| {
+                p.len() as f64 / self.pixel_count.max(1) as f64
+            })
     }
 
     /// Indices of the pixels over `threshold`.
@@ -36,7 +38,11 @@ impl Comparison {
 /// Compares `a` and `b` (of equal size) after quantising both as [`Image::to_rgb8`] does,
 /// listing the pixels whose largest channel difference exceeds each of `thresholds`.
 pub fn compare(a: &Image, b: &Image, srgb: bool, thresholds: &[u8]) -> Comparison {
-    assert_eq!((a.width, a.height), (b.width, b.height), "images differ in size");
+    assert_eq!(
+        (a.width, a.height),
+        (b.width, b.height),
+        "images differ in size"
+    );
     let mut over: Vec<(u8, Vec<usize>)> = thresholds.iter().map(|&t| (t, Vec::new())).collect();
     let mut max_difference = 0u8;
     let mut sum_squares = 0f64;

@@ -200,14 +200,12 @@ pub fn check_frame_size(width: u32, height: u32) -> Result<(), Error> {
     }
     // The linear frame buffer (12 bytes a pixel) and the encoded image (up to 8).
     let bytes = pixels * 20;
-    if let Some(available) = available_memory() {
-        if bytes > available {
-            return Err(Error::Parameter(format!(
-                "image size {width}x{height} needs {} MiB of frame buffer, more than the {} MiB of memory available",
-                bytes >> 20,
-                available >> 20
-            )));
-        }
+    if let Some(available) = available_memory().filter(|&a| bytes > a) {
+        return Err(Error::Parameter(format!(
+            "image size {width}x{height} needs {} MiB of frame buffer, more than the {} MiB of memory available",
+            bytes >> 20,
+            available >> 20
+        )));
     }
     Ok(())
 }

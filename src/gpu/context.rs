@@ -72,11 +72,29 @@ pub struct DeviceInfo {
     rank: u32,
 }
 
+/// The instance and its debug messenger, destroyed when dropped: the last thing a
+/// [`Context`] drops, and what a failed creation unwinds to.
+struct InstanceOwner {
+    _entry: ash::Entry,
+    instance: ash::Instance,
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+}
+
+impl Drop for InstanceOwner {
+    fn drop(&mut self) {
+        // SAFETY: the device and everything made from it are gone (Context drops its
+        // device before this field), so the instance has no children left.
+        unsafe {
+            if let Some((loader, messenger)) = self.debug.take() {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
 /// Owns every Vulkan object that lives as long as the renderer.
 pub struct Context {
-    _entry: ash::Entry,
-    pub(crate) instance: ash::Instance,
-    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     pub info: DeviceInfo,
     pub(crate) device: ash::Device,
     pub(crate) queue: vk::Queue,
@@ -85,6 +103,8 @@ pub struct Context {
     pub(crate) allocator: ManuallyDrop<Allocator>,
     /// Whether validation was requested and the layer found.
     pub validation: bool,
+    /// Declared last: dropped after `Drop for Context` has destroyed the device.
+    _owner: InstanceOwner,
 }
 
 fn load_entry() -> Result<ash::Entry, Error> {
@@ -243,8 +263,13 @@ impl Context {
             options.validation || std::env::var("SPECULA_VALIDATION").is_ok_and(|v| v == "1");
         let entry = load_entry()?;
         let (instance, validation) = create_instance(&entry, validation_wanted)?;
-        let debug = if validation {
-            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
+        let mut owner = InstanceOwner {
+            _entry: entry,
+            instance,
+            debug: None,
+        };
+        if validation {
+            let loader = ash::ext::debug_utils::Instance::new(&owner._entry, &owner.instance);
             let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
                 .message_severity(
                     vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
@@ -259,68 +284,32 @@ impl Context {
             // SAFETY: the callback is a plain function valid for the program's life.
             let messenger = unsafe { loader.create_debug_utils_messenger(&info, None) }
                 .map_err(vk_error("creating the debug messenger"))?;
-            Some((loader, messenger))
-        } else {
-            None
-        };
-        match Self::with_instance(entry, instance, debug, validation, options) {
-            Ok(ctx) => Ok(ctx),
-            Err((e, instance, debug)) => {
-                // SAFETY: creation failed before any device existed; tear down what we made.
-                unsafe {
-                    if let Some((loader, messenger)) = debug {
-                        loader.destroy_debug_utils_messenger(messenger, None);
-                    }
-                    instance.destroy_instance(None);
-                }
-                Err(e)
-            }
+            owner.debug = Some((loader, messenger));
         }
+        Self::with_instance(owner, validation, options)
     }
 
-    #[allow(clippy::type_complexity)]
     fn with_instance(
-        entry: ash::Entry,
-        instance: ash::Instance,
-        debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+        owner: InstanceOwner,
         validation: bool,
         options: &ContextOptions,
-    ) -> Result<
-        Context,
-        (
-            Error,
-            ash::Instance,
-            Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
-        ),
-    > {
-        macro_rules! attempt {
-            ($e:expr) => {
-                match $e {
-                    Ok(v) => v,
-                    Err(e) => return Err((e, instance, debug)),
-                }
-            };
-        }
+    ) -> Result<Context, Error> {
+        let instance = &owner.instance;
         // SAFETY: plain enumeration on a live instance.
-        let pds = attempt!(
-            unsafe { instance.enumerate_physical_devices() }.map_err(vk_error("listing devices"))
-        );
+        let pds = unsafe { instance.enumerate_physical_devices() }
+            .map_err(vk_error("listing devices"))?;
         let mut candidates: Vec<(DeviceInfo, vk::PhysicalDevice, u32, bool)> = pds
             .iter()
             .enumerate()
             .filter_map(|(i, &pd)| {
-                let (family, timestamps) = compute_queue_family(&instance, pd)?;
-                Some((describe(&instance, i, pd), pd, family, timestamps))
+                let (family, timestamps) = compute_queue_family(instance, pd)?;
+                Some((describe(instance, i, pd), pd, family, timestamps))
             })
             .collect();
         if candidates.is_empty() {
-            return Err((
-                Error::Gpu(
-                    "no Vulkan device with a compute queue (install mesa-vulkan-drivers for lavapipe)"
-                        .into(),
-                ),
-                instance,
-                debug,
+            return Err(Error::Gpu(
+                "no Vulkan device with a compute queue (install mesa-vulkan-drivers for lavapipe)"
+                    .into(),
             ));
         }
         let chosen = match &options.device {
@@ -328,27 +317,25 @@ impl Context {
                 candidates.sort_by_key(|c| (c.0.rank, c.0.index));
                 0
             }
-            Some(DeviceSelector::Index(i)) => attempt!(
-                candidates
-                    .iter()
-                    .position(|c| c.0.index == *i)
-                    .ok_or_else(|| {
-                        Error::Gpu(format!(
-                            "--device {i}: no such device ({} found; see `specula devices`)",
-                            pds.len()
-                        ))
-                    })
-            ),
+            Some(DeviceSelector::Index(i)) => candidates
+                .iter()
+                .position(|c| c.0.index == *i)
+                .ok_or_else(|| {
+                    Error::Gpu(format!(
+                        "--device {i}: no such device ({} found; see `specula devices`)",
+                        pds.len()
+                    ))
+                })?,
             Some(DeviceSelector::Name(name)) => {
                 let lower = name.to_lowercase();
-                attempt!(
-                    candidates
-                        .iter()
-                        .position(|c| c.0.name.to_lowercase().contains(&lower))
-                        .ok_or_else(|| Error::Gpu(format!(
+                candidates
+                    .iter()
+                    .position(|c| c.0.name.to_lowercase().contains(&lower))
+                    .ok_or_else(|| {
+                        Error::Gpu(format!(
                             "--device {name}: no device name contains it (see `specula devices`)"
-                        )))
-                )
+                        ))
+                    })?
             }
         };
         let (info, physical_device, queue_family, timestamps) = candidates.swap_remove(chosen);
@@ -359,10 +346,8 @@ impl Context {
         let device_info =
             vk::DeviceCreateInfo::default().queue_create_infos(std::slice::from_ref(&queue_info));
         // SAFETY: `device_info` and its pointers outlive the call.
-        let device = attempt!(
-            unsafe { instance.create_device(physical_device, &device_info, None) }
-                .map_err(vk_error("creating the device"))
-        );
+        let device = unsafe { instance.create_device(physical_device, &device_info, None) }
+            .map_err(vk_error("creating the device"))?;
         // SAFETY: queue 0 of a family we requested one queue from.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -378,17 +363,10 @@ impl Context {
             Err(e) => {
                 // SAFETY: the device has no objects yet.
                 unsafe { device.destroy_device(None) };
-                return Err((
-                    Error::Gpu(format!("creating the memory allocator: {e}")),
-                    instance,
-                    debug,
-                ));
+                return Err(Error::Gpu(format!("creating the memory allocator: {e}")));
             }
         };
         Ok(Context {
-            _entry: entry,
-            instance,
-            debug,
             info,
             device,
             queue,
@@ -396,6 +374,7 @@ impl Context {
             timestamps,
             allocator: ManuallyDrop::new(allocator),
             validation,
+            _owner: owner,
         })
     }
 }
@@ -409,10 +388,7 @@ impl Drop for Context {
             let _ = self.device.device_wait_idle();
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);
-            if let Some((loader, messenger)) = self.debug.take() {
-                loader.destroy_debug_utils_messenger(messenger, None);
-            }
-            self.instance.destroy_instance(None);
         }
+        // `self._owner` drops next and destroys the instance.
     }
 }

@@ -32,13 +32,11 @@ pub fn load_with_camera(path: &Path, camera: Option<usize>) -> Result<Scene, Err
     scene.meshes = gltf.meshes(&instances, &mut scene)?;
 
     let camera_count = gltf.document.cameras().count();
-    if let Some(index) = camera {
-        if index >= camera_count {
-            return Err(Error::scene(
-                path,
-                format!("--camera {index}: the file has {camera_count} camera(s)"),
-            ));
-        }
+    if let Some(index) = camera.filter(|&i| i >= camera_count) {
+        return Err(Error::scene(
+            path,
+            format!("--camera {index}: the file has {camera_count} camera(s)"),
+        ));
     }
     let chosen = instances.iter().find_map(|(node, world)| {
         let c = node.camera()?;
@@ -230,6 +228,9 @@ impl<'p> Document<'p> {
             Some(s) => s.nodes().map(|n| (n, Mat4::IDENTITY)).collect(),
             None => Vec::new(),
         };
+        // The stack pops from its end: push in reverse so that nodes come out in document
+        // order (pre-order), and "the first camera" is the first one in the file.
+        stack.reverse();
         // The glTF validator forbids cycles, but a malformed file may still have one: bound
         // the walk by the node count so that it cannot hang.
         let limit = self.document.nodes().count().max(1) * 64;
@@ -238,9 +239,11 @@ impl<'p> Document<'p> {
                 break;
             }
             let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+            let first_child = stack.len();
             for child in node.children() {
                 stack.push((child, world));
             }
+            stack[first_child..].reverse();
             out.push((node, world));
         }
         out

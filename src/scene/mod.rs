@@ -465,11 +465,11 @@ fn validate_light(l: &Light) -> Result<(), String> {
             outer_cone_angle,
             range,
         } => {
-            if !position.is_finite()
-                || !direction.is_finite()
-                || !(inner_cone_angle.is_finite() && outer_cone_angle.is_finite())
-                || range.is_some_and(|r| !(r.is_finite() && r > 0.0))
-            {
+            let finite = position.is_finite()
+                && direction.is_finite()
+                && inner_cone_angle.is_finite()
+                && outer_cone_angle.is_finite();
+            if !finite || range.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
                 return Err("non-finite number or non-positive range".into());
             }
         }

@@ -461,7 +461,7 @@ impl MeshEntry {
             let indices = match self.indices {
                 Some(indices) => indices,
                 None => {
-                    if positions.len() % 3 != 0 {
+                    if !positions.len().is_multiple_of(3) {
                         return Err(format!(
                             "{} positions without indices is not a whole number of triangles",
                             positions.len()
