@@ -2,7 +2,7 @@
 // One invocation per pixel of the tile in the push constants: primary rays, closest hit,
 // shading with shadow rays, the mean over the pixel's samples. Mirrors src/cpu/mod.rs.
 
-layout(local_size_x = RENDER_WORKGROUP_SIZE, local_size_y = RENDER_WORKGROUP_SIZE) in;
+layout(local_size_x = RENDER_WORKGROUP_WIDTH, local_size_y = RENDER_WORKGROUP_HEIGHT) in;
 
 #include "common.glsl"
 #include "traverse.glsl"

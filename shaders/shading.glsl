@@ -104,7 +104,17 @@ vec3 view_direction(vec3 p) {
     return normalize(frame.eye - p);
 }
 
-vec3 shade_triangle(Ray ray, Hit hit, vec3 p) {
+struct Surface {
+    vec3 p;
+    vec3 n;
+    vec3 v;
+    vec3 offset_normal;
+    uint material;
+    bool has_color;
+    vec3 color;
+};
+
+Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
     GpuTriangle tri = triangles[hit.index];
     GpuTriangleIndices ti = triangle_indices[tri.scene_index];
     uint i0 = ti.vertices[0];
@@ -113,7 +123,6 @@ vec3 shade_triangle(Ray ray, Hit hit, vec3 p) {
     GpuVertex a = vertices[i0];
     GpuVertex b = vertices[i1];
     GpuVertex c = vertices[i2];
-    GpuMaterial material = materials[tri.material];
     vec3 face_normal = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
     vec3 normal_sum = a.normal + b.normal + c.normal;
     if (dot(face_normal, normal_sum) < 0.0) {
@@ -122,46 +131,54 @@ vec3 shade_triangle(Ray ray, Hit hit, vec3 p) {
     bool front = dot(face_normal, ray.direction) <= 0.0;
     vec3 toward_viewer = front ? face_normal : -face_normal;
     float w = 1.0 - hit.u - hit.v;
+    Surface surface = Surface(p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0));
     if (tri.shading == SHADING_FLAT) {
         vec3 tri_centroid = (tri.v0 + tri.v1 + tri.v2) / 3.0;
         vec3 v = view_direction(tri_centroid);
         vec3 n = dot(face_normal, v) >= 0.0 ? face_normal : -face_normal;
-        return illuminate(tri_centroid, n, v, n, material);
-    }
-    if (tri.shading == SHADING_GOURAUD) {
+        surface.p = tri_centroid;
+        surface.n = n;
+        surface.v = v;
+        surface.offset_normal = n;
+    } else if (tri.shading == SHADING_GOURAUD) {
         uint side = front ? 0u : 1u;
-        return w * vertex_colors[2u * i0 + side].rgb + hit.u * vertex_colors[2u * i1 + side].rgb
-             + hit.v * vertex_colors[2u * i2 + side].rgb;
+        surface.has_color = true;
+        surface.color = w * vertex_colors[2u * i0 + side].rgb + hit.u * vertex_colors[2u * i1 + side].rgb
+                      + hit.v * vertex_colors[2u * i2 + side].rgb;
+    } else {
+        vec3 interpolated = w * a.normal + hit.u * b.normal + hit.v * c.normal;
+        vec3 n = normalize_or_zero(interpolated);
+        surface.n = front ? n : -n;
     }
-    vec3 interpolated = w * a.normal + hit.u * b.normal + hit.v * c.normal;
-    vec3 n = normalize_or_zero(interpolated);
-    if (!front) {
+    return surface;
+}
+
+Surface surface_at(Ray ray, Hit hit) {
+    vec3 p = ray.origin + hit.t * ray.direction;
+    vec3 v = -ray.direction;
+    vec3 n;
+    uint material;
+    if (hit.kind == HIT_SPHERE) {
+        GpuSphere sphere = spheres[hit.index];
+        n = (p - sphere.center) / sphere.radius;
+        material = sphere.material;
+    } else if (hit.kind == HIT_PLANE) {
+        GpuPlane plane = planes[hit.index];
+        n = plane.normal;
+        material = plane.material;
+    } else {
+        return triangle_surface(ray, hit, p);
+    }
+    if (dot(n, ray.direction) > 0.0) {
         n = -n;
     }
-    return illuminate(p, n, -ray.direction, toward_viewer, material);
+    return Surface(p, n, v, n, material, false, vec3(0.0));
 }
 
 vec3 shade_hit(Ray ray, Hit hit) {
-    vec3 p = ray.origin + hit.t * ray.direction;
-    vec3 v = -ray.direction;
-    if (hit.kind == HIT_SPHERE) {
-        GpuSphere sphere = spheres[hit.index];
-        vec3 n = (p - sphere.center) / sphere.radius;
-        if (dot(n, ray.direction) > 0.0) {
-            n = -n;
-        }
-        return illuminate(p, n, v, n, materials[sphere.material]);
+    Surface s = surface_at(ray, hit);
+    if (s.has_color) {
+        return s.color;
     }
-    if (hit.kind == HIT_PLANE) {
-        GpuPlane plane = planes[hit.index];
-        vec3 n = plane.normal;
-        if (dot(n, ray.direction) > 0.0) {
-            n = -n;
-        }
-        return illuminate(p, n, v, n, materials[plane.material]);
-    }
-    if (hit.kind == HIT_TRIANGLE) {
-        return shade_triangle(ray, hit, p);
-    }
-    return frame.background;
+    return illuminate(s.p, s.n, s.v, s.offset_normal, materials[s.material]);
 }

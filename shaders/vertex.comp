@@ -26,7 +26,9 @@ void main() {
     GpuVertex vertex = vertices[index];
     GpuMaterial material = materials[material_index];
     vec3 v = view_direction(vertex.position);
-    vec3 n = vertex.normal;
-    vertex_colors[2u * index] = vec4(illuminate(vertex.position, n, v, n, material), 1.0);
-    vertex_colors[2u * index + 1u] = vec4(illuminate(vertex.position, -n, v, -n, material), 1.0);
+    // One call site of illuminate, for the front (side 0) and back (side 1) colours.
+    for (uint side = 0u; side < 2u; ++side) {
+        vec3 n = side == 0u ? vertex.normal : -vertex.normal;
+        vertex_colors[2u * index + side] = vec4(illuminate(vertex.position, n, v, n, material), 1.0);
+    }
 }

@@ -38,9 +38,11 @@ pub const BINDING_OUTPUT: u32 = 11;
 /// Number of descriptor bindings in the one descriptor set.
 pub const BINDING_COUNT: u32 = 12;
 
-/// Workgroup size of the render kernel in x and y (8 × 8 = 64 invocations: a multiple
-/// of lavapipe's subgroup size of 8 and of the 32/64 of real GPUs).
-pub const RENDER_WORKGROUP_SIZE: u32 = 8;
+/// Workgroup width of the render kernel: lavapipe's subgroup size of 8, so one SIMD batch
+/// is a row of 8 neighbouring pixels.
+pub const RENDER_WORKGROUP_WIDTH: u32 = 8;
+/// Workgroup height of the render kernel.
+pub const RENDER_WORKGROUP_HEIGHT: u32 = 8;
 /// Workgroup size of the per-vertex Gouraud pass.
 pub const VERTEX_WORKGROUP_SIZE: u32 = 64;
 /// Specialization constant id of the traversal stack size.
@@ -270,7 +272,8 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("BINDING_PLANES", u(BINDING_PLANES)),
         ("BINDING_VERTEX_COLORS", u(BINDING_VERTEX_COLORS)),
         ("BINDING_OUTPUT", u(BINDING_OUTPUT)),
-        ("RENDER_WORKGROUP_SIZE", u(RENDER_WORKGROUP_SIZE)),
+        ("RENDER_WORKGROUP_WIDTH", u(RENDER_WORKGROUP_WIDTH)),
+        ("RENDER_WORKGROUP_HEIGHT", u(RENDER_WORKGROUP_HEIGHT)),
         ("VERTEX_WORKGROUP_SIZE", u(VERTEX_WORKGROUP_SIZE)),
         ("SPEC_STACK_SIZE", u(SPEC_STACK_SIZE)),
         ("PROJECTION_PERSPECTIVE", u(PROJECTION_PERSPECTIVE)),

@@ -19,7 +19,7 @@
 
 use glam::Vec3;
 
-use crate::cpu::traverse::{self, HIT_PLANE, HIT_SPHERE, HIT_TRIANGLE, Hit, Ray};
+use crate::cpu::traverse::{self, HIT_PLANE, HIT_SPHERE, Hit, Ray};
 use crate::layout::*;
 use crate::prepared::PreparedScene;
 
@@ -175,46 +175,86 @@ pub fn vertex_colors(scene: &PreparedScene, index: usize) -> [Vec3; 2] {
     ]
 }
 
+/// What the model needs at a hit: the point, its normal facing the viewer, the direction
+/// to the viewer, the normal shadow rays leave along, and the material; or, for Gouraud
+/// shading, the colour already interpolated from the vertices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surface {
+    pub p: Vec3,
+    pub n: Vec3,
+    pub v: Vec3,
+    pub offset_normal: Vec3,
+    pub material: u32,
+    /// `Some` when the colour is already known (Gouraud).
+    pub color: Option<Vec3>,
+}
+
 /// The colour seen along `ray` at `hit`. `vertex_colors` holds the Gouraud pass's
-/// front/back colours per vertex (empty when no mesh is Gouraud-shaded).
+/// front/back colours per vertex (empty when no mesh is Gouraud-shaded). The model is
+/// evaluated at one place for every kind of hit, as the shader does (one inlined copy of
+/// `illuminate` keeps the SIMD kernel small).
 pub fn shade_hit(scene: &PreparedScene, ray: &Ray, hit: &Hit, vertex_colors: &[[Vec3; 2]]) -> Vec3 {
-    let p = ray.origin + hit.t * ray.direction;
-    let v = -ray.direction;
-    match hit.kind {
-        HIT_SPHERE => {
-            let sphere = &scene.spheres[hit.index as usize];
-            let mut n = (p - Vec3::from(sphere.center)) / sphere.radius;
-            if n.dot(ray.direction) > 0.0 {
-                n = -n;
-            }
-            let material = &scene.materials[sphere.material as usize];
-            illuminate(scene, p, n, v, n, material)
-        }
-        HIT_PLANE => {
-            let plane = &scene.planes[hit.index as usize];
-            let mut n = Vec3::from(plane.normal);
-            if n.dot(ray.direction) > 0.0 {
-                n = -n;
-            }
-            let material = &scene.materials[plane.material as usize];
-            illuminate(scene, p, n, v, n, material)
-        }
-        HIT_TRIANGLE => shade_triangle(scene, ray, hit, p, vertex_colors),
-        _ => Vec3::from(scene.frame.background),
+    let s = surface_at(scene, ray, hit, vertex_colors);
+    match s.color {
+        Some(color) => color,
+        None => illuminate(
+            scene,
+            s.p,
+            s.n,
+            s.v,
+            s.offset_normal,
+            &scene.materials[s.material as usize],
+        ),
     }
 }
 
-fn shade_triangle(
+/// The shading inputs at `hit`: exact normals for spheres and planes, the triangle's
+/// shading mode for meshes.
+pub fn surface_at(
+    scene: &PreparedScene,
+    ray: &Ray,
+    hit: &Hit,
+    vertex_colors: &[[Vec3; 2]],
+) -> Surface {
+    let p = ray.origin + hit.t * ray.direction;
+    let v = -ray.direction;
+    let (mut n, material) = match hit.kind {
+        HIT_SPHERE => {
+            let sphere = &scene.spheres[hit.index as usize];
+            (
+                (p - Vec3::from(sphere.center)) / sphere.radius,
+                sphere.material,
+            )
+        }
+        HIT_PLANE => {
+            let plane = &scene.planes[hit.index as usize];
+            (Vec3::from(plane.normal), plane.material)
+        }
+        _ => return triangle_surface(scene, ray, hit, p, vertex_colors),
+    };
+    if n.dot(ray.direction) > 0.0 {
+        n = -n;
+    }
+    Surface {
+        p,
+        n,
+        v,
+        offset_normal: n,
+        material,
+        color: None,
+    }
+}
+
+fn triangle_surface(
     scene: &PreparedScene,
     ray: &Ray,
     hit: &Hit,
     p: Vec3,
     vertex_colors: &[[Vec3; 2]],
-) -> Vec3 {
+) -> Surface {
     let tri = &scene.triangles[hit.index as usize];
     let [i0, i1, i2] = scene.triangle_indices[tri.scene_index as usize].vertices;
     let [a, b, c] = [i0, i1, i2].map(|i| &scene.vertices[i as usize]);
-    let material = &scene.materials[tri.material as usize];
     let v0 = Vec3::from(tri.v0);
     let v1 = Vec3::from(tri.v1);
     let v2 = Vec3::from(tri.v2);
@@ -228,32 +268,38 @@ fn shade_triangle(
     let front = face_normal.dot(ray.direction) <= 0.0;
     let toward_viewer = if front { face_normal } else { -face_normal };
     let w = 1.0 - hit.u - hit.v;
-    match tri.shading {
-        SHADING_FLAT => {
-            let centroid = (v0 + v1 + v2) / 3.0;
-            let v = view_direction(scene, centroid);
-            let n = if face_normal.dot(v) >= 0.0 {
-                face_normal
-            } else {
-                -face_normal
-            };
-            illuminate(scene, centroid, n, v, n, material)
-        }
-        SHADING_GOURAUD => {
-            let side = if front { 0 } else { 1 };
+    let mut surface = Surface {
+        p,
+        n: toward_viewer,
+        v: -ray.direction,
+        offset_normal: toward_viewer,
+        material: tri.material,
+        color: None,
+    };
+    if tri.shading == SHADING_FLAT {
+        let centroid = (v0 + v1 + v2) / 3.0;
+        let v = view_direction(scene, centroid);
+        let n = if face_normal.dot(v) >= 0.0 {
+            face_normal
+        } else {
+            -face_normal
+        };
+        surface.p = centroid;
+        surface.n = n;
+        surface.v = v;
+        surface.offset_normal = n;
+    } else if tri.shading == SHADING_GOURAUD {
+        let side = if front { 0 } else { 1 };
+        surface.color = Some(
             w * vertex_colors[i0 as usize][side]
                 + hit.u * vertex_colors[i1 as usize][side]
-                + hit.v * vertex_colors[i2 as usize][side]
-        }
-        _ => {
-            let interpolated = w * Vec3::from(a.normal)
-                + hit.u * Vec3::from(b.normal)
-                + hit.v * Vec3::from(c.normal);
-            let mut n = interpolated.normalize_or_zero();
-            if !front {
-                n = -n;
-            }
-            illuminate(scene, p, n, -ray.direction, toward_viewer, material)
-        }
+                + hit.v * vertex_colors[i2 as usize][side],
+        );
+    } else {
+        let interpolated =
+            w * Vec3::from(a.normal) + hit.u * Vec3::from(b.normal) + hit.v * Vec3::from(c.normal);
+        let n = interpolated.normalize_or_zero();
+        surface.n = if front { n } else { -n };
     }
+    surface
 }

@@ -1,11 +1,11 @@
 //! The Rust structs of `src/layout.rs` against the GLSL structs of `shaders/common.glsl`,
 //! as glslang laid them out: member names and offsets and array strides are read from the
-//! SPIR-V of the render kernel (compiled unoptimised, with names kept, by build.rs).
+//! SPIR-V of the render kernel (build.rs compiles it unoptimised, so every name is kept).
 
 use std::collections::HashMap;
 use std::mem::offset_of;
 
-use specula::gpu::pipeline::RENDER_REFLECT_SPV;
+use specula::gpu::pipeline::RENDER_SPV;
 use specula::layout::*;
 
 const OP_NAME: u32 = 5;
@@ -31,7 +31,7 @@ fn literal_string(words: &[u32]) -> String {
 }
 
 fn reflect() -> HashMap<String, Reflected> {
-    let words: Vec<u32> = RENDER_REFLECT_SPV
+    let words: Vec<u32> = RENDER_SPV
         .chunks_exact(4)
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect();
@@ -75,7 +75,12 @@ fn reflect() -> HashMap<String, Reflected> {
         let entry = out.entry(name.clone()).or_default();
         entry.members = members
             .iter()
-            .map(|(m, offset)| (member_names.get(&(id, *m)).cloned().unwrap_or_default(), *offset))
+            .map(|(m, offset)| {
+                (
+                    member_names.get(&(id, *m)).cloned().unwrap_or_default(),
+                    *offset,
+                )
+            })
             .collect();
         if let Some((array, _)) = array_of.iter().find(|(_, element)| *element == id) {
             entry.array_stride = strides.get(array).copied().or(entry.array_stride);
@@ -87,9 +92,12 @@ fn reflect() -> HashMap<String, Reflected> {
 /// Asserts that GLSL struct `glsl` has exactly the non-padding members of `rust`, at the
 /// same offsets, and (when arrays of it exist) the Rust size as its array stride.
 fn check(reflected: &HashMap<String, Reflected>, glsl: &str, size: usize, rust: &[(&str, usize)]) {
-    let r = reflected
-        .get(glsl)
-        .unwrap_or_else(|| panic!("{glsl} not found in the SPIR-V; found {:?}", reflected.keys()));
+    let r = reflected.get(glsl).unwrap_or_else(|| {
+        panic!(
+            "{glsl} not found in the SPIR-V; found {:?}",
+            reflected.keys()
+        )
+    });
     let glsl_members: Vec<(&str, u32)> = r
         .members
         .iter()
@@ -101,12 +109,21 @@ fn check(reflected: &HashMap<String, Reflected>, glsl: &str, size: usize, rust: 
         .filter(|(n, _)| !n.starts_with('_'))
         .map(|(n, o)| (*n, *o as u32))
         .collect();
-    assert_eq!(glsl_members, rust_members, "{glsl}: members and offsets differ");
+    assert_eq!(
+        glsl_members, rust_members,
+        "{glsl}: members and offsets differ"
+    );
     if let Some(stride) = r.array_stride {
-        assert_eq!(stride as usize, size, "{glsl}: array stride differs from the Rust size");
+        assert_eq!(
+            stride as usize, size,
+            "{glsl}: array stride differs from the Rust size"
+        );
     }
     let last_glsl = r.members.last().map_or(0, |(_, o)| *o as usize);
-    assert!(last_glsl < size, "{glsl}: a GLSL member lies beyond the Rust struct's size");
+    assert!(
+        last_glsl < size,
+        "{glsl}: a GLSL member lies beyond the Rust struct's size"
+    );
 }
 
 macro_rules! fields {
@@ -119,7 +136,10 @@ macro_rules! fields {
 fn rust_and_glsl_layouts_agree() {
     let reflected = reflect();
     let cases = [
-        ("GpuBvhNode", fields!(GpuBvhNode: aabb_min, first, aabb_max, count)),
+        (
+            "GpuBvhNode",
+            fields!(GpuBvhNode: aabb_min, first, aabb_max, count),
+        ),
         (
             "GpuTriangle",
             fields!(GpuTriangle: v0, scene_index, v1, material, v2, shading),
@@ -160,7 +180,12 @@ fn reflection_sees_a_deliberate_mismatch() {
     // The oracle itself: a wrong offset table must be caught.
     let reflected = reflect();
     let result = std::panic::catch_unwind(|| {
-        check(&reflected, "GpuSphere", 32, &[("center", 0), ("radius", 16), ("material", 12)]);
+        check(
+            &reflected,
+            "GpuSphere",
+            32,
+            &[("center", 0), ("radius", 16), ("material", 12)],
+        );
     });
     assert!(result.is_err());
 }

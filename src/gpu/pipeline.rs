@@ -8,11 +8,9 @@ use super::vk_error;
 use crate::error::Error;
 use crate::layout::*;
 
-const RENDER_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/render.spv"));
+/// The render kernel's SPIR-V (unoptimised, names kept: tests/layout.rs reflects on it).
+pub const RENDER_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/render.spv"));
 const VERTEX_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/vertex.spv"));
-/// The render kernel compiled without optimisation, names kept: for layout reflection.
-pub const RENDER_REFLECT_SPV: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/render_reflect.spv"));
 
 /// The descriptor type of each binding, in binding order.
 pub fn descriptor_type(binding: u32) -> vk::DescriptorType {

@@ -442,8 +442,8 @@ impl Renderer {
                                 );
                                 device.cmd_dispatch(
                                     cb,
-                                    tile.width.div_ceil(RENDER_WORKGROUP_SIZE),
-                                    tile.height.div_ceil(RENDER_WORKGROUP_SIZE),
+                                    tile.width.div_ceil(RENDER_WORKGROUP_WIDTH),
+                                    tile.height.div_ceil(RENDER_WORKGROUP_HEIGHT),
                                     1,
                                 );
                             }

@@ -80,7 +80,9 @@ pub fn load_meshes_into(path: &Path, scene: &mut Scene) -> Result<Vec<Mesh>, Err
 /// A camera that frames `bounds` from the front and a little above, with the given
 /// vertical field of view: what a glTF without a camera gets.
 pub fn framing_camera(bounds: &Bounds, fov_y_deg: f32) -> Camera {
-    if bounds.is_empty() {
+    // Non-finite bounds come from invalid geometry, which validation reports by name; a
+    // camera computed from them would be reported first, as a camera error.
+    if bounds.is_empty() || !(bounds.min.is_finite() && bounds.max.is_finite()) {
         return Camera::default();
     }
     let center = bounds.center();
