@@ -38,6 +38,7 @@ fn with_renderer(f: impl FnOnce(&mut Renderer)) {
         Renderer::new(&ContextOptions {
             device: None,
             validation: true,
+            storage_buffer_limit: None,
         })
         .map_err(|e| e.to_string())
     });
@@ -166,7 +167,12 @@ fn check(name: &str, scene: &Scene, options: RenderOptions) {
         let lit = cpu
             .pixels
             .iter()
-            .filter(|p| (**p - Vec3::from(prepared.frame.background)).abs().max_element() > 0.01)
+            .filter(|p| {
+                (**p - Vec3::from(prepared.frame.background))
+                    .abs()
+                    .max_element()
+                    > 0.01
+            })
             .count();
         assert!(
             name.starts_with("empty") || lit > 0,
@@ -251,7 +257,10 @@ fn light_types() {
     );
     check(
         "point",
-        &lit_scene("position = [2.0, 4.0, 3.0, 1.0]\nambient = [0.1, 0.1, 0.1]", ""),
+        &lit_scene(
+            "position = [2.0, 4.0, 3.0, 1.0]\nambient = [0.1, 0.1, 0.1]",
+            "",
+        ),
         RenderOptions::default(),
     );
     check(
@@ -268,8 +277,14 @@ fn light_types() {
 fn attenuation_terms() {
     for (name, terms) in [
         ("constant", "constant_attenuation = 2.0"),
-        ("linear", "constant_attenuation = 0.0\nlinear_attenuation = 0.4"),
-        ("quadratic", "constant_attenuation = 0.0\nquadratic_attenuation = 0.08"),
+        (
+            "linear",
+            "constant_attenuation = 0.0\nlinear_attenuation = 0.4",
+        ),
+        (
+            "quadratic",
+            "constant_attenuation = 0.0\nquadratic_attenuation = 0.08",
+        ),
     ] {
         check(
             &format!("attenuation {name}"),

@@ -50,6 +50,9 @@ pub struct ContextOptions {
     /// Enable `VK_LAYER_KHRONOS_validation` when it is installed (also enabled by the
     /// environment variable `SPECULA_VALIDATION=1`).
     pub validation: bool,
+    /// Treat the device's `maxStorageBufferRange` as at most this many bytes: renders as a
+    /// smaller device would, to check that a scene fits one (and to test the limits).
+    pub storage_buffer_limit: Option<u64>,
 }
 
 /// What `specula devices` shows of a device.
@@ -338,7 +341,12 @@ impl Context {
                     })?
             }
         };
-        let (info, physical_device, queue_family, timestamps) = candidates.swap_remove(chosen);
+        let (mut info, physical_device, queue_family, timestamps) = candidates.swap_remove(chosen);
+        if let Some(limit) = options.storage_buffer_limit {
+            info.max_storage_buffer_range = info
+                .max_storage_buffer_range
+                .min(limit.min(u32::MAX as u64) as u32);
+        }
         let priorities = [1.0];
         let queue_info = vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)

@@ -24,6 +24,9 @@ pub const TILE_SIZE: u32 = 256;
 
 /// Bytes of one output pixel (linear RGBA, f32).
 const PIXEL_BYTES: u64 = 16;
+/// Output bands are a multiple of this many rows: 16 rows of 16-byte pixels are a multiple
+/// of 256 bytes whatever the width.
+const BAND_ALIGN_ROWS: u32 = 16;
 
 /// The GPU backend: a Vulkan context and pipelines for the last stack size used.
 pub struct Renderer {
@@ -71,8 +74,8 @@ impl Renderer {
     /// device time from timestamp queries.
     pub fn render(&mut self, scene: &PreparedScene) -> Result<(Image, RenderStats), Error> {
         let start = Instant::now();
-        let bands = OutputBands::new(scene, &self.context)?;
         self.check_limits(scene)?;
+        let bands = OutputBands::new(scene, &self.context)?;
         let stack_size = scene.bvh_depth.max(1);
         if self.pipelines.as_ref().map(|p| p.stack_size) != Some(stack_size) {
             if let Some(old) = self.pipelines.take() {
@@ -129,10 +132,10 @@ impl Renderer {
         for (name, bytes) in arrays {
             if bytes > limit {
                 return Err(Error::Gpu(format!(
-                    "the scene is too large for {}: its {name} buffer needs {} MiB, the device allows {} MiB per storage buffer (maxStorageBufferRange); use --backend cpu",
+                    "the scene is too large for {}: its {name} buffer needs {}, the device allows {} per storage buffer (maxStorageBufferRange); use --backend cpu",
                     self.context.info.name,
-                    bytes.div_ceil(1 << 20),
-                    limit >> 20
+                    human_bytes(bytes),
+                    human_bytes(limit)
                 )));
             }
         }
@@ -591,7 +594,7 @@ impl Drop for Renderer {
 }
 
 /// How the image is split into bands of rows, each bound at a dynamic offset so that no
-/// binding exceeds `maxStorageBufferRange`.
+/// binding exceeds `maxStorageBufferRange`. Tiles never straddle two bands.
 struct OutputBands {
     rows: u32,
     count: u32,
@@ -607,16 +610,16 @@ impl OutputBands {
         let rows = if row_bytes * height as u64 <= limit {
             height
         } else {
-            // Whole tiles per band keep every band offset a multiple of 256 × 16 bytes,
-            // more than any device's minStorageBufferOffsetAlignment.
-            let rows = (limit / row_bytes) as u32 / TILE_SIZE * TILE_SIZE;
+            // Whole multiples of BAND_ALIGN_ROWS keep every band's offset a multiple of
+            // 256 bytes, the largest minStorageBufferOffsetAlignment Vulkan allows.
+            let rows = (limit / row_bytes) as u32 / BAND_ALIGN_ROWS * BAND_ALIGN_ROWS;
             if rows == 0 {
                 return Err(Error::Gpu(format!(
-                    "image width {} is too large for {}: {TILE_SIZE} rows need {} MiB, more than maxStorageBufferRange ({} MiB)",
+                    "image width {} is too large for {}: {BAND_ALIGN_ROWS} rows need {}, more than maxStorageBufferRange ({})",
                     scene.width(),
                     ctx.info.name,
-                    (row_bytes * TILE_SIZE as u64) >> 20,
-                    limit >> 20
+                    human_bytes(row_bytes * BAND_ALIGN_ROWS as u64),
+                    human_bytes(limit)
                 )));
             }
             rows
@@ -673,5 +676,21 @@ fn binding_name(binding: u32) -> &'static str {
         BINDING_PLANES => "planes",
         BINDING_VERTEX_COLORS => "vertex colours",
         _ => "output",
+    }
+}
+
+/// `bytes` in B, KiB, MiB or GiB with one decimal.
+pub fn human_bytes(bytes: u64) -> String {
+    const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
+    let mut value = bytes as f64;
+    let mut unit = 0;
+    while value >= 1024.0 && unit + 1 < UNITS.len() {
+        value /= 1024.0;
+        unit += 1;
+    }
+    if unit == 0 {
+        format!("{bytes} B")
+    } else {
+        format!("{value:.1} {}", UNITS[unit])
     }
 }

@@ -1,0 +1,123 @@
+//! The GPU backend at the edges of a device: buffers over `maxStorageBufferRange`, an
+//! image bound in bands, and no device at all.
+
+use std::process::Command;
+
+use specula::compare::compare;
+use specula::gpu::{ContextOptions, Renderer};
+use specula::{RenderOptions, prepare};
+
+fn renderer(limit: Option<u64>) -> Option<Renderer> {
+    match Renderer::new(&ContextOptions {
+        device: None,
+        validation: true,
+        storage_buffer_limit: limit,
+    }) {
+        Ok(r) => Some(r),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("\n*** SKIPPED: no Vulkan device, GPU limit test not run: {e} ***\n");
+            None
+        }
+        Err(e) => panic!("CI needs a Vulkan device (lavapipe): {e}"),
+    }
+}
+
+#[test]
+fn a_buffer_over_the_limit_is_refused_with_the_numbers() {
+    let Some(mut renderer) = renderer(Some(4096)) else {
+        return;
+    };
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
+    let message = renderer.render(&prepared).unwrap_err().to_string();
+    assert!(message.contains("too large"), "{message}");
+    assert!(message.contains("maxStorageBufferRange"), "{message}");
+    assert!(message.contains("BVH nodes buffer needs"), "{message}");
+}
+
+#[test]
+fn an_image_bound_in_bands_equals_the_cpu_image() {
+    // 64 KiB holds 25 rows of 160 pixels: bands of 16 rows, eight of them.
+    let Some(mut renderer) = renderer(Some(64 * 1024)) else {
+        return;
+    };
+    let scene = specula::scene::toml::parse(
+        r#"
+        [camera]
+        eye = [0.0, 2.0, 5.0]
+        [[sphere]]
+        center = [0.0, 1.0, 0.0]
+        radius = 1.0
+        [[plane]]
+        normal = [0.0, 1.0, 0.0]
+        [[light]]
+        position = [1.0, 3.0, 2.0, 1.0]
+        "#,
+        std::path::Path::new("bands.toml"),
+        std::path::Path::new("."),
+    )
+    .unwrap();
+    let options = RenderOptions {
+        width: Some(160),
+        height: Some(120),
+        ..RenderOptions::default()
+    };
+    let prepared = prepare(&scene, &options).unwrap();
+    let (gpu, _) = renderer.render(&prepared).unwrap();
+    let (cpu, _) = specula::cpu::render(&prepared, &|_| {});
+    let c = compare(&gpu, &cpu, false, &[2]);
+    assert!(
+        c.max_difference <= 2,
+        "bands differ from the CPU image: {c:?}"
+    );
+    assert!(specula::gpu::take_validation_messages().is_empty());
+}
+
+#[test]
+fn an_image_too_wide_for_one_band_row_is_refused() {
+    let Some(mut renderer) = renderer(Some(64 * 1024)) else {
+        return;
+    };
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    let options = RenderOptions {
+        width: Some(4096),
+        height: Some(64),
+        ..RenderOptions::default()
+    };
+    let prepared = prepare(&scene, &options).unwrap();
+    let message = renderer.render(&prepared).unwrap_err().to_string();
+    assert!(
+        message.contains("image width 4096 is too large"),
+        "{message}"
+    );
+}
+
+/// The binary with no Vulkan driver to find.
+fn specula_without_driver(args: &[&str]) -> std::process::Output {
+    let dir = std::env::temp_dir().join(format!("specula-nodevice-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    Command::new(env!("CARGO_BIN_EXE_specula"))
+        .args(args)
+        .current_dir(&dir)
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn without_a_device_gpu_fails_in_one_line_and_auto_falls_back() {
+    let out = specula_without_driver(&["render", "--backend", "gpu", "-o", "gpu.png"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.starts_with("error: Vulkan:"), "{stderr}");
+
+    let out = specula_without_driver(&[
+        "render", "--width", "32", "--height", "24", "-o", "auto.png",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("warning: rendering on the CPU"), "{stderr}");
+    assert!(stderr.contains("cpu"), "{stderr}");
+}
