@@ -14,7 +14,11 @@ mod layout;
 /// lavapipe the optimised SPIR-V of the render kernel ran 1.6 times slower (0.64 s
 /// against 0.41 s for a 1920×1080 frame of a sphere and a plane). Unoptimised SPIR-V
 /// also keeps every name, which tests/layout.rs reads struct offsets by.
-const SHADERS: &[(&str, &str)] = &[("render.comp", "render.spv"), ("vertex.comp", "vertex.spv")];
+const SHADERS: &[(&str, &str)] = &[
+    ("render.comp", "render.spv"),
+    ("vertex.comp", "vertex.spv"),
+    ("trace.comp", "trace.spv"),
+];
 
 fn main() {
     let shader_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");

@@ -35,8 +35,12 @@ pub const BINDING_PLANES: u32 = 9;
 pub const BINDING_VERTEX_COLORS: u32 = 10;
 /// Descriptor binding of the output image, one linear RGBA `vec4` per pixel.
 pub const BINDING_OUTPUT: u32 = 11;
+/// Descriptor binding of the `[GpuRay]` input of the trace kernel (benchmarks).
+pub const BINDING_RAYS: u32 = 12;
+/// Descriptor binding of the `[GpuRayHit]` output of the trace kernel.
+pub const BINDING_RAY_HITS: u32 = 13;
 /// Number of descriptor bindings in the one descriptor set.
-pub const BINDING_COUNT: u32 = 12;
+pub const BINDING_COUNT: u32 = 14;
 
 /// Workgroup width of the render kernel: lavapipe's subgroup size of 8, so one SIMD batch
 /// is a row of 8 neighbouring pixels.
@@ -45,6 +49,12 @@ pub const RENDER_WORKGROUP_WIDTH: u32 = 8;
 pub const RENDER_WORKGROUP_HEIGHT: u32 = 8;
 /// Workgroup size of the per-vertex Gouraud pass.
 pub const VERTEX_WORKGROUP_SIZE: u32 = 64;
+/// Workgroup size of the trace kernel (one invocation per ray).
+pub const TRACE_WORKGROUP_SIZE: u32 = 64;
+/// Trace-kernel mode (`GpuTile::height`): closest hit, writing t, kind and index.
+pub const TRACE_CLOSEST: u32 = 0;
+/// Trace-kernel mode: any hit, writing kind 1 for blocked rays and 0 for free ones.
+pub const TRACE_ANY: u32 = 1;
 /// Specialization constant id of the traversal stack size.
 pub const SPEC_STACK_SIZE: u32 = 0;
 /// Deepest BVH either traversal accepts; the GPU stack is sized from the real depth, the CPU
@@ -228,6 +238,28 @@ pub struct GpuFrame {
     pub _pad: [u32; 3],
 }
 
+/// A ray for the trace kernel, 32 bytes. Intersections count at `0 < t < t_max`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuRay {
+    pub origin: [f32; 3],
+    pub t_max: f32,
+    /// Unit direction.
+    pub direction: [f32; 3],
+    pub _pad: u32,
+}
+
+/// What the trace kernel found for one ray, 16 bytes: `kind` is a `HIT_*` constant of
+/// `cpu::traverse` for closest-hit rays, 1 (blocked) or 0 for any-hit rays.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuRayHit {
+    pub t: f32,
+    pub kind: u32,
+    pub index: u32,
+    pub _pad: u32,
+}
+
 /// Push constants of the render kernel: the tile of the image this dispatch covers, and
 /// the first pixel of the output band bound for it, 32 bytes.
 #[repr(C)]
@@ -253,6 +285,8 @@ const _: () = {
     assert!(size_of::<GpuPlane>() == 32);
     assert!(size_of::<GpuFrame>() == 128);
     assert!(size_of::<GpuTile>() == 32);
+    assert!(size_of::<GpuRay>() == 32);
+    assert!(size_of::<GpuRayHit>() == 16);
 };
 
 /// Every constant above as a `(NAME, value)` pair, handed to glslang as `#define`s by
@@ -272,6 +306,11 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("BINDING_PLANES", u(BINDING_PLANES)),
         ("BINDING_VERTEX_COLORS", u(BINDING_VERTEX_COLORS)),
         ("BINDING_OUTPUT", u(BINDING_OUTPUT)),
+        ("BINDING_RAYS", u(BINDING_RAYS)),
+        ("BINDING_RAY_HITS", u(BINDING_RAY_HITS)),
+        ("TRACE_WORKGROUP_SIZE", u(TRACE_WORKGROUP_SIZE)),
+        ("TRACE_CLOSEST", u(TRACE_CLOSEST)),
+        ("TRACE_ANY", u(TRACE_ANY)),
         ("RENDER_WORKGROUP_WIDTH", u(RENDER_WORKGROUP_WIDTH)),
         ("RENDER_WORKGROUP_HEIGHT", u(RENDER_WORKGROUP_HEIGHT)),
         ("VERTEX_WORKGROUP_SIZE", u(VERTEX_WORKGROUP_SIZE)),

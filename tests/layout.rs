@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::mem::offset_of;
 
-use specula::gpu::pipeline::RENDER_SPV;
+use specula::gpu::pipeline::{RENDER_SPV, TRACE_SPV};
 use specula::layout::*;
 
 const OP_NAME: u32 = 5;
@@ -31,7 +31,17 @@ fn literal_string(words: &[u32]) -> String {
 }
 
 fn reflect() -> HashMap<String, Reflected> {
-    let words: Vec<u32> = RENDER_SPV
+    let mut all = reflect_module(RENDER_SPV);
+    all.extend(
+        reflect_module(TRACE_SPV)
+            .into_iter()
+            .filter(|(n, _)| n.starts_with("GpuRay")),
+    );
+    all
+}
+
+fn reflect_module(spv: &[u8]) -> HashMap<String, Reflected> {
+    let words: Vec<u32> = spv
         .chunks_exact(4)
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect();
@@ -165,6 +175,8 @@ fn rust_and_glsl_layouts_agree() {
                 global_ambient, shadows, background, specular_model, light_count,
                 sphere_count, plane_count, node_count, vertex_count),
         ),
+        ("GpuRay", fields!(GpuRay: origin, t_max, direction)),
+        ("GpuRayHit", fields!(GpuRayHit: t, kind, index)),
         (
             "TileBlock",
             fields!(GpuTile: origin_x, origin_y, width, height, output_first_pixel),

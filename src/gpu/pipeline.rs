@@ -11,12 +11,21 @@ use crate::layout::*;
 /// The render kernel's SPIR-V (unoptimised, names kept: tests/layout.rs reflects on it).
 pub const RENDER_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/render.spv"));
 const VERTEX_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/vertex.spv"));
+/// The trace kernel's SPIR-V (the benchmark workloads), likewise reflected on.
+pub const TRACE_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/trace.spv"));
 
-/// The descriptor type of each binding, in binding order.
+/// Whether a binding is bound at a dynamic offset: the outputs and the ray input, which
+/// may exceed `maxStorageBufferRange` and are bound a window at a time. Their dynamic
+/// offsets go in binding order: output, rays, ray hits.
+pub fn is_dynamic(binding: u32) -> bool {
+    matches!(binding, BINDING_OUTPUT | BINDING_RAYS | BINDING_RAY_HITS)
+}
+
+/// The descriptor type of each binding.
 pub fn descriptor_type(binding: u32) -> vk::DescriptorType {
     match binding {
         BINDING_FRAME => vk::DescriptorType::UNIFORM_BUFFER,
-        BINDING_OUTPUT => vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
+        b if is_dynamic(b) => vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         _ => vk::DescriptorType::STORAGE_BUFFER,
     }
 }
@@ -27,6 +36,7 @@ pub struct Pipelines {
     pub layout: vk::PipelineLayout,
     pub render: vk::Pipeline,
     pub vertex: vk::Pipeline,
+    pub trace: vk::Pipeline,
     pub stack_size: u32,
 }
 
@@ -66,27 +76,27 @@ impl Context {
         };
         let render = self.create_compute_pipeline(layout, RENDER_SPV, stack_size);
         let vertex = self.create_compute_pipeline(layout, VERTEX_SPV, stack_size);
-        match (render, vertex) {
-            (Ok(render), Ok(vertex)) => Ok(Pipelines {
+        let trace = self.create_compute_pipeline(layout, TRACE_SPV, stack_size);
+        match (render, vertex, trace) {
+            (Ok(render), Ok(vertex), Ok(trace)) => Ok(Pipelines {
                 set_layout,
                 layout,
                 render,
                 vertex,
+                trace,
                 stack_size,
             }),
-            (render, vertex) => {
+            (render, vertex, trace) => {
                 // SAFETY: none of these objects has been used.
                 unsafe {
-                    for p in [&render, &vertex].into_iter().flatten() {
+                    for p in [&render, &vertex, &trace].into_iter().flatten() {
                         self.device.destroy_pipeline(*p, None);
                     }
                     self.device.destroy_pipeline_layout(layout, None);
                     self.device.destroy_descriptor_set_layout(set_layout, None);
                 }
-                Err(render
-                    .and(vertex)
-                    .err()
-                    .unwrap_or_else(|| Error::Gpu("pipeline".into())))
+                let error = [render, vertex, trace].into_iter().find_map(Result::err);
+                Err(error.unwrap_or_else(|| Error::Gpu("creating the pipelines".into())))
             }
         }
     }
@@ -138,6 +148,7 @@ impl Context {
         unsafe {
             self.device.destroy_pipeline(p.render, None);
             self.device.destroy_pipeline(p.vertex, None);
+            self.device.destroy_pipeline(p.trace, None);
             self.device.destroy_pipeline_layout(p.layout, None);
             self.device
                 .destroy_descriptor_set_layout(p.set_layout, None);

@@ -1,5 +1,6 @@
-//! Upload a prepared scene, dispatch the Gouraud pass and the render kernel tile by tile,
-//! and read the image back with one copy.
+//! Upload a prepared scene, run the kernels, read the results back with one copy:
+//! [`Renderer::render`] (Gouraud pass, then the render kernel tile by tile) and
+//! [`Renderer::trace`] (the trace kernel over a list of rays, for the benchmarks).
 
 use std::time::Instant;
 
@@ -10,7 +11,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::buffers::Buffer;
 use super::context::{Context, ContextOptions};
-use super::pipeline::{Pipelines, descriptor_type};
+use super::pipeline::{Pipelines, descriptor_type, is_dynamic};
 use super::vk_error;
 use crate::RenderStats;
 use crate::error::Error;
@@ -27,28 +28,41 @@ const PIXEL_BYTES: u64 = 16;
 /// Output bands are a multiple of this many rows: 16 rows of 16-byte pixels are a multiple
 /// of 256 bytes whatever the width.
 const BAND_ALIGN_ROWS: u32 = 16;
-
-/// The GPU backend: a Vulkan context and pipelines for the last stack size used.
-pub struct Renderer {
-    // Declared before `context` so that it is dropped... explicitly in `Drop`.
-    pipelines: Option<Pipelines>,
-    context: Context,
-}
+/// Ray chunks are a multiple of this many rays: a multiple of 256 bytes for both the
+/// 32-byte rays and the 16-byte hits, the largest minStorageBufferOffsetAlignment allowed.
+const RAY_CHUNK_ALIGN: u64 = 256;
 
 /// Tag of the staging buffer in [`SceneBuffers`] (the others are tagged by binding).
 const TAG_STAGING: u32 = 100;
 /// Tag of the host-visible read-back buffer.
 const TAG_READBACK: u32 = 101;
 
-/// The buffers of one scene, tagged by binding number (or `TAG_*`).
+/// Device and wall time of one trace.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TraceStats {
+    /// Upload, dispatch and read-back.
+    pub wall_seconds: f64,
+    /// From timestamp queries around the dispatches, where the queue supports them.
+    pub gpu_seconds: Option<f64>,
+}
+
+/// The GPU backend: a Vulkan context and pipelines for the last stack size used.
+pub struct Renderer {
+    pipelines: Option<Pipelines>,
+    context: Context,
+}
+
+/// The buffers of one run, tagged by binding number (or `TAG_*`).
 #[derive(Default)]
 struct SceneBuffers {
     buffers: Vec<(u32, Buffer)>,
+    /// The binding whose buffer the read-back copy reads.
+    readback_from: u32,
 }
 
 impl SceneBuffers {
     fn get(&self, tag: u32) -> &Buffer {
-        // Every tag is created by `upload` before any lookup; a miss is a bug here.
+        // `upload` creates every tag before any lookup; a miss is a bug in this file.
         &self
             .buffers
             .iter()
@@ -56,6 +70,25 @@ impl SceneBuffers {
             .expect("buffer created by upload")
             .1
     }
+}
+
+/// What one run uploads and reads back beside the scene.
+struct RunBuffers<'a> {
+    /// Bytes of the output image buffer (16 when unused).
+    output_bytes: u64,
+    /// Rays for the trace kernel (empty for renders).
+    rays: &'a [GpuRay],
+    /// Which buffer the read-back copies, and how many bytes.
+    readback_from: u32,
+    readback_bytes: u64,
+}
+
+/// Ranges bound at each dynamic binding for one group of dispatches.
+#[derive(Clone, Copy)]
+struct DynamicRanges {
+    output: u64,
+    rays: u64,
+    hits: u64,
 }
 
 impl Renderer {
@@ -76,29 +109,35 @@ impl Renderer {
         let start = Instant::now();
         self.check_limits(scene)?;
         let bands = OutputBands::new(scene, &self.context)?;
-        let stack_size = scene.bvh_depth.max(1);
-        if self.pipelines.as_ref().map(|p| p.stack_size) != Some(stack_size) {
-            if let Some(old) = self.pipelines.take() {
-                self.context.destroy_pipelines(old);
-            }
-            self.pipelines = Some(self.context.create_pipelines(stack_size)?);
-        }
-        let buffers = self.upload(scene, &bands)?;
-        let result = self.dispatch(scene, &bands, &buffers);
+        self.ensure_pipelines(scene)?;
+        let image_bytes = scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES;
+        let buffers = self.upload(
+            scene,
+            &RunBuffers {
+                output_bytes: bands.buffer_bytes,
+                rays: &[],
+                readback_from: BINDING_OUTPUT,
+                readback_bytes: image_bytes,
+            },
+        )?;
+        let ranges = DynamicRanges {
+            output: bands.band_bytes,
+            rays: 16,
+            hits: 16,
+        };
+        let result = self.run(&buffers, ranges, |r, cb, set| {
+            r.record_render(scene, &bands, cb, set)
+        });
         let image = result.and_then(|gpu_seconds| {
             let mapped = buffers.get(TAG_READBACK).mapped()?;
-            let pixel_count = scene.width() as usize * scene.height() as usize;
-            let floats: &[[f32; 4]] =
-                bytemuck::cast_slice(&mapped[..pixel_count * PIXEL_BYTES as usize]);
+            let floats: &[[f32; 4]] = bytemuck::cast_slice(&mapped[..image_bytes as usize]);
             let pixels = floats.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
-            Ok((
-                Image {
-                    width: scene.width(),
-                    height: scene.height(),
-                    pixels,
-                },
-                gpu_seconds,
-            ))
+            let image = Image {
+                width: scene.width(),
+                height: scene.height(),
+                pixels,
+            };
+            Ok((image, gpu_seconds))
         });
         self.destroy_scene_buffers(buffers);
         let (image, gpu_seconds) = image?;
@@ -110,7 +149,55 @@ impl Renderer {
         Ok((image, stats))
     }
 
-    /// Bytes of device memory the scene's buffers take.
+    /// Traces `rays` through `scene` with the trace kernel: closest hit (`TRACE_CLOSEST`)
+    /// or any hit (`TRACE_ANY`). One hit per ray, in order.
+    pub fn trace(
+        &mut self,
+        scene: &PreparedScene,
+        rays: &[GpuRay],
+        mode: u32,
+    ) -> Result<(Vec<GpuRayHit>, TraceStats), Error> {
+        let start = Instant::now();
+        self.check_limits(scene)?;
+        self.ensure_pipelines(scene)?;
+        let limit = self.context.info.max_storage_buffer_range as u64;
+        let chunk = (limit / size_of::<GpuRay>() as u64) / RAY_CHUNK_ALIGN * RAY_CHUNK_ALIGN;
+        let chunk = chunk.max(RAY_CHUNK_ALIGN) as usize;
+        let hit_bytes = (rays.len() * size_of::<GpuRayHit>()) as u64;
+        let buffers = self.upload(
+            scene,
+            &RunBuffers {
+                output_bytes: 16,
+                rays,
+                readback_from: BINDING_RAY_HITS,
+                readback_bytes: hit_bytes,
+            },
+        )?;
+        let ranges = DynamicRanges {
+            output: 16,
+            rays: (chunk.min(rays.len().max(1)) * size_of::<GpuRay>()) as u64,
+            hits: (chunk.min(rays.len().max(1)) * size_of::<GpuRayHit>()) as u64,
+        };
+        let result = self.run(&buffers, ranges, |r, cb, set| {
+            r.record_trace(rays.len(), chunk, mode, cb, set)
+        });
+        let hits = result.and_then(|gpu_seconds| {
+            let mapped = buffers.get(TAG_READBACK).mapped()?;
+            let hits: Vec<GpuRayHit> = bytemuck::cast_slice(&mapped[..hit_bytes as usize]).to_vec();
+            Ok((hits, gpu_seconds))
+        });
+        self.destroy_scene_buffers(buffers);
+        let (hits, gpu_seconds) = hits?;
+        Ok((
+            hits,
+            TraceStats {
+                wall_seconds: start.elapsed().as_secs_f64(),
+                gpu_seconds,
+            },
+        ))
+    }
+
+    /// Bytes of device memory a render of the scene allocates.
     pub fn device_bytes(scene: &PreparedScene) -> u64 {
         let storage: u64 = storage_arrays(scene)
             .iter()
@@ -120,6 +207,17 @@ impl Renderer {
             + size_of::<GpuFrame>() as u64
             + vertex_colors_bytes(scene)
             + scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES
+    }
+
+    fn ensure_pipelines(&mut self, scene: &PreparedScene) -> Result<(), Error> {
+        let stack_size = scene.bvh_depth.max(1);
+        if self.pipelines.as_ref().map(|p| p.stack_size) != Some(stack_size) {
+            if let Some(old) = self.pipelines.take() {
+                self.context.destroy_pipelines(old);
+            }
+            self.pipelines = Some(self.context.create_pipelines(stack_size)?);
+        }
+        Ok(())
     }
 
     fn check_limits(&self, scene: &PreparedScene) -> Result<(), Error> {
@@ -142,13 +240,9 @@ impl Renderer {
         Ok(())
     }
 
-    fn upload(
-        &mut self,
-        scene: &PreparedScene,
-        bands: &OutputBands,
-    ) -> Result<SceneBuffers, Error> {
+    fn upload(&mut self, scene: &PreparedScene, run: &RunBuffers) -> Result<SceneBuffers, Error> {
         let mut made = SceneBuffers::default();
-        let result = self.try_upload(scene, bands, &mut made);
+        let result = self.try_upload(scene, run, &mut made);
         if let Some(index) = made.buffers.iter().position(|(t, _)| *t == TAG_STAGING) {
             let (_, staging) = made.buffers.swap_remove(index);
             self.context.destroy_buffer(staging);
@@ -165,7 +259,7 @@ impl Renderer {
     fn try_upload(
         &mut self,
         scene: &PreparedScene,
-        bands: &OutputBands,
+        run: &RunBuffers,
         made: &mut SceneBuffers,
     ) -> Result<(), Error> {
         let ctx = &mut self.context;
@@ -175,6 +269,7 @@ impl Renderer {
             .into_iter()
             .map(|(b, bytes)| (b, bytes, storage_usage))
             .collect();
+        uploads.push((BINDING_RAYS, as_bytes(run.rays), storage_usage));
         uploads.push((
             BINDING_FRAME,
             bytemuck::bytes_of(&scene.frame),
@@ -224,23 +319,31 @@ impl Renderer {
                 offset += bytes.len();
             }
         }
-        let vertex_colors = ctx.create_buffer(
-            "vertex colours",
-            vertex_colors_bytes(scene),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            MemoryLocation::GpuOnly,
-        )?;
-        made.buffers.push((BINDING_VERTEX_COLORS, vertex_colors));
-        let output = ctx.create_buffer(
-            "output",
-            bands.buffer_bytes,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::GpuOnly,
-        )?;
-        made.buffers.push((BINDING_OUTPUT, output));
+        let device_only = [
+            (
+                BINDING_VERTEX_COLORS,
+                vertex_colors_bytes(scene),
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            ),
+            (
+                BINDING_OUTPUT,
+                run.output_bytes,
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
+            ),
+            (
+                BINDING_RAY_HITS,
+                (run.rays.len() * size_of::<GpuRayHit>()) as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
+            ),
+        ];
+        for (binding, bytes, usage) in device_only {
+            let buffer =
+                ctx.create_buffer(binding_name(binding), bytes, usage, MemoryLocation::GpuOnly)?;
+            made.buffers.push((binding, buffer));
+        }
         let readback = ctx.create_buffer(
             "read-back",
-            scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES,
+            run.readback_bytes,
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
@@ -251,22 +354,21 @@ impl Renderer {
                 // SAFETY: both buffers are alive and the region lies within them.
                 unsafe { device.cmd_copy_buffer(cb, staging_buffer, *dst, &[*region]) };
             }
-            let barrier = vk::MemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::UNIFORM_READ);
-            // SAFETY: recording state; a global barrier.
-            unsafe {
-                device.cmd_pipeline_barrier(
-                    cb,
+            barrier(
+                device,
+                cb,
+                (
                     vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                ),
+                (
                     vk::PipelineStageFlags::COMPUTE_SHADER,
-                    vk::DependencyFlags::empty(),
-                    &[barrier],
-                    &[],
-                    &[],
-                )
-            };
-        })
+                    vk::AccessFlags::SHADER_READ | vk::AccessFlags::UNIFORM_READ,
+                ),
+            );
+        })?;
+        made.readback_from = run.readback_from;
+        Ok(())
     }
 
     fn destroy_scene_buffers(&mut self, buffers: SceneBuffers) {
@@ -275,13 +377,14 @@ impl Renderer {
         }
     }
 
-    /// Records and runs the Gouraud pass, the tiles and the read-back copy; returns the
-    /// device time where timestamps are supported.
-    fn dispatch(
+    /// Makes the descriptor set for `buffers`, records with `record` between two
+    /// timestamps, copies the run's result to the read-back buffer, submits and waits.
+    /// Returns the device time where timestamps are supported.
+    fn run(
         &self,
-        scene: &PreparedScene,
-        bands: &OutputBands,
         buffers: &SceneBuffers,
+        ranges: DynamicRanges,
+        record: impl FnOnce(&Renderer, vk::CommandBuffer, vk::DescriptorSet),
     ) -> Result<Option<f64>, Error> {
         let ctx = &self.context;
         let device = &ctx.device;
@@ -317,6 +420,7 @@ impl Renderer {
         } else {
             None
         };
+        let readback_from = buffers.readback_from;
         let result = (|| {
             let layouts = [pipelines.set_layout];
             let alloc_info = vk::DescriptorSetAllocateInfo::default()
@@ -327,12 +431,18 @@ impl Renderer {
                 .map_err(vk_error("allocating the descriptor set"))?[0];
             let infos: Vec<(u32, vk::DescriptorBufferInfo)> = (0..BINDING_COUNT)
                 .map(|binding| {
-                    let range = if binding == BINDING_OUTPUT {
-                        bands.band_bytes
-                    } else {
-                        vk::WHOLE_SIZE
+                    let range = match binding {
+                        BINDING_OUTPUT => ranges.output,
+                        BINDING_RAYS => ranges.rays,
+                        BINDING_RAY_HITS => ranges.hits,
+                        _ => vk::WHOLE_SIZE,
                     };
                     let buffer = buffers.get(binding).buffer;
+                    let range = if is_dynamic(binding) {
+                        range.min(buffers.get(binding).size)
+                    } else {
+                        range
+                    };
                     (
                         binding,
                         vk::DescriptorBufferInfo {
@@ -355,115 +465,30 @@ impl Renderer {
                 .collect();
             // SAFETY: every buffer in `writes` is alive; the set is not in use.
             unsafe { device.update_descriptor_sets(&writes, &[]) };
-
+            let copy_bytes = buffers.get(TAG_READBACK).size;
             ctx.submit_and_wait(|device, cb| {
-                // SAFETY: recording into a command buffer in the recording state; every
-                // object referenced stays alive until the fence signals.
+                // SAFETY: recording state; the query pool is alive until the fence signals.
                 unsafe {
                     if let Some(q) = query_pool {
                         device.cmd_reset_query_pool(cb, q, 0, 2);
                         device.cmd_write_timestamp(cb, vk::PipelineStageFlags::TOP_OF_PIPE, q, 0);
                     }
-                    if scene.has_gouraud() {
-                        device.cmd_bind_pipeline(
-                            cb,
-                            vk::PipelineBindPoint::COMPUTE,
-                            pipelines.vertex,
-                        );
-                        device.cmd_bind_descriptor_sets(
-                            cb,
-                            vk::PipelineBindPoint::COMPUTE,
-                            pipelines.layout,
-                            0,
-                            &[set],
-                            &[0],
-                        );
-                        // One dispatch per slice of vertices that fits maxComputeWorkGroupCount;
-                        // the push constants' origin_x is the slice's first vertex.
-                        let slice = ctx.info.max_compute_work_group_count[0].min(65535)
-                            * VERTEX_WORKGROUP_SIZE;
-                        let vertex_count = scene.vertices.len() as u32;
-                        for first in (0..vertex_count).step_by(slice as usize) {
-                            let count = slice.min(vertex_count - first);
-                            let tile = GpuTile {
-                                origin_x: first,
-                                width: count,
-                                height: 1,
-                                ..GpuTile::default()
-                            };
-                            device.cmd_push_constants(
-                                cb,
-                                pipelines.layout,
-                                vk::ShaderStageFlags::COMPUTE,
-                                0,
-                                bytemuck::bytes_of(&tile),
-                            );
-                            device.cmd_dispatch(cb, count.div_ceil(VERTEX_WORKGROUP_SIZE), 1, 1);
-                        }
-                        let barrier = vk::MemoryBarrier::default()
-                            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-                            .dst_access_mask(vk::AccessFlags::SHADER_READ);
-                        device.cmd_pipeline_barrier(
-                            cb,
-                            vk::PipelineStageFlags::COMPUTE_SHADER,
-                            vk::PipelineStageFlags::COMPUTE_SHADER,
-                            vk::DependencyFlags::empty(),
-                            &[barrier],
-                            &[],
-                            &[],
-                        );
-                    }
-                    device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, pipelines.render);
-                    for band in 0..bands.count {
-                        let first_row = band * bands.rows;
-                        let last_row = (first_row + bands.rows).min(scene.height());
-                        let dynamic_offset = (band as u64 * bands.band_bytes) as u32;
-                        device.cmd_bind_descriptor_sets(
-                            cb,
-                            vk::PipelineBindPoint::COMPUTE,
-                            pipelines.layout,
-                            0,
-                            &[set],
-                            &[dynamic_offset],
-                        );
-                        for tile_y in (first_row..last_row).step_by(TILE_SIZE as usize) {
-                            for tile_x in (0..scene.width()).step_by(TILE_SIZE as usize) {
-                                let tile = GpuTile {
-                                    origin_x: tile_x,
-                                    origin_y: tile_y,
-                                    width: TILE_SIZE.min(scene.width() - tile_x),
-                                    height: TILE_SIZE.min(last_row - tile_y),
-                                    output_first_pixel: first_row * scene.width(),
-                                    _pad: [0; 3],
-                                };
-                                device.cmd_push_constants(
-                                    cb,
-                                    pipelines.layout,
-                                    vk::ShaderStageFlags::COMPUTE,
-                                    0,
-                                    bytemuck::bytes_of(&tile),
-                                );
-                                device.cmd_dispatch(
-                                    cb,
-                                    tile.width.div_ceil(RENDER_WORKGROUP_WIDTH),
-                                    tile.height.div_ceil(RENDER_WORKGROUP_HEIGHT),
-                                    1,
-                                );
-                            }
-                        }
-                    }
-                    let barrier = vk::MemoryBarrier::default()
-                        .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-                        .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
-                    device.cmd_pipeline_barrier(
-                        cb,
+                }
+                record(self, cb, set);
+                barrier(
+                    device,
+                    cb,
+                    (
                         vk::PipelineStageFlags::COMPUTE_SHADER,
+                        vk::AccessFlags::SHADER_WRITE,
+                    ),
+                    (
                         vk::PipelineStageFlags::TRANSFER,
-                        vk::DependencyFlags::empty(),
-                        &[barrier],
-                        &[],
-                        &[],
-                    );
+                        vk::AccessFlags::TRANSFER_READ,
+                    ),
+                );
+                // SAFETY: as above; the copy lies within both buffers.
+                unsafe {
                     if let Some(q) = query_pool {
                         device.cmd_write_timestamp(
                             cb,
@@ -472,30 +497,26 @@ impl Renderer {
                             1,
                         );
                     }
-                    let image_bytes = scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES;
                     device.cmd_copy_buffer(
                         cb,
-                        buffers.get(BINDING_OUTPUT).buffer,
+                        buffers.get(readback_from).buffer,
                         buffers.get(TAG_READBACK).buffer,
                         &[vk::BufferCopy {
                             src_offset: 0,
                             dst_offset: 0,
-                            size: image_bytes,
+                            size: copy_bytes,
                         }],
                     );
-                    let barrier = vk::MemoryBarrier::default()
-                        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                        .dst_access_mask(vk::AccessFlags::HOST_READ);
-                    device.cmd_pipeline_barrier(
-                        cb,
-                        vk::PipelineStageFlags::TRANSFER,
-                        vk::PipelineStageFlags::HOST,
-                        vk::DependencyFlags::empty(),
-                        &[barrier],
-                        &[],
-                        &[],
-                    );
                 }
+                barrier(
+                    device,
+                    cb,
+                    (
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::AccessFlags::TRANSFER_WRITE,
+                    ),
+                    (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+                );
             })?;
             let gpu_seconds = query_pool.and_then(|q| {
                 let mut stamps = [0u64; 2];
@@ -521,6 +542,176 @@ impl Renderer {
         }
         result
     }
+
+    fn bind(
+        &self,
+        cb: vk::CommandBuffer,
+        set: vk::DescriptorSet,
+        pipeline: vk::Pipeline,
+        offsets: [u32; 3],
+    ) {
+        let Some(p) = self.pipelines.as_ref() else {
+            return;
+        };
+        let device = &self.context.device;
+        // SAFETY: recording state; `set` matches the pipeline layout, and the dynamic
+        // offsets (output, rays, hits, in binding order) keep every range in its buffer.
+        unsafe {
+            device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, pipeline);
+            device.cmd_bind_descriptor_sets(
+                cb,
+                vk::PipelineBindPoint::COMPUTE,
+                p.layout,
+                0,
+                &[set],
+                &offsets,
+            );
+        }
+    }
+
+    fn push_and_dispatch(&self, cb: vk::CommandBuffer, tile: &GpuTile, groups: [u32; 2]) {
+        let Some(p) = self.pipelines.as_ref() else {
+            return;
+        };
+        let device = &self.context.device;
+        // SAFETY: recording state with a compute pipeline bound; the push range is the
+        // layout's.
+        unsafe {
+            device.cmd_push_constants(
+                cb,
+                p.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                bytemuck::bytes_of(tile),
+            );
+            device.cmd_dispatch(cb, groups[0], groups[1], 1);
+        }
+    }
+
+    /// The Gouraud pass (when needed) and the render kernel, tile by tile, band by band.
+    fn record_render(
+        &self,
+        scene: &PreparedScene,
+        bands: &OutputBands,
+        cb: vk::CommandBuffer,
+        set: vk::DescriptorSet,
+    ) {
+        let Some(p) = self.pipelines.as_ref() else {
+            return;
+        };
+        let device = &self.context.device;
+        if scene.has_gouraud() {
+            self.bind(cb, set, p.vertex, [0; 3]);
+            // One dispatch per slice of vertices that fits maxComputeWorkGroupCount; the
+            // push constants' origin_x is the slice's first vertex.
+            let slice = self.context.info.max_compute_work_group_count[0].min(65535)
+                * VERTEX_WORKGROUP_SIZE;
+            let vertex_count = scene.vertices.len() as u32;
+            for first in (0..vertex_count).step_by(slice as usize) {
+                let count = slice.min(vertex_count - first);
+                let tile = GpuTile {
+                    origin_x: first,
+                    width: count,
+                    height: 1,
+                    ..GpuTile::default()
+                };
+                self.push_and_dispatch(cb, &tile, [count.div_ceil(VERTEX_WORKGROUP_SIZE), 1]);
+            }
+            barrier(
+                device,
+                cb,
+                (
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::AccessFlags::SHADER_WRITE,
+                ),
+                (
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::AccessFlags::SHADER_READ,
+                ),
+            );
+        }
+        for band in 0..bands.count {
+            let first_row = band * bands.rows;
+            let last_row = (first_row + bands.rows).min(scene.height());
+            let output_offset = (band as u64 * bands.band_bytes) as u32;
+            self.bind(cb, set, p.render, [output_offset, 0, 0]);
+            for tile_y in (first_row..last_row).step_by(TILE_SIZE as usize) {
+                for tile_x in (0..scene.width()).step_by(TILE_SIZE as usize) {
+                    let tile = GpuTile {
+                        origin_x: tile_x,
+                        origin_y: tile_y,
+                        width: TILE_SIZE.min(scene.width() - tile_x),
+                        height: TILE_SIZE.min(last_row - tile_y),
+                        output_first_pixel: first_row * scene.width(),
+                        _pad: [0; 3],
+                    };
+                    let groups = [
+                        tile.width.div_ceil(RENDER_WORKGROUP_WIDTH),
+                        tile.height.div_ceil(RENDER_WORKGROUP_HEIGHT),
+                    ];
+                    self.push_and_dispatch(cb, &tile, groups);
+                }
+            }
+        }
+    }
+
+    /// The trace kernel over `ray_count` rays, in chunks of `chunk` rays each bound at its
+    /// own offset, in dispatches of at most 65535 workgroups.
+    fn record_trace(
+        &self,
+        ray_count: usize,
+        chunk: usize,
+        mode: u32,
+        cb: vk::CommandBuffer,
+        set: vk::DescriptorSet,
+    ) {
+        let Some(p) = self.pipelines.as_ref() else {
+            return;
+        };
+        let per_dispatch = 65535 * TRACE_WORKGROUP_SIZE as usize;
+        for chunk_start in (0..ray_count).step_by(chunk) {
+            let chunk_len = chunk.min(ray_count - chunk_start);
+            let offsets = [
+                0,
+                (chunk_start * size_of::<GpuRay>()) as u32,
+                (chunk_start * size_of::<GpuRayHit>()) as u32,
+            ];
+            self.bind(cb, set, p.trace, offsets);
+            for first in (0..chunk_len).step_by(per_dispatch) {
+                let count = per_dispatch.min(chunk_len - first) as u32;
+                let tile = GpuTile {
+                    origin_x: first as u32,
+                    width: count,
+                    height: mode,
+                    ..GpuTile::default()
+                };
+                self.push_and_dispatch(cb, &tile, [count.div_ceil(TRACE_WORKGROUP_SIZE), 1]);
+            }
+        }
+    }
+}
+
+fn barrier(
+    device: &ash::Device,
+    cb: vk::CommandBuffer,
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) {
+    let barrier = vk::MemoryBarrier::default()
+        .src_access_mask(src.1)
+        .dst_access_mask(dst.1);
+    // SAFETY: recording state; a global memory barrier between the given stages.
+    unsafe {
+        device.cmd_pipeline_barrier(
+            cb,
+            src.0,
+            dst.0,
+            vk::DependencyFlags::empty(),
+            &[barrier],
+            &[],
+            &[],
+        )
+    };
 }
 
 impl Context {
@@ -584,7 +775,8 @@ impl Context {
 impl Drop for Renderer {
     fn drop(&mut self) {
         if let Some(p) = self.pipelines.take() {
-            // SAFETY: no work is pending: every render waits for its submission.
+            // SAFETY: no work is pending (every run waits for its submission), but wait
+            // for the device anyway before destroying what it may still reference.
             unsafe {
                 let _ = self.context.device.device_wait_idle();
             }
@@ -675,6 +867,8 @@ fn binding_name(binding: u32) -> &'static str {
         BINDING_SPHERES => "spheres",
         BINDING_PLANES => "planes",
         BINDING_VERTEX_COLORS => "vertex colours",
+        BINDING_RAYS => "rays",
+        BINDING_RAY_HITS => "ray hits",
         _ => "output",
     }
 }
