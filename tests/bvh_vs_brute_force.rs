@@ -1,0 +1,390 @@
+//! The BVH traversals against a loop over every triangle.
+//!
+//! Oracle: `intersect_triangle` applied to every triangle of the scene, in scene order,
+//! keeping the smallest `t`. The BVH must find the same triangle at the same `t`
+//! (bit-identical: both run the same test on the same vertices; a tie between two
+//! triangles at exactly the same `t` may pick either), and `traverse_any` must say "hit"
+//! exactly when the loop finds a `t` in `(0, t_max)`.
+
+use std::path::Path;
+
+use glam::Vec3;
+use specula::bvh::BvhPreset;
+use specula::cpu::traverse::{
+    HIT_NONE, HIT_TRIANGLE, Hit, Ray, intersect_triangle, traverse_any, traverse_closest,
+};
+use specula::layout::{GpuTriangle, MAX_BVH_DEPTH};
+use specula::scene::{Mesh, Scene};
+use specula::{PreparedScene, RenderOptions};
+
+/// Knuth's MMIX linear congruential generator: deterministic, no dependency.
+struct Lcg(u64);
+
+impl Lcg {
+    fn next_u32(&mut self) -> u32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 32) as u32
+    }
+
+    /// Uniform in `[0, 1)`.
+    fn unit(&mut self) -> f32 {
+        (self.next_u32() >> 8) as f32 / 16_777_216.0
+    }
+
+    fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    fn point(&mut self, lo: f32, hi: f32) -> Vec3 {
+        Vec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
+    }
+
+    /// A unit vector, uniform on the sphere (by rejection).
+    fn direction(&mut self) -> Vec3 {
+        loop {
+            let v = self.point(-1.0, 1.0);
+            let l = v.length_squared();
+            if l > 1e-4 && l <= 1.0 {
+                return v / l.sqrt();
+            }
+        }
+    }
+}
+
+/// `count` random triangles of edge up to about 2 in the cube `[-10, 10]³`, some of them
+/// long slivers, so that boxes overlap and the builders have work to do.
+fn random_triangles(rng: &mut Lcg, count: usize) -> Vec<[Vec3; 3]> {
+    let mut triangles = Vec::with_capacity(count);
+    while triangles.len() < count {
+        let a = rng.point(-10.0, 10.0);
+        let size = if rng.unit() < 0.1 { 6.0 } else { 1.0 };
+        let b = a + rng.point(-size, size);
+        let c = a + rng.point(-1.0, 1.0);
+        if (b - a).cross(c - a).length() > 1e-3 {
+            triangles.push([a, b, c]);
+        }
+    }
+    triangles
+}
+
+fn scene_of(triangles: &[[Vec3; 3]]) -> Scene {
+    let positions: Vec<Vec3> = triangles.iter().flatten().copied().collect();
+    let indices: Vec<[u32; 3]> = (0..triangles.len() as u32)
+        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+        .collect();
+    let normals = specula::scene::vertex_normals(&positions, &indices);
+    Scene {
+        meshes: vec![Mesh {
+            positions,
+            normals,
+            indices,
+            ..Mesh::default()
+        }],
+        ..Scene::default()
+    }
+}
+
+fn prepare(scene: &Scene, preset: BvhPreset) -> PreparedScene {
+    specula::prepare(
+        scene,
+        &RenderOptions {
+            width: Some(1),
+            height: Some(1),
+            bvh_preset: preset,
+            ..RenderOptions::default()
+        },
+    )
+    .expect("prepare")
+}
+
+/// The scene's triangles in scene order, as the ray test reads them.
+fn scene_triangles(scene: &Scene) -> Vec<GpuTriangle> {
+    scene
+        .meshes
+        .iter()
+        .flat_map(|mesh| {
+            mesh.indices.iter().map(|tri| {
+                let [v0, v1, v2] = tri.map(|i| mesh.positions[i as usize].to_array());
+                GpuTriangle {
+                    v0,
+                    v1,
+                    v2,
+                    ..GpuTriangle::default()
+                }
+            })
+        })
+        .collect()
+}
+
+/// Closest `(t, scene index)` in `(0, t_max)` by brute force.
+fn brute_closest(triangles: &[GpuTriangle], ray: &Ray, t_max: f32) -> Option<(f32, u32)> {
+    let mut best: Option<(f32, u32)> = None;
+    for (i, tri) in triangles.iter().enumerate() {
+        if let Some((t, _, _)) = intersect_triangle(ray, tri, t_max)
+            && best.is_none_or(|(best_t, _)| t < best_t)
+        {
+            best = Some((t, i as u32));
+        }
+    }
+    best
+}
+
+/// Checks the BVH's triangles, its depth and that every triangle is in some leaf.
+fn check_structure(prepared: &PreparedScene, scene: &[GpuTriangle]) {
+    // Each BVH slot holds exactly the vertices of the scene triangle it names.
+    for (slot, tri) in prepared.triangles.iter().enumerate() {
+        let original = &scene[tri.scene_index as usize];
+        assert_eq!(
+            (tri.v0, tri.v1, tri.v2),
+            (original.v0, original.v1, original.v2),
+            "slot {slot}"
+        );
+    }
+    // Walk the tree: the longest root-to-leaf path in inner nodes, and leaf coverage.
+    let nodes = &prepared.nodes;
+    let mut covered = vec![false; scene.len()];
+    let mut visited = 0usize;
+    let mut deepest = 0u32;
+    let mut stack = vec![(0usize, 0u32)];
+    while let Some((index, depth)) = stack.pop() {
+        visited += 1;
+        assert!(visited <= nodes.len(), "the BVH has a cycle");
+        let node = &nodes[index];
+        if node.count == 0 {
+            assert!(node.first as usize + 1 < nodes.len());
+            stack.push((node.first as usize, depth + 1));
+            stack.push((node.first as usize + 1, depth + 1));
+        } else {
+            deepest = deepest.max(depth);
+            for slot in node.first..node.first + node.count {
+                covered[prepared.triangles[slot as usize].scene_index as usize] = true;
+            }
+        }
+    }
+    assert!(
+        prepared.bvh_depth >= deepest,
+        "bvh_depth {} is less than the real depth {deepest}",
+        prepared.bvh_depth
+    );
+    assert!(prepared.bvh_depth as usize <= MAX_BVH_DEPTH);
+    if let Some(i) = covered.iter().position(|&c| !c) {
+        panic!("triangle {i} is in no leaf");
+    }
+}
+
+#[derive(Default, Debug)]
+struct Tally {
+    hits: usize,
+    misses: usize,
+    any_true: usize,
+    any_false: usize,
+}
+
+/// Compares both traversals with the brute force for one ray.
+/// `fraction` in `[0, 2)` places a second any-hit limit before or after the closest hit.
+fn check_ray(prepared: &PreparedScene, scene: &[GpuTriangle], query: &Query, tally: &mut Tally) {
+    let Query {
+        ray,
+        t_max,
+        fraction,
+    } = query;
+    let t_max = *t_max;
+    let what = format!(
+        "preset {:?}, ray {ray:?}, t_max {t_max}",
+        prepared.bvh_preset
+    );
+    let expected = brute_closest(scene, ray, t_max);
+    let mut hit = Hit::none(t_max);
+    traverse_closest(&prepared.nodes, &prepared.triangles, ray, &mut hit);
+    match expected {
+        None => {
+            assert_eq!(
+                hit.kind, HIT_NONE,
+                "{what}: BVH hit {hit:?}, brute force none"
+            );
+            assert_eq!(hit.t, t_max, "{what}");
+            tally.misses += 1;
+        }
+        Some((t, index)) => {
+            assert_eq!(
+                hit.kind, HIT_TRIANGLE,
+                "{what}: BVH missed, brute force t = {t}"
+            );
+            let found = prepared.triangles[hit.index as usize].scene_index;
+            assert!(
+                (hit.t - t).abs() <= 1e-6 * t,
+                "{what}: BVH t = {} (triangle {found}), brute force t = {t} (triangle {index})",
+                hit.t
+            );
+            if found != index {
+                // Only a tie: the BVH's triangle must be hit at the same t.
+                let tie = intersect_triangle(ray, &scene[found as usize], f32::INFINITY);
+                assert_eq!(
+                    tie.map(|h| h.0),
+                    Some(hit.t),
+                    "{what}: wrong triangle {found}, expected {index}"
+                );
+            }
+            tally.hits += 1;
+        }
+    }
+
+    // Any hit, for the same t_max and for a limit just before or after the closest t.
+    let limits = [t_max, expected.map_or(t_max, |(t, _)| t * fraction)];
+    for limit in limits {
+        let expected_any = brute_closest(scene, ray, limit).is_some();
+        let any = traverse_any(&prepared.nodes, &prepared.triangles, ray, limit);
+        assert_eq!(any, expected_any, "{what}: any hit before {limit}");
+        if any {
+            tally.any_true += 1;
+        } else {
+            tally.any_false += 1;
+        }
+    }
+}
+
+/// Rays of every kind: from outside the bounds toward random triangles, from inside the
+/// bounds in random directions, away from the scene (misses), along the axes (a zero
+/// direction component), with short and infinite `t_max`.
+fn queries(rng: &mut Lcg, triangles: &[[Vec3; 3]], lo: Vec3, hi: Vec3, count: usize) -> Vec<Query> {
+    let center = 0.5 * (lo + hi);
+    let extent = (hi - lo).max_element();
+    let mut rays = Vec::with_capacity(count);
+    for i in 0..count {
+        let ray = match i % 5 {
+            // Aimed at a point of a random triangle, from well outside the bounds or from
+            // inside them.
+            0 | 1 => {
+                let [a, b, c] = triangles[rng.next_u32() as usize % triangles.len()];
+                let (u, v) = (rng.unit(), rng.unit());
+                let (u, v) = if u + v > 1.0 {
+                    (1.0 - u, 1.0 - v)
+                } else {
+                    (u, v)
+                };
+                let target = a + u * (b - a) + v * (c - a);
+                let origin = if i % 5 == 0 {
+                    center + rng.direction() * extent * 1.5
+                } else {
+                    lo + (hi - lo) * Vec3::new(rng.unit(), rng.unit(), rng.unit())
+                };
+                Ray {
+                    origin,
+                    direction: (target - origin).normalize(),
+                }
+            }
+            // From inside the bounds, any direction.
+            2 => Ray {
+                origin: lo + (hi - lo) * Vec3::new(rng.unit(), rng.unit(), rng.unit()),
+                direction: rng.direction(),
+            },
+            // From outside, pointing away from the scene: a miss.
+            3 => {
+                let out = rng.direction();
+                Ray {
+                    origin: center + out * extent * 1.5,
+                    direction: (out + 0.3 * rng.direction()).normalize(),
+                }
+            }
+            // Along an axis from inside: two direction components are exactly zero.
+            _ => {
+                let mut direction = Vec3::ZERO;
+                direction[rng.next_u32() as usize % 3] = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
+                Ray {
+                    origin: lo + (hi - lo) * Vec3::new(rng.unit(), rng.unit(), rng.unit()),
+                    direction,
+                }
+            }
+        };
+        let t_max = if rng.unit() < 0.25 {
+            rng.range(0.0, extent)
+        } else {
+            f32::INFINITY
+        };
+        let fraction = rng.range(0.0, 2.0);
+        rays.push(Query {
+            ray,
+            t_max,
+            fraction,
+        });
+    }
+    rays
+}
+
+/// A ray, its `t_max`, and where to put a second any-hit limit relative to the closest
+/// hit (`fraction × t`).
+struct Query {
+    ray: Ray,
+    t_max: f32,
+    fraction: f32,
+}
+
+#[test]
+fn every_preset_matches_brute_force_on_random_triangles() {
+    let mut rng = Lcg(0x5eed_0001);
+    let triangles = random_triangles(&mut rng, 3000);
+    let scene = scene_of(&triangles);
+    let brute = scene_triangles(&scene);
+    let bounds = scene.bounds();
+    let queries = queries(&mut rng, &triangles, bounds.min, bounds.max, 3000);
+    for preset in BvhPreset::ALL {
+        let prepared = prepare(&scene, preset);
+        assert_eq!(prepared.bvh_preset, preset);
+        check_structure(&prepared, &brute);
+        let mut tally = Tally::default();
+        for query in &queries {
+            check_ray(&prepared, &brute, query, &mut tally);
+        }
+        // The ray mix exercised both outcomes of both queries.
+        assert!(
+            tally.hits > 1000
+                && tally.misses > 500
+                && tally.any_true > 1000
+                && tally.any_false > 1000,
+            "{preset:?}: {tally:?}"
+        );
+    }
+}
+
+#[test]
+fn empty_scene_has_no_nodes_and_no_hits() {
+    let prepared = prepare(&Scene::default(), BvhPreset::default());
+    assert!(prepared.nodes.is_empty() && prepared.triangles.is_empty());
+    let ray = Ray {
+        origin: Vec3::ZERO,
+        direction: Vec3::X,
+    };
+    let mut hit = Hit::none(f32::INFINITY);
+    traverse_closest(&prepared.nodes, &prepared.triangles, &ray, &mut hit);
+    assert_eq!(hit.kind, HIT_NONE);
+    assert!(!traverse_any(
+        &prepared.nodes,
+        &prepared.triangles,
+        &ray,
+        f32::INFINITY
+    ));
+}
+
+#[test]
+fn flight_helmet_matches_brute_force() {
+    let scene = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).expect("load");
+    let brute = scene_triangles(&scene);
+    assert_eq!(brute.len(), scene.triangle_count());
+    let prepared = prepare(&scene, BvhPreset::default());
+    check_structure(&prepared, &brute);
+
+    let mut rng = Lcg(0x5eed_0002);
+    let triangles: Vec<[Vec3; 3]> = brute
+        .iter()
+        .map(|t| [t.v0, t.v1, t.v2].map(Vec3::from))
+        .collect();
+    let bounds = scene.bounds();
+    let mut tally = Tally::default();
+    for query in queries(&mut rng, &triangles, bounds.min, bounds.max, 500) {
+        check_ray(&prepared, &brute, &query, &mut tally);
+    }
+    assert!(tally.hits > 150 && tally.misses > 50, "{tally:?}");
+}
