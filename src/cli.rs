@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use specula::bench::{self, BenchBackend, BenchOptions, BenchReport, Workload};
 use specula::bvh::BvhPreset;
 use specula::gpu::{self, ContextOptions, DeviceSelector};
 use specula::scene::{self, Scene, ShadingMode};
@@ -37,11 +38,48 @@ enum Command {
     },
     /// List the Vulkan devices and their limits.
     Devices,
+    /// Measure ray throughput of both backends on standard workloads.
+    Bench(BenchArgs),
     /// Print a built-in scene as TOML.
     Scene {
         #[arg(value_enum)]
         name: BuiltinScene,
     },
+}
+
+#[derive(Debug, clap::Args)]
+struct BenchArgs {
+    /// Scenes to measure (`default` is the built-in scene); the built-in scene and the
+    /// sample models in tests/data when none are given.
+    scenes: Vec<PathBuf>,
+    /// Backends, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_values = ["cpu", "gpu"])]
+    backend: Vec<BenchBackend>,
+    /// Workloads, comma-separated (the README defines each).
+    #[arg(long, value_enum, value_delimiter = ',', default_values = ["primary", "shadow", "random", "render"])]
+    workload: Vec<Workload>,
+    #[arg(long, default_value_t = 1920)]
+    width: u32,
+    #[arg(long, default_value_t = 1080)]
+    height: u32,
+    /// BVH build preset.
+    #[arg(long, value_enum, default_value_t)]
+    bvh: BvhPreset,
+    /// Measured runs per row, after the warm-up.
+    #[arg(long, default_value_t = 5)]
+    runs: u32,
+    /// Unmeasured runs first.
+    #[arg(long, default_value_t = 1)]
+    warmup: u32,
+    /// Rays of the random workload.
+    #[arg(long, default_value_t = 1 << 20)]
+    rays: u32,
+    /// Also write the results as JSON (schema "specula-bench", version 1).
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Print the ratios between two earlier --json files instead of measuring.
+    #[arg(long, num_args = 2, value_names = ["OLD", "NEW"])]
+    compare: Option<Vec<PathBuf>>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -103,6 +141,7 @@ pub fn run(args: Args) -> Result<()> {
         Command::Render(r) => render(r),
         Command::Info { scene, bvh } => info(&scene, bvh),
         Command::Devices => devices(),
+        Command::Bench(b) => bench(b),
         Command::Scene { name } => {
             match name {
                 BuiltinScene::Default => print!("{}", scene::builtin::DEFAULT_SCENE_TOML),
@@ -310,5 +349,103 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         prepared.bvh_build_time.as_secs_f64(),
         prepare_time.as_secs_f64()
     );
+    Ok(())
+}
+
+fn read_report(path: &Path) -> Result<BenchReport> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+    let report: BenchReport = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a specula bench JSON file", path.display()))?;
+    if report.schema != bench::SCHEMA || report.version != bench::SCHEMA_VERSION {
+        bail!(
+            "{}: schema {} version {}, expected {} version {}",
+            path.display(),
+            report.schema,
+            report.version,
+            bench::SCHEMA,
+            bench::SCHEMA_VERSION
+        );
+    }
+    Ok(report)
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    if let Some(files) = &args.compare {
+        let old = read_report(&files[0])?;
+        let new = read_report(&files[1])?;
+        print!("{}", bench::format_comparison(&old, &new));
+        return Ok(());
+    }
+    if args.runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let scenes = if args.scenes.is_empty() {
+        bench::default_scenes()
+    } else {
+        args.scenes.clone()
+    };
+    let options = BenchOptions {
+        runs: args.runs,
+        warmup: args.warmup,
+        random_rays: args.rays,
+    };
+    let mut gpu = None;
+    if args.backend.contains(&BenchBackend::Gpu) {
+        match gpu::Renderer::new(&ContextOptions::default()) {
+            Ok(r) => gpu = Some(r),
+            Err(e) => eprintln!("warning: skipping the GPU rows: {e}"),
+        }
+    }
+    let mut rows = Vec::new();
+    for path in &scenes {
+        let is_default = path.as_os_str() == "default";
+        let scene = if is_default {
+            scene::builtin::default_scene()?
+        } else {
+            Scene::load(path)?
+        };
+        let prepared = prepare(
+            &scene,
+            &RenderOptions {
+                width: Some(args.width),
+                height: Some(args.height),
+                bvh_preset: args.bvh,
+                ..RenderOptions::default()
+            },
+        )?;
+        let bounds = scene.bounds();
+        let bounds = if bounds.is_empty() {
+            (glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0))
+        } else {
+            (bounds.min, bounds.max)
+        };
+        let name = path.display().to_string();
+        let prepared_rays =
+            bench::BenchScene::new(name.clone(), &prepared, bounds, options.random_rays);
+        for &backend in &args.backend {
+            for &workload in &args.workload {
+                let renderer = match backend {
+                    BenchBackend::Cpu => None,
+                    BenchBackend::Gpu => match gpu.as_mut() {
+                        Some(r) => Some(r),
+                        None => continue,
+                    },
+                };
+                eprintln!("bench: {name} {backend:?} {workload:?}");
+                let row = bench::run_row(&prepared_rays, workload, renderer, &options)?;
+                rows.push(row);
+            }
+        }
+    }
+    print!("{}", bench::format_table(&rows));
+    if let Some(path) = &args.json {
+        let report = BenchReport {
+            schema: bench::SCHEMA.to_string(),
+            version: bench::SCHEMA_VERSION,
+            rows,
+        };
+        let text = serde_json::to_string_pretty(&report)?;
+        image_io::write_atomically(path, text.as_bytes())?;
+    }
     Ok(())
 }

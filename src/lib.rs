@@ -5,6 +5,7 @@
 //! [`prepared::prepare`] into the arrays both backends read; [`cpu::render`] and
 //! [`gpu::Renderer`] turn those into an [`image_io::Image`].
 
+pub mod bench;
 pub mod bvh;
 pub mod compare;
 pub mod cpu;

@@ -1,0 +1,513 @@
+//! The benchmark harness behind `specula bench`: workloads defined so that another ray
+//! tracer can reproduce them, run on both backends with exactly the same rays.
+//!
+//! - `primary`: one closest-hit ray per pixel through the pixel centre from the scene
+//!   camera; no shading.
+//! - `shadow`: for every primary hit, one any-hit ray to each light (from the hit point
+//!   lifted off the surface as the renderer does, up to the light's distance).
+//! - `random`: `rays` rays (2^20 by default) with origins uniform in the scene's bounding
+//!   box and directions uniform on the sphere, from a fixed seed; closest hit.
+//! - `render`: the whole frame as `specula render` makes it, shading included; its ray
+//!   count is the camera rays.
+//!
+//! The rays are generated once on the host and handed to both backends, so a GPU/CPU
+//! ratio compares traversal and nothing else.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::Vec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::cpu::traverse::{self, HIT_NONE, HIT_PLANE, HIT_SPHERE, Ray};
+use crate::error::Error;
+use crate::gpu::Renderer;
+use crate::layout::{GpuRay, GpuRayHit, TRACE_ANY, TRACE_CLOSEST};
+use crate::prepared::PreparedScene;
+use crate::sampling::pcg_hash;
+use crate::shading;
+
+/// The JSON file's `schema` field.
+pub const SCHEMA: &str = "specula-bench";
+/// The JSON file's `version` field; bumped when a field changes meaning.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// A benchmark workload (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Workload {
+    Primary,
+    Shadow,
+    Random,
+    Render,
+}
+
+/// Which backend a row ran on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BenchBackend {
+    Cpu,
+    Gpu,
+}
+
+/// One measured (scene, backend, workload).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BenchRow {
+    pub scene: String,
+    pub backend: BenchBackend,
+    pub workload: Workload,
+    /// Device name (GPU) or processor model and thread count (CPU).
+    pub device: String,
+    pub driver: String,
+    pub width: u32,
+    pub height: u32,
+    pub triangles: u64,
+    pub rays: u64,
+    pub bvh_preset: String,
+    pub bvh_build_seconds: f64,
+    /// Over the runs after warm-up: device time from timestamp queries on the GPU, wall
+    /// time of the traversal (rays already in memory) on the CPU.
+    pub median_seconds: f64,
+    pub min_seconds: f64,
+    pub max_seconds: f64,
+    /// GPU only: median wall time including upload and read-back.
+    pub wall_median_seconds: Option<f64>,
+    /// `rays / median_seconds / 10^6`.
+    pub mrays_per_second: f64,
+    /// Share of rays that hit something (any-hit: that are blocked).
+    pub hit_rate: f64,
+    /// Peak resident set of the process while the row ran.
+    pub peak_rss_bytes: u64,
+    /// GPU only: bytes of device buffers the row allocated.
+    pub device_bytes: Option<u64>,
+}
+
+/// A whole `specula bench` run, as written by `--json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BenchReport {
+    pub schema: String,
+    pub version: u32,
+    pub rows: Vec<BenchRow>,
+}
+
+/// How to run the benchmark.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    pub runs: u32,
+    pub warmup: u32,
+    /// Rays of the `random` workload.
+    pub random_rays: u32,
+}
+
+/// The scenes benchmarked when none are named: the built-in default and the sample
+/// models committed with the sources (where the sources are still there).
+pub fn default_scenes() -> Vec<PathBuf> {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let mut scenes = vec![PathBuf::from("default")];
+    for name in [
+        "Box/Box.gltf",
+        "Duck/Duck.gltf",
+        "Lights/LightsSpot.gltf",
+        "FlightHelmet/FlightHelmet.gltf",
+        "MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf",
+    ] {
+        let path = data.join(name);
+        if path.exists() {
+            scenes.push(path);
+        }
+    }
+    scenes
+}
+
+/// Camera rays through the pixel centres.
+pub fn primary_rays(scene: &PreparedScene) -> Vec<GpuRay> {
+    let (w, h) = (scene.width(), scene.height());
+    (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            let ray = crate::cpu::primary_ray(scene, i % w, i / w, 0.5, 0.5);
+            gpu_ray(&ray, f32::INFINITY)
+        })
+        .collect()
+}
+
+/// For every closest hit of `rays`, one shadow ray to each light.
+pub fn shadow_rays(scene: &PreparedScene, rays: &[GpuRay], hits: &[GpuRayHit]) -> Vec<GpuRay> {
+    rays.par_iter()
+        .zip(hits)
+        .filter(|(_, h)| h.kind != HIT_NONE)
+        .flat_map_iter(|(r, h)| {
+            let ray = Ray {
+                origin: Vec3::from(r.origin),
+                direction: Vec3::from(r.direction),
+            };
+            let p = ray.origin + h.t * ray.direction;
+            let n = geometric_normal(scene, &ray, h);
+            let origin = p + n * shading::shadow_offset(p);
+            scene.lights.iter().map(move |light| {
+                let (l, distance, _) = shading::light_geometry(light, p);
+                GpuRay {
+                    origin: origin.into(),
+                    t_max: distance,
+                    direction: l.into(),
+                    _pad: 0,
+                }
+            })
+        })
+        .collect()
+}
+
+/// `count` rays from a fixed seed: origins uniform in `bounds` (min, max), directions
+/// uniform on the unit sphere.
+pub fn random_rays(bounds: (Vec3, Vec3), count: u32) -> Vec<GpuRay> {
+    let (min, max) = bounds;
+    (0..count)
+        .into_par_iter()
+        .map(|i| {
+            let u = |d: u32| {
+                (pcg_hash(i.wrapping_mul(5).wrapping_add(d) ^ 0x9e37_79b9) >> 8) as f32
+                    / 16_777_216.0
+            };
+            let origin = min + (max - min) * Vec3::new(u(0), u(1), u(2));
+            let z = 1.0 - 2.0 * u(3);
+            let phi = std::f32::consts::TAU * u(4);
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let direction = Vec3::new(r * phi.cos(), r * phi.sin(), z).normalize();
+            GpuRay {
+                origin: origin.into(),
+                t_max: f32::INFINITY,
+                direction: direction.into(),
+                _pad: 0,
+            }
+        })
+        .collect()
+}
+
+fn gpu_ray(ray: &Ray, t_max: f32) -> GpuRay {
+    GpuRay {
+        origin: ray.origin.into(),
+        t_max,
+        direction: ray.direction.into(),
+        _pad: 0,
+    }
+}
+
+/// The surface's geometric normal at a hit, turned toward the side the ray came from.
+fn geometric_normal(scene: &PreparedScene, ray: &Ray, hit: &GpuRayHit) -> Vec3 {
+    let p = ray.origin + hit.t * ray.direction;
+    let n = match hit.kind {
+        HIT_SPHERE => {
+            let s = &scene.spheres[hit.index as usize];
+            (p - Vec3::from(s.center)) / s.radius
+        }
+        HIT_PLANE => Vec3::from(scene.planes[hit.index as usize].normal),
+        _ => {
+            let [a, b, c] =
+                crate::prepared::triangle_positions(&scene.triangles[hit.index as usize]);
+            (b - a).cross(c - a).normalize_or_zero()
+        }
+    };
+    if n.dot(ray.direction) > 0.0 { -n } else { n }
+}
+
+/// The CPU backend on a list of rays: closest hit or any hit, in parallel.
+pub fn cpu_trace(scene: &PreparedScene, rays: &[GpuRay], mode: u32) -> Vec<GpuRayHit> {
+    rays.par_iter()
+        .map(|r| {
+            let ray = Ray {
+                origin: Vec3::from(r.origin),
+                direction: Vec3::from(r.direction),
+            };
+            if mode == TRACE_ANY {
+                let blocked = traverse::any_hit(scene, &ray, r.t_max);
+                GpuRayHit {
+                    kind: blocked as u32,
+                    ..GpuRayHit::default()
+                }
+            } else {
+                let hit = traverse::closest_hit(scene, &ray, r.t_max);
+                GpuRayHit {
+                    t: hit.t,
+                    kind: hit.kind,
+                    index: hit.index,
+                    _pad: 0,
+                }
+            }
+        })
+        .collect()
+}
+
+/// Peak resident set since the last [`reset_peak_rss`], from `/proc/self/status`.
+pub fn peak_rss_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+            line.split_whitespace().nth(1)?.parse::<u64>().ok()
+        })
+        .map_or(0, |kib| kib * 1024)
+}
+
+/// Resets the kernel's peak-RSS mark (Linux `clear_refs` 5), where allowed.
+pub fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// The processor's model name and the renderer's thread count.
+pub fn cpu_description() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!("{model}, {} threads", rayon::current_num_threads())
+}
+
+/// Median, min and max of `times`.
+pub fn summarize(times: &mut [f64]) -> (f64, f64, f64) {
+    if times.is_empty() {
+        return (0.0, 0.0, 0.0);
+    }
+    times.sort_by(f64::total_cmp);
+    let n = times.len();
+    let median = if n % 2 == 1 {
+        times[n / 2]
+    } else {
+        0.5 * (times[n / 2 - 1] + times[n / 2])
+    };
+    (median, times[0], times[n - 1])
+}
+
+/// Everything one (scene, backend) needs: the prepared scene and its workloads' rays.
+pub struct BenchScene<'a> {
+    pub name: String,
+    pub scene: &'a PreparedScene,
+    pub primary: Vec<GpuRay>,
+    pub shadow: Vec<GpuRay>,
+    pub random: Vec<GpuRay>,
+}
+
+impl<'a> BenchScene<'a> {
+    /// Generates the rays of every workload (the shadow rays from the CPU's primary hits).
+    pub fn new(
+        name: String,
+        scene: &'a PreparedScene,
+        bounds: (Vec3, Vec3),
+        random_rays_count: u32,
+    ) -> Self {
+        let primary = primary_rays(scene);
+        let hits = cpu_trace(scene, &primary, TRACE_CLOSEST);
+        let shadow = shadow_rays(scene, &primary, &hits);
+        let random = random_rays(bounds, random_rays_count);
+        BenchScene {
+            name,
+            scene,
+            primary,
+            shadow,
+            random,
+        }
+    }
+
+    fn rays(&self, workload: Workload) -> (&[GpuRay], u32) {
+        match workload {
+            Workload::Primary => (&self.primary, TRACE_CLOSEST),
+            Workload::Shadow => (&self.shadow, TRACE_ANY),
+            Workload::Random => (&self.random, TRACE_CLOSEST),
+            Workload::Render => (&[], TRACE_CLOSEST),
+        }
+    }
+}
+
+/// Runs one workload on one backend (`gpu` is `Some` for the GPU backend).
+pub fn run_row(
+    bench: &BenchScene,
+    workload: Workload,
+    gpu: Option<&mut Renderer>,
+    options: &BenchOptions,
+) -> Result<BenchRow, Error> {
+    let scene = bench.scene;
+    reset_peak_rss();
+    let (rays, mode) = bench.rays(workload);
+    let ray_count = if workload == Workload::Render {
+        scene.width() as u64 * scene.height() as u64 * scene.frame.spp as u64
+    } else {
+        rays.len() as u64
+    };
+    let mut times = Vec::new();
+    let mut walls = Vec::new();
+    let mut hit_count = 0u64;
+    let backend = if gpu.is_some() {
+        BenchBackend::Gpu
+    } else {
+        BenchBackend::Cpu
+    };
+    let (device, driver, device_bytes) = match &gpu {
+        Some(r) => (
+            r.context().info.name.clone(),
+            r.context().info.driver.clone(),
+            Some(Renderer::device_bytes(scene) + rays.len() as u64 * 48),
+        ),
+        None => (cpu_description(), "rayon".to_string(), None),
+    };
+    let mut gpu = gpu;
+    for run in 0..options.warmup + options.runs {
+        let (seconds, wall, hits) = match (&mut gpu, workload) {
+            (Some(r), Workload::Render) => {
+                let (_, stats) = r.render(scene)?;
+                (
+                    stats.gpu_seconds.unwrap_or(stats.seconds),
+                    Some(stats.seconds),
+                    None,
+                )
+            }
+            (Some(r), _) => {
+                let (hits, stats) = r.trace(scene, rays, mode)?;
+                let count = hits.iter().filter(|h| h.kind != HIT_NONE).count() as u64;
+                (
+                    stats.gpu_seconds.unwrap_or(stats.wall_seconds),
+                    Some(stats.wall_seconds),
+                    Some(count),
+                )
+            }
+            (None, Workload::Render) => {
+                let (_, stats) = crate::cpu::render(scene, &|_| {});
+                (stats.seconds, None, None)
+            }
+            (None, _) => {
+                let start = Instant::now();
+                let hits = cpu_trace(scene, rays, mode);
+                let seconds = start.elapsed().as_secs_f64();
+                let count = hits.iter().filter(|h| h.kind != HIT_NONE).count() as u64;
+                (seconds, None, Some(count))
+            }
+        };
+        if run >= options.warmup {
+            times.push(seconds);
+            walls.extend(wall);
+        }
+        if let Some(count) = hits {
+            hit_count = count;
+        }
+    }
+    let hit_rate = if workload == Workload::Render {
+        let hits = cpu_trace(scene, &bench.primary, TRACE_CLOSEST);
+        hits.iter().filter(|h| h.kind != HIT_NONE).count() as f64 / hits.len().max(1) as f64
+    } else {
+        hit_count as f64 / rays.len().max(1) as f64
+    };
+    let (median, min, max) = summarize(&mut times);
+    let wall_median = (!walls.is_empty()).then(|| summarize(&mut walls).0);
+    Ok(BenchRow {
+        scene: bench.name.clone(),
+        backend,
+        workload,
+        device,
+        driver,
+        width: scene.width(),
+        height: scene.height(),
+        triangles: scene.triangle_indices.len() as u64,
+        rays: ray_count,
+        bvh_preset: scene.bvh_preset.name().to_string(),
+        bvh_build_seconds: scene.bvh_build_time.as_secs_f64(),
+        median_seconds: median,
+        min_seconds: min,
+        max_seconds: max,
+        wall_median_seconds: wall_median,
+        mrays_per_second: ray_count as f64 / median.max(1e-12) / 1e6,
+        hit_rate,
+        peak_rss_bytes: peak_rss_bytes(),
+        device_bytes,
+    })
+}
+
+/// The table `specula bench` prints.
+pub fn format_table(rows: &[BenchRow]) -> String {
+    let mut out = String::new();
+    out.push_str(&format!(
+        "{:<28} {:<4} {:<8} {:>9} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6} {:>8} {:>9}\n",
+        "scene",
+        "back",
+        "workload",
+        "rays",
+        "bvh s",
+        "median s",
+        "min s",
+        "max s",
+        "wall s",
+        "Mrays/s",
+        "hit %",
+        "RSS MiB",
+        "dev MiB"
+    ));
+    for r in rows {
+        let name = Path::new(&r.scene)
+            .file_stem()
+            .map_or(r.scene.clone(), |s| s.to_string_lossy().into_owned());
+        out.push_str(&format!(
+            "{:<28} {:<4} {:<8} {:>9} {:>7.3} {:>9.4} {:>9.4} {:>9.4} {:>9} {:>9.2} {:>6.1} {:>8.0} {:>9}\n",
+            truncate(&name, 28),
+            match r.backend {
+                BenchBackend::Cpu => "cpu",
+                BenchBackend::Gpu => "gpu",
+            },
+            format!("{:?}", r.workload).to_lowercase(),
+            r.rays,
+            r.bvh_build_seconds,
+            r.median_seconds,
+            r.min_seconds,
+            r.max_seconds,
+            r.wall_median_seconds.map_or("-".to_string(), |w| format!("{w:.4}")),
+            r.mrays_per_second,
+            100.0 * r.hit_rate,
+            r.peak_rss_bytes as f64 / (1 << 20) as f64,
+            r.device_bytes
+                .map_or("-".to_string(), |b| format!("{:.1}", b as f64 / (1 << 20) as f64)),
+        ));
+    }
+    out
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        s.chars().take(n).collect()
+    }
+}
+
+/// Ratios new/old of Mrays/s and median time, for rows present in both reports.
+pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
+    let mut out = format!(
+        "{:<28} {:<4} {:<8} {:>11} {:>11} {:>8} {:>10}\n",
+        "scene", "back", "workload", "old Mrays/s", "new Mrays/s", "speedup", "time ratio"
+    );
+    for n in &new.rows {
+        let Some(o) = old.rows.iter().find(|o| {
+            o.scene == n.scene
+                && o.backend == n.backend
+                && o.workload == n.workload
+                && (o.width, o.height) == (n.width, n.height)
+        }) else {
+            continue;
+        };
+        let name = Path::new(&n.scene)
+            .file_stem()
+            .map_or(n.scene.clone(), |s| s.to_string_lossy().into_owned());
+        out.push_str(&format!(
+            "{:<28} {:<4} {:<8} {:>11.2} {:>11.2} {:>7.2}x {:>10.3}\n",
+            truncate(&name, 28),
+            format!("{:?}", n.backend).to_lowercase(),
+            format!("{:?}", n.workload).to_lowercase(),
+            o.mrays_per_second,
+            n.mrays_per_second,
+            n.mrays_per_second / o.mrays_per_second.max(1e-12),
+            n.median_seconds / o.median_seconds.max(1e-12),
+        ));
+    }
+    out
+}

@@ -1,0 +1,84 @@
+//! The trace kernel against the CPU traversal on the benchmark's own rays: the same
+//! closest primitive for (almost) every ray, the same any-hit answers. The oracle is the
+//! CPU backend; the few rays allowed to differ are those that graze an edge, where the
+//! two may round a barycentric test differently: at most 0.01% of rays.
+
+use std::path::Path;
+
+use specula::bench::{BenchScene, cpu_trace};
+use specula::gpu::{ContextOptions, Renderer, take_validation_messages};
+use specula::layout::{TRACE_ANY, TRACE_CLOSEST};
+use specula::{RenderOptions, Scene, prepare};
+
+fn renderer() -> Option<Renderer> {
+    match Renderer::new(&ContextOptions {
+        validation: true,
+        ..ContextOptions::default()
+    }) {
+        Ok(r) => Some(r),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("\n*** SKIPPED: no Vulkan device, GPU trace test not run: {e} ***\n");
+            None
+        }
+        Err(e) => panic!("CI needs a Vulkan device (lavapipe): {e}"),
+    }
+}
+
+fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
+    let prepared = prepare(
+        scene,
+        &RenderOptions {
+            width: Some(200),
+            height: Some(150),
+            ..RenderOptions::default()
+        },
+    )
+    .unwrap();
+    let b = scene.bounds();
+    let rays = BenchScene::new(name.to_string(), &prepared, (b.min, b.max), 20_000);
+    for (workload, list, mode) in [
+        ("primary", &rays.primary, TRACE_CLOSEST),
+        ("shadow", &rays.shadow, TRACE_ANY),
+        ("random", &rays.random, TRACE_CLOSEST),
+    ] {
+        let (gpu, _) = renderer.trace(&prepared, list, mode).unwrap();
+        let cpu = cpu_trace(&prepared, list, mode);
+        assert_eq!(gpu.len(), cpu.len());
+        let differing = gpu
+            .iter()
+            .zip(&cpu)
+            .filter(|(g, c)| {
+                g.kind != c.kind
+                    || g.index != c.index
+                    || (g.t - c.t).abs() > 1e-5 * c.t.abs().max(1.0)
+            })
+            .count();
+        let hits = cpu.iter().filter(|h| h.kind != 0).count();
+        eprintln!(
+            "{name} {workload}: {} rays, {hits} hits, {differing} differ",
+            list.len()
+        );
+        assert!(
+            hits > 0 || workload == "shadow",
+            "{name} {workload}: no ray hits anything"
+        );
+        assert!(
+            differing as f64 <= 1e-4 * list.len() as f64,
+            "{name} {workload}: {differing} of {} rays differ",
+            list.len()
+        );
+    }
+    let messages = take_validation_messages();
+    assert!(messages.is_empty(), "{}", messages.join("\n"));
+}
+
+#[test]
+fn trace_kernel_matches_cpu_traversal() {
+    let Some(mut renderer) = renderer() else {
+        return;
+    };
+    let default = specula::scene::builtin::default_scene().unwrap();
+    check_scene(&mut renderer, "default", &default);
+    let helmet = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
+    check_scene(&mut renderer, "FlightHelmet", &helmet);
+}
