@@ -100,6 +100,10 @@ bool intersect_plane(Ray ray, GpuPlane plane, float t_max, out float t) {
     return t > 0.0 && t < t_max;
 }
 
+// Both traversals are "while-while" (Aila and Laine, "Understanding the Efficiency of
+// Ray Traversal on GPUs", HPG 2009): an inner loop walks inner nodes until it reaches a
+// leaf, then the leaf's triangles are tested. The visiting order is that of the CPU's
+// single loop; the split only keeps the SIMD lanes of a batch in the same phase.
 void traverse_closest(Ray ray, inout Hit hit) {
     if (frame.node_count == 0u) {
         return;
@@ -113,40 +117,44 @@ void traverse_closest(Ray ray, inout Hit hit) {
     uint current = 0u;
     for (;;) {
         GpuBvhNode node = nodes[current];
-        bool descended = false;
-        if (node.count > 0u) {
-            for (uint i = node.first; i < node.first + node.count; ++i) {
-                vec3 tuv;
-                if (intersect_triangle(ray, triangles[i], hit.t, tuv)) {
-                    hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
-                }
-            }
-        } else {
+        bool exhausted = false;
+        while (node.count == 0u) {
             uint left = node.first;
             uint right = node.first + 1u;
             float t_left = intersect_aabb(ray.origin, inv_dir, nodes[left], hit.t);
             float t_right = intersect_aabb(ray.origin, inv_dir, nodes[right], hit.t);
-            if (t_left != INFINITY || t_right != INFINITY) {
-                descended = true;
-                if (t_left == INFINITY) {
-                    current = right;
-                } else if (t_right == INFINITY) {
-                    current = left;
-                } else if (t_left <= t_right) {
-                    stack[stack_size++] = right;
-                    current = left;
-                } else {
-                    stack[stack_size++] = left;
-                    current = right;
+            if (t_left == INFINITY && t_right == INFINITY) {
+                if (stack_size == 0u) {
+                    exhausted = true;
+                    break;
                 }
+                current = stack[--stack_size];
+            } else if (t_left == INFINITY) {
+                current = right;
+            } else if (t_right == INFINITY) {
+                current = left;
+            } else if (t_left <= t_right) {
+                stack[stack_size++] = right;
+                current = left;
+            } else {
+                stack[stack_size++] = left;
+                current = right;
+            }
+            node = nodes[current];
+        }
+        if (exhausted) {
+            return;
+        }
+        for (uint i = node.first; i < node.first + node.count; ++i) {
+            vec3 tuv;
+            if (intersect_triangle(ray, triangles[i], hit.t, tuv)) {
+                hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
             }
         }
-        if (!descended) {
-            if (stack_size == 0u) {
-                return;
-            }
-            current = stack[--stack_size];
+        if (stack_size == 0u) {
+            return;
         }
+        current = stack[--stack_size];
     }
 }
 
@@ -163,33 +171,39 @@ bool traverse_any(Ray ray, float t_max) {
     uint current = 0u;
     for (;;) {
         GpuBvhNode node = nodes[current];
-        bool descended = false;
-        if (node.count > 0u) {
-            for (uint i = node.first; i < node.first + node.count; ++i) {
-                vec3 tuv;
-                if (intersect_triangle(ray, triangles[i], t_max, tuv)) {
-                    return true;
-                }
-            }
-        } else {
+        bool exhausted = false;
+        while (node.count == 0u) {
             uint left = node.first;
             uint right = node.first + 1u;
             bool hit_left = intersect_aabb(ray.origin, inv_dir, nodes[left], t_max) != INFINITY;
             bool hit_right = intersect_aabb(ray.origin, inv_dir, nodes[right], t_max) != INFINITY;
             if (hit_left || hit_right) {
-                descended = true;
                 current = hit_left ? left : right;
                 if (hit_left && hit_right) {
                     stack[stack_size++] = right;
                 }
+            } else {
+                if (stack_size == 0u) {
+                    exhausted = true;
+                    break;
+                }
+                current = stack[--stack_size];
+            }
+            node = nodes[current];
+        }
+        if (exhausted) {
+            return false;
+        }
+        for (uint i = node.first; i < node.first + node.count; ++i) {
+            vec3 tuv;
+            if (intersect_triangle(ray, triangles[i], t_max, tuv)) {
+                return true;
             }
         }
-        if (!descended) {
-            if (stack_size == 0u) {
-                return false;
-            }
-            current = stack[--stack_size];
+        if (stack_size == 0u) {
+            return false;
         }
+        current = stack[--stack_size];
     }
 }
 
