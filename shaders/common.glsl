@@ -34,10 +34,14 @@ struct GpuMaterial {
     vec3 ambient;
     float shininess;
     vec3 diffuse;
-    uint _pad0;
+    float ior;
     vec3 specular;
-    uint _pad1;
+    uint fresnel;
     vec3 emission;
+    uint _pad0;
+    vec3 reflectivity;
+    uint _pad1;
+    vec3 transparency;
     uint _pad2;
 };
 
@@ -92,9 +96,9 @@ layout(set = 0, binding = BINDING_FRAME, std140) uniform FrameBlock {
     uint plane_count;
     uint node_count;
     uint vertex_count;
-    uint _pad0;
-    uint _pad1;
-    uint _pad2;
+    uint max_depth;
+    uint transparent_shadows;
+    uint _pad;
 } frame;
 
 layout(set = 0, binding = BINDING_NODES, std430) readonly buffer NodeBuffer { GpuBvhNode nodes[]; };

@@ -1,6 +1,6 @@
 #version 460
-// One invocation per pixel of the tile in the push constants: primary rays, closest hit,
-// shading with shadow rays, the mean over the pixel's samples. Mirrors src/cpu/mod.rs.
+// One invocation per pixel of the tile in the push constants: the Whitted ray tree of
+// each camera ray (shading with shadow rays at every hit), the mean over the samples. Mirrors src/cpu/mod.rs.
 
 layout(local_size_x = RENDER_WORKGROUP_WIDTH, local_size_y = RENDER_WORKGROUP_HEIGHT) in;
 
@@ -34,9 +34,7 @@ void main() {
     uint pixel_index = y * frame.width + x;
     vec3 sum = vec3(0.0);
     for (uint s = 0u; s < frame.spp; ++s) {
-        Ray ray = primary_ray(x, y, pixel_sample_offset(pixel_index, s, frame.spp));
-        Hit hit = closest_hit(ray, INFINITY);
-        sum += hit.kind == HIT_NONE ? frame.background : shade_hit(ray, hit);
+        sum += trace(primary_ray(x, y, pixel_sample_offset(pixel_index, s, frame.spp)));
     }
     pixels[pixel_index - tile.output_first_pixel] = vec4(sum / float(frame.spp), 1.0);
 }

@@ -71,6 +71,43 @@ float specular_base(uint model, vec3 n, vec3 l, vec3 v) {
     return max(dot(r, v), 0.0);
 }
 
+float max_component(vec3 v) {
+    return max(max(v.x, v.y), v.z);
+}
+
+uint hit_material(Hit hit) {
+    if (hit.kind == HIT_SPHERE) {
+        return spheres[hit.index].material;
+    }
+    if (hit.kind == HIT_PLANE) {
+        return planes[hit.index].material;
+    }
+    return triangles[hit.index].material;
+}
+
+vec3 shadow_transmittance(Ray ray, float t_max) {
+    if (frame.transparent_shadows == 0u) {
+        return any_hit(ray, t_max) ? vec3(0.0) : vec3(1.0);
+    }
+    vec3 transmittance = vec3(1.0);
+    float remaining = t_max;
+    for (uint layer = 0u; layer < MAX_SHADOW_LAYERS; ++layer) {
+        Hit hit = closest_hit(ray, remaining);
+        if (hit.kind == HIT_NONE) {
+            return transmittance;
+        }
+        transmittance *= materials[hit_material(hit)].transparency;
+        if (max_component(transmittance) <= 0.0) {
+            return vec3(0.0);
+        }
+        vec3 p = ray.origin + hit.t * ray.direction;
+        float step = shadow_offset(p);
+        ray.origin = p + step * ray.direction;
+        remaining -= hit.t + step;
+    }
+    return vec3(0.0);
+}
+
 vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material) {
     vec3 color = material.emission + material.ambient * frame.global_ambient;
     vec3 shadow_origin = p + offset_normal * shadow_offset(p);
@@ -86,10 +123,13 @@ vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material
         vec3 term = material.ambient * light.ambient;
         float n_dot_l = dot(n, l);
         if (n_dot_l > 0.0) {
-            bool visible = frame.shadows == 0u || !any_hit(Ray(shadow_origin, l), distance_to_light);
-            if (visible) {
+            vec3 visibility = frame.shadows == 0u
+                ? vec3(1.0)
+                : shadow_transmittance(Ray(shadow_origin, l), distance_to_light);
+            if (max(max(visibility.x, visibility.y), visibility.z) > 0.0) {
                 float spec = pow_gl(specular_base(frame.specular_model, n, l, v), material.shininess);
-                term += n_dot_l * material.diffuse * light.diffuse + spec * material.specular * light.specular;
+                term += visibility
+                    * (n_dot_l * material.diffuse * light.diffuse + spec * material.specular * light.specular);
             }
         }
         color += factor * term;
@@ -105,6 +145,8 @@ vec3 view_direction(vec3 p) {
 }
 
 struct Surface {
+    vec3 hit_point;
+    bool entering;
     vec3 p;
     vec3 n;
     vec3 v;
@@ -131,7 +173,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
     bool front = dot(face_normal, ray.direction) <= 0.0;
     vec3 toward_viewer = front ? face_normal : -face_normal;
     float w = 1.0 - hit.u - hit.v;
-    Surface surface = Surface(p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0));
+    Surface surface = Surface(p, front, p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0));
     if (tri.shading == SHADING_FLAT) {
         vec3 tri_centroid = (tri.v0 + tri.v1 + tri.v2) / 3.0;
         vec3 v = view_direction(tri_centroid);
@@ -169,16 +211,90 @@ Surface surface_at(Ray ray, Hit hit) {
     } else {
         return triangle_surface(ray, hit, p);
     }
-    if (dot(n, ray.direction) > 0.0) {
-        n = -n;
-    }
-    return Surface(p, n, v, n, material, false, vec3(0.0));
+    bool entering = dot(n, ray.direction) <= 0.0;
+    n = entering ? n : -n;
+    return Surface(p, entering, p, n, v, n, material, false, vec3(0.0));
 }
 
-vec3 shade_hit(Ray ray, Hit hit) {
-    Surface s = surface_at(ray, hit);
-    if (s.has_color) {
-        return s.color;
+const float MIN_RAY_WEIGHT = 0.5 / 255.0;
+
+struct PendingRay {
+    Ray ray;
+    vec3 weight;
+    uint depth;
+};
+
+// Weights of the reflected and refracted rays and the refracted direction (has_refracted
+// false on total internal reflection). Mirrors split_weights in src/shading.rs.
+void split_weights(GpuMaterial material, vec3 n, vec3 d, bool entering, out vec3 reflected_weight,
+                   out vec3 refracted_weight, out vec3 refracted, out bool has_refracted) {
+    float cos_i = max(-dot(n, d), 0.0);
+    float eta = entering ? 1.0 / material.ior : material.ior;
+    float k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    refracted = vec3(0.0);
+    if (k < 0.0) {
+        reflected_weight = material.reflectivity + material.transparency;
+        refracted_weight = vec3(0.0);
+        has_refracted = false;
+        return;
     }
-    return illuminate(s.p, s.n, s.v, s.offset_normal, materials[s.material]);
+    has_refracted = true;
+    float cos_t = sqrt(k);
+    refracted = eta * d + (eta * cos_i - cos_t) * n;
+    if (material.fresnel == 0u) {
+        reflected_weight = material.reflectivity;
+        refracted_weight = material.transparency;
+        return;
+    }
+    float r0 = (1.0 - material.ior) / (1.0 + material.ior);
+    r0 = r0 * r0;
+    float cos_angle = entering ? cos_i : cos_t;
+    float m = 1.0 - cos_angle;
+    float fresnel = r0 + (1.0 - r0) * (m * m * m * m * m);
+    reflected_weight = material.reflectivity + material.transparency * fresnel;
+    refracted_weight = material.transparency * (1.0 - fresnel);
+}
+
+// The Whitted ray tree of one camera ray, walked with an explicit stack (reflected ray
+// first), as trace() in src/shading.rs walks it.
+vec3 trace(Ray camera_ray) {
+    PendingRay stack[MAX_RAY_DEPTH + 1u];
+    stack[0] = PendingRay(camera_ray, vec3(1.0), 0u);
+    uint stack_size = 1u;
+    vec3 color = vec3(0.0);
+    while (stack_size > 0u) {
+        PendingRay pending = stack[--stack_size];
+        Ray ray = pending.ray;
+        Hit hit = closest_hit(ray, INFINITY);
+        if (hit.kind == HIT_NONE) {
+            color += pending.weight * frame.background;
+            continue;
+        }
+        Surface s = surface_at(ray, hit);
+        GpuMaterial material = materials[s.material];
+        vec3 local = s.has_color ? s.color : illuminate(s.p, s.n, s.v, s.offset_normal, material);
+        color += pending.weight * local;
+        if (pending.depth >= frame.max_depth) {
+            continue;
+        }
+        vec3 reflected_weight;
+        vec3 refracted_weight;
+        vec3 refracted;
+        bool has_refracted;
+        split_weights(material, s.n, ray.direction, s.entering, reflected_weight, refracted_weight, refracted,
+                      has_refracted);
+        vec3 offset = s.offset_normal * shadow_offset(s.hit_point);
+        refracted_weight = pending.weight * refracted_weight;
+        if (has_refracted && max_component(refracted_weight) >= MIN_RAY_WEIGHT) {
+            stack[stack_size++] = PendingRay(Ray(s.hit_point - offset, normalize(refracted)), refracted_weight,
+                                             pending.depth + 1u);
+        }
+        reflected_weight = pending.weight * reflected_weight;
+        if (max_component(reflected_weight) >= MIN_RAY_WEIGHT) {
+            vec3 d = ray.direction;
+            stack[stack_size++] = PendingRay(Ray(s.hit_point + offset, normalize(d - 2.0 * dot(d, s.n) * s.n)),
+                                             reflected_weight, pending.depth + 1u);
+        }
+    }
+    return color;
 }

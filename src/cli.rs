@@ -122,6 +122,10 @@ struct RenderArgs {
     /// Samples per pixel (jittered strata; 1 traces the pixel centre).
     #[arg(long)]
     spp: Option<u32>,
+    /// Deepest reflection/refraction ray tree (default: the scene's, 5); 0 for local
+    /// shading only.
+    #[arg(long)]
+    max_depth: Option<u32>,
     /// glTF camera index (into the file's `cameras`).
     #[arg(long)]
     camera: Option<usize>,
@@ -192,6 +196,7 @@ fn render(args: RenderArgs) -> Result<()> {
         height: args.height,
         shading: args.shading,
         spp: args.spp,
+        max_depth: args.max_depth,
         bvh_preset: args.bvh,
     };
     let prepared = prepare(&scene, &options)?;

@@ -87,6 +87,11 @@ pub const LIGHT_GLTF_POINT: u32 = 2;
 /// `GpuLight::kind`: KHR_lights_punctual spot light (point falloff times smooth cone).
 pub const LIGHT_GLTF_SPOT: u32 = 3;
 
+/// Deepest ray tree `max_depth` may ask for; the ray stack holds one entry more.
+pub const MAX_RAY_DEPTH: u32 = 16;
+/// Most transparent surfaces a shadow ray passes through before it counts as blocked.
+pub const MAX_SHADOW_LAYERS: u32 = 16;
+
 /// Marks "no material": a vertex outside any Gouraud-shaded mesh.
 pub const NO_MATERIAL: u32 = u32::MAX;
 
@@ -137,7 +142,8 @@ pub struct GpuVertex {
     pub v: f32,
 }
 
-/// The OpenGL material, 64 bytes. Colours are linear RGB.
+/// The OpenGL material with Whitted's mirror and transparency weights, 96 bytes.
+/// Colours are linear RGB.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuMaterial {
@@ -145,10 +151,18 @@ pub struct GpuMaterial {
     /// GL_SHININESS, the specular exponent.
     pub shininess: f32,
     pub diffuse: [f32; 3],
-    pub _pad0: u32,
+    /// Index of refraction of the material's inside.
+    pub ior: f32,
     pub specular: [f32; 3],
-    pub _pad1: u32,
+    /// 1 to split reflection and refraction with Schlick's Fresnel term, 0 not to.
+    pub fresnel: u32,
     pub emission: [f32; 3],
+    pub _pad0: u32,
+    /// Weight of the mirror-reflected ray.
+    pub reflectivity: [f32; 3],
+    pub _pad1: u32,
+    /// Weight of the refracted ray, and the tint of shadows through the material.
+    pub transparency: [f32; 3],
     pub _pad2: u32,
 }
 
@@ -235,7 +249,12 @@ pub struct GpuFrame {
     pub plane_count: u32,
     pub node_count: u32,
     pub vertex_count: u32,
-    pub _pad: [u32; 3],
+    /// Deepest ray tree: 0 traces camera rays only.
+    pub max_depth: u32,
+    /// 1 when some material is transparent: shadow rays then pass through transparent
+    /// occluders, tinted by their transparency.
+    pub transparent_shadows: u32,
+    pub _pad: u32,
 }
 
 /// A ray for the trace kernel, 32 bytes. Intersections count at `0 < t < t_max`.
@@ -279,7 +298,7 @@ const _: () = {
     assert!(size_of::<GpuTriangle>() == 48);
     assert!(size_of::<GpuTriangleIndices>() == 16);
     assert!(size_of::<GpuVertex>() == 32);
-    assert!(size_of::<GpuMaterial>() == 64);
+    assert!(size_of::<GpuMaterial>() == 96);
     assert!(size_of::<GpuLight>() == 112);
     assert!(size_of::<GpuSphere>() == 32);
     assert!(size_of::<GpuPlane>() == 32);
@@ -327,5 +346,7 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("LIGHT_GLTF_POINT", u(LIGHT_GLTF_POINT)),
         ("LIGHT_GLTF_SPOT", u(LIGHT_GLTF_SPOT)),
         ("NO_MATERIAL", u(NO_MATERIAL)),
+        ("MAX_RAY_DEPTH", u(MAX_RAY_DEPTH)),
+        ("MAX_SHADOW_LAYERS", u(MAX_SHADOW_LAYERS)),
     ]
 }

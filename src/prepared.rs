@@ -21,6 +21,8 @@ pub struct RenderOptions {
     pub shading: Option<ShadingMode>,
     /// Samples per pixel; `None` or 1 traces one ray through each pixel centre.
     pub spp: Option<u32>,
+    /// Overrides the scene's `max_depth` of reflected and refracted rays.
+    pub max_depth: Option<u32>,
     pub bvh_preset: BvhPreset,
 }
 
@@ -72,6 +74,12 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
     let height = options.height.unwrap_or(scene.height);
     check_frame_size(width, height)?;
     let spp = options.spp.unwrap_or(1);
+    let max_depth = options.max_depth.unwrap_or(scene.render.max_depth);
+    if max_depth > MAX_RAY_DEPTH {
+        return Err(Error::Parameter(format!(
+            "--max-depth {max_depth} is more than {MAX_RAY_DEPTH}"
+        )));
+    }
     if spp == 0 || spp > MAX_SPP {
         return Err(Error::Parameter(format!(
             "--spp {spp} must be between 1 and {MAX_SPP}"
@@ -139,7 +147,15 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         .collect();
 
     let prepared = PreparedScene {
-        frame: frame(scene, width, height, spp, &flat.nodes, vertices.len()),
+        frame: GpuFrame {
+            max_depth,
+            transparent_shadows: scene
+                .materials
+                .iter()
+                .any(|m| m.transparency.max_element() > 0.0)
+                as u32,
+            ..frame(scene, width, height, spp, &flat.nodes, vertices.len())
+        },
         nodes: flat.nodes,
         triangles,
         triangle_indices,
@@ -152,8 +168,12 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
                 ambient: m.ambient.into(),
                 shininess: m.shininess,
                 diffuse: m.diffuse.into(),
+                ior: m.ior,
                 specular: m.specular.into(),
+                fresnel: m.fresnel as u32,
                 emission: m.emission.into(),
+                reflectivity: m.reflectivity.into(),
+                transparency: m.transparency.into(),
                 ..GpuMaterial::default()
             })
             .collect(),
@@ -267,7 +287,9 @@ fn frame(
         plane_count: scene.planes.len() as u32,
         node_count: nodes.len() as u32,
         vertex_count: vertex_count as u32,
-        _pad: [0; 3],
+        max_depth: 0,
+        transparent_shadows: 0,
+        _pad: 0,
     }
 }
 

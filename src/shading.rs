@@ -19,7 +19,7 @@
 
 use glam::Vec3;
 
-use crate::cpu::traverse::{self, HIT_PLANE, HIT_SPHERE, Hit, Ray};
+use crate::cpu::traverse::{self, HIT_NONE, HIT_PLANE, HIT_SPHERE, Hit, Ray};
 use crate::layout::*;
 use crate::prepared::PreparedScene;
 
@@ -125,27 +125,73 @@ pub fn illuminate(
         let mut term = ambient_m * Vec3::from(light.ambient);
         let n_dot_l = n.dot(l);
         if n_dot_l > 0.0 {
-            let visible = frame.shadows == 0
-                || !traverse::any_hit(
+            let visibility = if frame.shadows == 0 {
+                Vec3::ONE
+            } else {
+                shadow_transmittance(
                     scene,
-                    &Ray {
+                    Ray {
                         origin: shadow_origin,
                         direction: l,
                     },
                     distance,
-                );
-            if visible {
+                )
+            };
+            if visibility.max_element() > 0.0 {
                 let spec = pow_gl(
                     specular_base(frame.specular_model, n, l, v),
                     material.shininess,
                 );
-                term += n_dot_l * diffuse_m * Vec3::from(light.diffuse)
-                    + spec * specular_m * Vec3::from(light.specular);
+                term += visibility
+                    * (n_dot_l * diffuse_m * Vec3::from(light.diffuse)
+                        + spec * specular_m * Vec3::from(light.specular));
             }
         }
         color += factor * term;
     }
     color
+}
+
+/// How much of a light reaches along a shadow ray: 1 when nothing is in the way, 0 when
+/// an opaque surface is, and the product of the transparencies of the transparent
+/// surfaces crossed otherwise (the shadow is tinted by them; refraction does not bend
+/// shadow rays). Without transparent materials this is a plain any-hit query.
+pub fn shadow_transmittance(scene: &PreparedScene, ray: Ray, t_max: f32) -> Vec3 {
+    if scene.frame.transparent_shadows == 0 {
+        return if traverse::any_hit(scene, &ray, t_max) {
+            Vec3::ZERO
+        } else {
+            Vec3::ONE
+        };
+    }
+    let mut transmittance = Vec3::ONE;
+    let mut ray = ray;
+    let mut remaining = t_max;
+    for _ in 0..MAX_SHADOW_LAYERS {
+        let hit = traverse::closest_hit(scene, &ray, remaining);
+        if hit.kind == HIT_NONE {
+            return transmittance;
+        }
+        let material = &scene.materials[hit_material(scene, &hit) as usize];
+        transmittance *= Vec3::from(material.transparency);
+        if transmittance.max_element() <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let p = ray.origin + hit.t * ray.direction;
+        let step = shadow_offset(p);
+        ray.origin = p + step * ray.direction;
+        remaining -= hit.t + step;
+    }
+    Vec3::ZERO
+}
+
+/// The material index of whatever `hit` hit.
+pub fn hit_material(scene: &PreparedScene, hit: &Hit) -> u32 {
+    match hit.kind {
+        HIT_SPHERE => scene.spheres[hit.index as usize].material,
+        HIT_PLANE => scene.planes[hit.index as usize].material,
+        _ => scene.triangles[hit.index as usize].material,
+    }
 }
 
 /// Unit direction from `p` to the viewer, for a point not on a primary ray.
@@ -177,9 +223,16 @@ pub fn vertex_colors(scene: &PreparedScene, index: usize) -> [Vec3; 2] {
 
 /// What the model needs at a hit: the point, its normal facing the viewer, the direction
 /// to the viewer, the normal shadow rays leave along, and the material; or, for Gouraud
-/// shading, the colour already interpolated from the vertices.
+/// shading, the colour already interpolated from the vertices. [`trace`] evaluates the
+/// model at one place for every kind of hit, as the shader does (one inlined copy of
+/// `illuminate` keeps the SIMD kernel small).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Surface {
+    /// Where the ray hit the surface.
+    pub hit_point: Vec3,
+    /// Whether the ray arrives on the outside (the side the outward normal points to).
+    pub entering: bool,
+    /// Where the model is evaluated: the hit point, or a flat triangle's centroid.
     pub p: Vec3,
     pub n: Vec3,
     pub v: Vec3,
@@ -187,25 +240,6 @@ pub struct Surface {
     pub material: u32,
     /// `Some` when the colour is already known (Gouraud).
     pub color: Option<Vec3>,
-}
-
-/// The colour seen along `ray` at `hit`. `vertex_colors` holds the Gouraud pass's
-/// front/back colours per vertex (empty when no mesh is Gouraud-shaded). The model is
-/// evaluated at one place for every kind of hit, as the shader does (one inlined copy of
-/// `illuminate` keeps the SIMD kernel small).
-pub fn shade_hit(scene: &PreparedScene, ray: &Ray, hit: &Hit, vertex_colors: &[[Vec3; 2]]) -> Vec3 {
-    let s = surface_at(scene, ray, hit, vertex_colors);
-    match s.color {
-        Some(color) => color,
-        None => illuminate(
-            scene,
-            s.p,
-            s.n,
-            s.v,
-            s.offset_normal,
-            &scene.materials[s.material as usize],
-        ),
-    }
 }
 
 /// The shading inputs at `hit`: exact normals for spheres and planes, the triangle's
@@ -218,7 +252,7 @@ pub fn surface_at(
 ) -> Surface {
     let p = ray.origin + hit.t * ray.direction;
     let v = -ray.direction;
-    let (mut n, material) = match hit.kind {
+    let (n, material) = match hit.kind {
         HIT_SPHERE => {
             let sphere = &scene.spheres[hit.index as usize];
             (
@@ -232,10 +266,11 @@ pub fn surface_at(
         }
         _ => return triangle_surface(scene, ray, hit, p, vertex_colors),
     };
-    if n.dot(ray.direction) > 0.0 {
-        n = -n;
-    }
+    let entering = n.dot(ray.direction) <= 0.0;
+    let n = if entering { n } else { -n };
     Surface {
+        hit_point: p,
+        entering,
         p,
         n,
         v,
@@ -269,6 +304,8 @@ fn triangle_surface(
     let toward_viewer = if front { face_normal } else { -face_normal };
     let w = 1.0 - hit.u - hit.v;
     let mut surface = Surface {
+        hit_point: p,
+        entering: front,
         p,
         n: toward_viewer,
         v: -ray.direction,
@@ -302,4 +339,126 @@ fn triangle_surface(
         surface.n = if front { n } else { -n };
     }
     surface
+}
+
+/// Below this weight (the largest channel of the product of weights along the path) a
+/// reflected or refracted ray is not traced: it could not change an 8-bit level by more
+/// than half.
+pub const MIN_RAY_WEIGHT: f32 = 0.5 / 255.0;
+
+/// A ray of the Whitted ray tree waiting to be traced, with the weight its colour
+/// carries into the pixel.
+#[derive(Clone, Copy, Debug)]
+struct PendingRay {
+    ray: Ray,
+    weight: Vec3,
+    depth: u32,
+}
+
+/// Weights of the reflected and refracted rays at a surface, and the refracted direction
+/// (none on total internal reflection). `n` faces the incoming ray `d`; `entering` says
+/// whether `d` arrives from outside the material (ratio 1/ior) or from inside (ior).
+/// Without Fresnel the weights are the material's reflectivity and transparency; with it,
+/// Schlick's `F` splits the transparent share: reflected `reflectivity + transparency·F`,
+/// refracted `transparency·(1 − F)`. On total internal reflection the refracted weight
+/// goes to the reflected ray.
+pub fn split_weights(
+    material: &GpuMaterial,
+    n: Vec3,
+    d: Vec3,
+    entering: bool,
+) -> (Vec3, Vec3, Option<Vec3>) {
+    let reflectivity = Vec3::from(material.reflectivity);
+    let transparency = Vec3::from(material.transparency);
+    let cos_i = (-n.dot(d)).max(0.0);
+    let eta = if entering {
+        1.0 / material.ior
+    } else {
+        material.ior
+    };
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    if k < 0.0 {
+        return (reflectivity + transparency, Vec3::ZERO, None);
+    }
+    let cos_t = k.sqrt();
+    let refracted = eta * d + (eta * cos_i - cos_t) * n;
+    if material.fresnel == 0 {
+        return (reflectivity, transparency, Some(refracted));
+    }
+    let r0 = (1.0 - material.ior) / (1.0 + material.ior);
+    let r0 = r0 * r0;
+    // Schlick uses the angle on the optically thinner side.
+    let cos = if entering { cos_i } else { cos_t };
+    let m = 1.0 - cos;
+    let fresnel = r0 + (1.0 - r0) * (m * m * m * m * m);
+    (
+        reflectivity + transparency * fresnel,
+        transparency * (1.0 - fresnel),
+        Some(refracted),
+    )
+}
+
+/// The colour seen along a camera ray: the local model at every hit, plus the reflected
+/// and refracted rays' colours with their weights, to `max_depth` bounces. The tree is
+/// walked with an explicit stack in the order the shader walks it (reflected ray first),
+/// so both backends add the same terms in the same order.
+pub fn trace(scene: &PreparedScene, camera_ray: Ray, vertex_colors: &[[Vec3; 2]]) -> Vec3 {
+    let mut stack = [PendingRay {
+        ray: camera_ray,
+        weight: Vec3::ONE,
+        depth: 0,
+    }; MAX_RAY_DEPTH as usize + 1];
+    let mut stack_size = 1;
+    let mut color = Vec3::ZERO;
+    while stack_size > 0 {
+        stack_size -= 1;
+        let pending = stack[stack_size];
+        let ray = pending.ray;
+        let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
+        if hit.kind == HIT_NONE {
+            color += pending.weight * Vec3::from(scene.frame.background);
+            continue;
+        }
+        let s = surface_at(scene, &ray, &hit, vertex_colors);
+        let material = &scene.materials[s.material as usize];
+        let local = match s.color {
+            Some(c) => c,
+            None => illuminate(scene, s.p, s.n, s.v, s.offset_normal, material),
+        };
+        color += pending.weight * local;
+        if pending.depth >= scene.frame.max_depth {
+            continue;
+        }
+        let (reflected_weight, refracted_weight, refracted) =
+            split_weights(material, s.n, ray.direction, s.entering);
+        let offset = s.offset_normal * shadow_offset(s.hit_point);
+        let refracted_weight = pending.weight * refracted_weight;
+        if let Some(direction) =
+            refracted.filter(|_| refracted_weight.max_element() >= MIN_RAY_WEIGHT)
+        {
+            stack[stack_size] = PendingRay {
+                ray: Ray {
+                    origin: s.hit_point - offset,
+                    direction: direction.normalize(),
+                },
+                weight: refracted_weight,
+                depth: pending.depth + 1,
+            };
+            stack_size += 1;
+        }
+        let reflected_weight = pending.weight * reflected_weight;
+        if reflected_weight.max_element() >= MIN_RAY_WEIGHT {
+            let d = ray.direction;
+            stack[stack_size] = PendingRay {
+                ray: Ray {
+                    origin: s.hit_point + offset,
+                    direction: (d - 2.0 * d.dot(s.n) * s.n).normalize(),
+                },
+                weight: reflected_weight,
+                depth: pending.depth + 1,
+            };
+            stack_size += 1;
+        }
+    }
+    color
 }

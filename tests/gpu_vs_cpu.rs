@@ -4,8 +4,9 @@
 //! the largest channel difference is taken. The bar: at most 0.1% of pixels differ by
 //! more than 2/255 and at most 0.01% by more than 8/255; and every pixel over 2/255 must
 //! be one where the backends may legitimately disagree: the CPU sees a different primitive
-//! or a different set of lit-and-visible lights somewhere in its 3×3 neighbourhood
-//! (a silhouette or a shadow edge), where an ulp of difference can flip the outcome.
+//! or a different set of lit-and-visible lights somewhere in its 3×3 neighbourhood, along
+//! any ray of the pixel's reflection/refraction tree (a silhouette or a shadow edge,
+//! seen directly or in a mirror), where an ulp of difference can flip the outcome.
 //! Beyond the bar, the RMSE over all channels must stay under 0.25 levels: the two
 //! backends run the same float operations, so a systematic error (a term off by 2%)
 //! shows there even while every pixel stays within 2/255.
@@ -61,31 +62,64 @@ fn with_renderer(f: impl FnOnce(&mut Renderer)) {
     }
 }
 
-/// What the CPU sees at a pixel centre: the primitive, and which lights light it.
-fn signature(scene: &PreparedScene, x: u32, y: u32) -> (u32, u32, u64) {
-    let ray = specula::cpu::primary_ray(scene, x, y, 0.5, 0.5);
-    let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
-    if hit.kind == HIT_NONE {
-        return (HIT_NONE, 0, 0);
+/// What the CPU sees at a pixel centre: every primitive of the pixel's ray tree
+/// (camera, reflected and refracted rays, to `max_depth`), and which lights reach each hit.
+fn signature(scene: &PreparedScene, x: u32, y: u32) -> Vec<(u32, u32, u64)> {
+    let vertex_colors = specula::cpu::vertex_pass(scene);
+    let mut out = Vec::new();
+    let mut pending = vec![(specula::cpu::primary_ray(scene, x, y, 0.5, 0.5), 0u32)];
+    while let Some((ray, depth)) = pending.pop() {
+        let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
+        if hit.kind == HIT_NONE {
+            out.push((HIT_NONE, 0, 0));
+            continue;
+        }
+        let s = shading::surface_at(scene, &ray, &hit, &vertex_colors);
+        let p = s.hit_point;
+        let origin = p + s.offset_normal * shading::shadow_offset(p);
+        let mut mask = 0u64;
+        for (i, light) in scene.lights.iter().enumerate().take(64) {
+            let (l, distance, factor) = shading::light_geometry(light, p);
+            let visible = factor > 0.0
+                && !traverse::any_hit(
+                    scene,
+                    &Ray {
+                        origin,
+                        direction: l,
+                    },
+                    distance,
+                );
+            mask |= (visible as u64) << i;
+        }
+        out.push((hit.kind, hit.index, mask));
+        if depth < scene.frame.max_depth {
+            let material = &scene.materials[s.material as usize];
+            let (kr, kt, refracted) =
+                shading::split_weights(material, s.n, ray.direction, s.entering);
+            let offset = s.offset_normal * shading::shadow_offset(p);
+            if let Some(t) = refracted.filter(|_| kt.max_element() > 0.0) {
+                pending.push((
+                    Ray {
+                        origin: p - offset,
+                        direction: t.normalize(),
+                    },
+                    depth + 1,
+                ));
+            }
+            if kr.max_element() > 0.0 {
+                let d = ray.direction;
+                let r = (d - 2.0 * d.dot(s.n) * s.n).normalize();
+                pending.push((
+                    Ray {
+                        origin: p + offset,
+                        direction: r,
+                    },
+                    depth + 1,
+                ));
+            }
+        }
     }
-    let p = ray.origin + hit.t * ray.direction;
-    let n = -ray.direction;
-    let origin = p + n * shading::shadow_offset(p);
-    let mut mask = 0u64;
-    for (i, light) in scene.lights.iter().enumerate().take(64) {
-        let (l, distance, factor) = shading::light_geometry(light, p);
-        let visible = factor > 0.0
-            && !traverse::any_hit(
-                scene,
-                &Ray {
-                    origin,
-                    direction: l,
-                },
-                distance,
-            );
-        mask |= (visible as u64) << i;
-    }
-    (hit.kind, hit.index, mask)
+    out
 }
 
 /// Whether pixel `index` is on a silhouette or shadow edge as the CPU sees it.
@@ -94,8 +128,8 @@ fn is_edge(scene: &PreparedScene, index: usize) -> bool {
     let (x, y) = (index as i64 % w, index as i64 / w);
     let centre = signature(scene, x as u32, y as u32);
     // Gouraud colours come from vertices: a shadow edge there moves with the vertices.
-    if centre.0 == traverse::HIT_TRIANGLE {
-        let tri = &scene.triangles[centre.1 as usize];
+    if centre[0].0 == traverse::HIT_TRIANGLE {
+        let tri = &scene.triangles[centre[0].1 as usize];
         let indices = scene.triangle_indices[tri.scene_index as usize].vertices;
         if indices
             .iter()
@@ -312,6 +346,70 @@ fn specular_models_and_settings() {
         &lit_scene(light, "[render]\nsrgb = true"),
         RenderOptions {
             spp: Some(4),
+            ..RenderOptions::default()
+        },
+    );
+}
+
+#[test]
+fn reflection_and_refraction() {
+    let glass_scene = |fresnel: bool, ior: f32| {
+        toml_scene(&format!(
+            r#"
+            [camera]
+            eye = [0.0, 2.0, 6.0]
+            target = [0.0, 0.8, 0.0]
+            [[material]]
+            name = "glass"
+            ambient = [0.0, 0.0, 0.0]
+            diffuse = [0.0, 0.0, 0.0]
+            specular = [0.9, 0.9, 0.9]
+            shininess = 100.0
+            transparency = [0.9, 0.95, 0.9]
+            reflectivity = [0.05, 0.05, 0.05]
+            ior = {ior}
+            fresnel = {fresnel}
+            [[material]]
+            name = "mirror"
+            diffuse = [0.1, 0.1, 0.1]
+            reflectivity = [0.8, 0.8, 0.9]
+            [[material]]
+            name = "checker"
+            diffuse = [0.8, 0.5, 0.2]
+            [[plane]]
+            normal = [0.0, 1.0, 0.0]
+            material = "checker"
+            [[plane]]
+            normal = [0.0, 0.0, 1.0]
+            d = 3.0
+            material = "mirror"
+            [[sphere]]
+            center = [0.0, 1.0, 0.0]
+            radius = 1.0
+            material = "glass"
+            [[mesh]]
+            uv_sphere = {{ center = [-2.0, 0.7, -0.5], radius = 0.7, slices = 16, stacks = 10 }}
+            material = "glass"
+            [[light]]
+            position = [2.0, 5.0, 4.0, 1.0]
+            "#
+        ))
+    };
+    check(
+        "glass with fresnel",
+        &glass_scene(true, 1.5),
+        RenderOptions::default(),
+    );
+    check(
+        "glass without fresnel",
+        &glass_scene(false, 1.33),
+        RenderOptions::default(),
+    );
+    check(
+        "glass, max_depth 16",
+        &glass_scene(true, 2.4),
+        RenderOptions {
+            max_depth: Some(16),
             ..RenderOptions::default()
         },
     );

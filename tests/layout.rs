@@ -158,7 +158,8 @@ fn rust_and_glsl_layouts_agree() {
         ("GpuVertex", fields!(GpuVertex: position, u, normal, v)),
         (
             "GpuMaterial",
-            fields!(GpuMaterial: ambient, shininess, diffuse, specular, emission),
+            fields!(GpuMaterial: ambient, shininess, diffuse, ior, specular, fresnel, emission,
+                reflectivity, transparency),
         ),
         (
             "GpuLight",
@@ -173,7 +174,8 @@ fn rust_and_glsl_layouts_agree() {
             "FrameBlock",
             fields!(GpuFrame: eye, projection, forward, width, right, height, up, spp,
                 global_ambient, shadows, background, specular_model, light_count,
-                sphere_count, plane_count, node_count, vertex_count),
+                sphere_count, plane_count, node_count, vertex_count, max_depth,
+                transparent_shadows),
         ),
         ("GpuRay", fields!(GpuRay: origin, t_max, direction)),
         ("GpuRayHit", fields!(GpuRayHit: t, kind, index)),

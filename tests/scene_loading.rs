@@ -313,7 +313,11 @@ fn default_scene_has_every_kind_of_object_and_light() {
             Some(ShadingMode::Phong)
         ]
     );
-    assert_eq!(scene.spheres.len(), 1);
+    // The gold sphere, a mirror and a glass sphere.
+    assert_eq!(scene.spheres.len(), 3);
+    let material = |i: usize| &scene.materials[scene.spheres[i].material as usize];
+    assert!(material(1).reflectivity.min_element() > 0.5);
+    assert!(material(2).transparency.min_element() > 0.5 && material(2).fresnel);
     assert_eq!(scene.planes.len(), 1);
     assert_eq!(scene.lights.len(), 3);
     let mut kinds = Vec::new();
@@ -367,6 +371,7 @@ position = [1.0, 2.0, 3.0, 1.0]
             background: Vec3::ZERO,
             shadows: true,
             srgb: false,
+            max_depth: 5,
         }
     );
     // GL_AMBIENT (0.2), GL_DIFFUSE (0.8), GL_SPECULAR (0), GL_SHININESS (0), GL_EMISSION (0);
@@ -378,6 +383,11 @@ position = [1.0, 2.0, 3.0, 1.0]
         specular: Vec3::ZERO,
         shininess: 0.0,
         emission: Vec3::ZERO,
+        // Whitted's terms default to an opaque, non-reflective material of ior 1.5.
+        reflectivity: Vec3::ZERO,
+        transparency: Vec3::ZERO,
+        ior: 1.5,
+        fresnel: false,
     };
     assert_eq!(
         scene.materials,

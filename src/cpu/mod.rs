@@ -15,7 +15,7 @@ use crate::layout::PROJECTION_ORTHOGRAPHIC;
 use crate::prepared::PreparedScene;
 use crate::sampling::pixel_sample_offset;
 use crate::shading;
-use traverse::{HIT_NONE, Ray};
+use traverse::Ray;
 
 /// The primary ray through pixel `(x, y)` at sub-pixel offset `(sx, sy)` in `[0, 1)`,
 /// as `GpuFrame` documents it.
@@ -59,12 +59,7 @@ pub fn render_pixel(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], x: u32, 
     for sample in 0..spp {
         let (sx, sy) = pixel_sample_offset(pixel_index, sample, spp);
         let ray = primary_ray(scene, x, y, sx, sy);
-        let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
-        sum += if hit.kind == HIT_NONE {
-            Vec3::from(scene.frame.background)
-        } else {
-            shading::shade_hit(scene, &ray, &hit, vertex_colors)
-        };
+        sum += shading::trace(scene, ray, vertex_colors);
     }
     sum / spp as f32
 }

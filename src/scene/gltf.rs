@@ -115,13 +115,21 @@ pub fn headlight(camera: &Camera) -> Light {
 ///   normal incidence, fading as the highlight spreads into the diffuse term;
 /// - `shininess = clamp(2 / α² − 2, 0, 128)` with `α = roughness²`, the Phong exponent
 ///   whose lobe matches a Beckmann distribution of that roughness (Walter et al. 2007);
-/// - `emission = emissive_factor`.
+/// - `emission = emissive_factor`;
+/// - `reflectivity = base · metallic · (1 − roughness)`: smooth metals are mirrors tinted
+///   by their colour, rough ones scatter rather than reflect;
+/// - `transparency = base · transmission_factor` (KHR_materials_transmission), with
+///   `ior` from KHR_materials_ior (1.5 without it) and Fresnel's split on whenever the
+///   material transmits.
 pub fn material_from_gltf(material: &gltf::Material) -> Material {
     let pbr = material.pbr_metallic_roughness();
     let [r, g, b, _] = pbr.base_color_factor();
     let base = Vec3::new(r, g, b);
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
     let roughness = pbr.roughness_factor().clamp(0.0, 1.0);
+    let transmission = material
+        .transmission()
+        .map_or(0.0, |t| t.transmission_factor().clamp(0.0, 1.0));
     let alpha = roughness * roughness;
     let shininess = if alpha > 0.0 {
         (2.0 / (alpha * alpha) - 2.0).clamp(0.0, 128.0)
@@ -135,6 +143,13 @@ pub fn material_from_gltf(material: &gltf::Material) -> Material {
         specular: Vec3::splat(0.04).lerp(base, metallic) * (1.0 - roughness),
         shininess,
         emission: Vec3::from(material.emissive_factor()),
+        reflectivity: base * metallic * (1.0 - roughness),
+        transparency: base * transmission,
+        ior: material
+            .ior()
+            .filter(|i| i.is_finite() && *i > 0.0)
+            .unwrap_or(1.5),
+        fresnel: transmission > 0.0,
     }
 }
 

@@ -81,6 +81,8 @@ pub struct RenderSettings {
     pub shadows: bool,
     /// Encode PNG output as sRGB; otherwise the linear values are written as they are.
     pub srgb: bool,
+    /// Deepest ray tree of reflections and refractions; 0 traces camera rays only.
+    pub max_depth: u32,
 }
 
 impl Default for RenderSettings {
@@ -92,6 +94,7 @@ impl Default for RenderSettings {
             background: Vec3::ZERO,
             shadows: true,
             srgb: false,
+            max_depth: 5,
         }
     }
 }
@@ -106,6 +109,14 @@ pub struct Material {
     /// Specular exponent, 0 or more (OpenGL allows up to 128; more is accepted).
     pub shininess: f32,
     pub emission: Vec3,
+    /// Weight of the mirror-reflected ray (Whitted).
+    pub reflectivity: Vec3,
+    /// Weight of the refracted ray, and the tint of shadows cast through the material.
+    pub transparency: Vec3,
+    /// Index of refraction of the inside, relative to the outside.
+    pub ior: f32,
+    /// Split reflection and refraction with Schlick's approximation of Fresnel's terms.
+    pub fresnel: bool,
 }
 
 impl Default for Material {
@@ -117,6 +128,10 @@ impl Default for Material {
             specular: Vec3::ZERO,
             shininess: 0.0,
             emission: Vec3::ZERO,
+            reflectivity: Vec3::ZERO,
+            transparency: Vec3::ZERO,
+            ior: 1.5,
+            fresnel: false,
         }
     }
 }
@@ -361,18 +376,36 @@ impl Scene {
         if !(r.global_ambient.is_finite() && r.background.is_finite()) {
             return fail("render: non-finite colour".into());
         }
+        if r.max_depth > crate::layout::MAX_RAY_DEPTH {
+            return fail(format!(
+                "render: max_depth {} is more than {}",
+                r.max_depth,
+                crate::layout::MAX_RAY_DEPTH
+            ));
+        }
         for (i, m) in self.materials.iter().enumerate() {
             let what = format!("material {i} ({})", m.name);
             if !(m.ambient.is_finite()
                 && m.diffuse.is_finite()
                 && m.specular.is_finite()
                 && m.emission.is_finite()
-                && m.shininess.is_finite())
+                && m.shininess.is_finite()
+                && m.reflectivity.is_finite()
+                && m.transparency.is_finite()
+                && m.ior.is_finite())
             {
                 return fail(format!("{what}: non-finite number"));
             }
             if m.shininess < 0.0 {
                 return fail(format!("{what}: shininess {} is negative", m.shininess));
+            }
+            if m.reflectivity.min_element() < 0.0 || m.transparency.min_element() < 0.0 {
+                return fail(format!(
+                    "{what}: reflectivity and transparency must not be negative"
+                ));
+            }
+            if m.ior <= 0.0 {
+                return fail(format!("{what}: ior {} must be positive", m.ior));
             }
         }
         for (i, l) in self.lights.iter().enumerate() {

@@ -140,17 +140,24 @@ struct RenderEntry {
     background: Option<Rgb>,
     shadows: Option<bool>,
     srgb: Option<bool>,
+    max_depth: Option<u32>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MaterialEntry {
     name: String,
+    /// GL_AMBIENT_AND_DIFFUSE: sets both (an explicit ambient or diffuse wins).
+    ambient_and_diffuse: Option<Rgb>,
     ambient: Option<Rgb>,
     diffuse: Option<Rgb>,
     specular: Option<Rgb>,
     shininess: Option<f32>,
     emission: Option<Rgb>,
+    reflectivity: Option<Rgb>,
+    transparency: Option<Rgb>,
+    ior: Option<f32>,
+    fresnel: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -240,6 +247,7 @@ impl SceneFile {
             background: r.background.map_or(defaults.background, |c| c.0),
             shadows: r.shadows.unwrap_or(defaults.shadows),
             srgb: r.srgb.unwrap_or(defaults.srgb),
+            max_depth: r.max_depth.unwrap_or(defaults.max_depth),
         };
 
         let mut material_index = HashMap::new();
@@ -252,13 +260,18 @@ impl SceneFile {
                     m.name
                 )));
             }
+            let both = m.ambient_and_diffuse.map(|c| c.0);
             scene.materials.push(Material {
                 name: m.name,
-                ambient: m.ambient.map_or(d.ambient, |c| c.0),
-                diffuse: m.diffuse.map_or(d.diffuse, |c| c.0),
+                ambient: m.ambient.map(|c| c.0).or(both).unwrap_or(d.ambient),
+                diffuse: m.diffuse.map(|c| c.0).or(both).unwrap_or(d.diffuse),
                 specular: m.specular.map_or(d.specular, |c| c.0),
                 shininess: m.shininess.unwrap_or(d.shininess),
                 emission: m.emission.map_or(d.emission, |c| c.0),
+                reflectivity: m.reflectivity.map_or(d.reflectivity, |c| c.0),
+                transparency: m.transparency.map_or(d.transparency, |c| c.0),
+                ior: m.ior.unwrap_or(d.ior),
+                fresnel: m.fresnel.unwrap_or(d.fresnel),
             });
         }
         let lookup = |what: &str, name: &Option<String>| -> Result<u32, Error> {
