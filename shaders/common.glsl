@@ -38,7 +38,7 @@ struct GpuMaterial {
     vec3 specular;
     uint fresnel;
     vec3 emission;
-    uint _pad0;
+    uint texture;
     vec3 reflectivity;
     uint _pad1;
     vec3 transparency;
@@ -61,6 +61,15 @@ struct GpuLight {
     float cone_scale;
     float cone_offset;
     uint spot_cutoff_is_180;
+    uint _pad[3];
+};
+
+struct GpuTexture {
+    uint first_texel;
+    uint width;
+    uint height;
+    uint wrap_s;
+    uint wrap_t;
     uint _pad[3];
 };
 
@@ -110,6 +119,9 @@ layout(set = 0, binding = BINDING_MATERIALS, std430) readonly buffer MaterialBuf
 layout(set = 0, binding = BINDING_LIGHTS, std430) readonly buffer LightBuffer { GpuLight lights[]; };
 layout(set = 0, binding = BINDING_SPHERES, std430) readonly buffer SphereBuffer { GpuSphere spheres[]; };
 layout(set = 0, binding = BINDING_PLANES, std430) readonly buffer PlaneBuffer { GpuPlane planes[]; };
+
+layout(set = 0, binding = BINDING_TEXTURES, std430) readonly buffer TextureBuffer { GpuTexture textures[]; };
+layout(set = 0, binding = BINDING_TEXELS, std430) readonly buffer TexelBuffer { vec4 texels[]; };
 
 // Front and back Gouraud colours per vertex, written by vertex.comp, read by render.comp.
 layout(set = 0, binding = BINDING_VERTEX_COLORS, std430) buffer VertexColorBuffer { vec4 vertex_colors[]; };

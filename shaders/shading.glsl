@@ -1,3 +1,5 @@
+#include "texture.glsl"
+
 // The illumination model and the three shading modes. Mirrors src/shading.rs function by
 // function; see its module documentation for the formula.
 
@@ -154,6 +156,7 @@ struct Surface {
     uint material;
     bool has_color;
     vec3 color;
+    vec3 tint;
 };
 
 Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
@@ -173,7 +176,13 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
     bool front = dot(face_normal, ray.direction) <= 0.0;
     vec3 toward_viewer = front ? face_normal : -face_normal;
     float w = 1.0 - hit.u - hit.v;
-    Surface surface = Surface(p, front, p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0));
+    Surface surface = Surface(p, front, p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0),
+                              vec3(1.0));
+    uint texture_index = materials[tri.material].texture;
+    if (texture_index != NO_TEXTURE) {
+        vec2 uv = w * vec2(a.u, a.v) + hit.u * vec2(b.u, b.v) + hit.v * vec2(c.u, c.v);
+        surface.tint = sample_texture(textures[texture_index], uv);
+    }
     if (tri.shading == SHADING_FLAT) {
         vec3 tri_centroid = (tri.v0 + tri.v1 + tri.v2) / 3.0;
         vec3 v = view_direction(tri_centroid);
@@ -213,7 +222,7 @@ Surface surface_at(Ray ray, Hit hit) {
     }
     bool entering = dot(n, ray.direction) <= 0.0;
     n = entering ? n : -n;
-    return Surface(p, entering, p, n, v, n, material, false, vec3(0.0));
+    return Surface(p, entering, p, n, v, n, material, false, vec3(0.0), vec3(1.0));
 }
 
 const float MIN_RAY_WEIGHT = 0.5 / 255.0;
@@ -272,7 +281,15 @@ vec3 trace(Ray camera_ray) {
         }
         Surface s = surface_at(ray, hit);
         GpuMaterial material = materials[s.material];
-        vec3 local = s.has_color ? s.color : illuminate(s.p, s.n, s.v, s.offset_normal, material);
+        vec3 local;
+        if (s.has_color) {
+            local = s.color * s.tint;
+        } else {
+            GpuMaterial textured = material;
+            textured.ambient *= s.tint;
+            textured.diffuse *= s.tint;
+            local = illuminate(s.p, s.n, s.v, s.offset_normal, textured);
+        }
         color += pending.weight * local;
         if (pending.depth >= frame.max_depth) {
             continue;

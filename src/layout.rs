@@ -39,8 +39,13 @@ pub const BINDING_OUTPUT: u32 = 11;
 pub const BINDING_RAYS: u32 = 12;
 /// Descriptor binding of the `[GpuRayHit]` output of the trace kernel.
 pub const BINDING_RAY_HITS: u32 = 13;
+/// Descriptor binding of the `[GpuTexture]` storage buffer.
+pub const BINDING_TEXTURES: u32 = 14;
+/// Descriptor binding of every texture's texels, one linear RGBA `vec4` each (lavapipe
+/// has no descriptor indexing, so all textures share one buffer and are filtered by hand).
+pub const BINDING_TEXELS: u32 = 15;
 /// Number of descriptor bindings in the one descriptor set.
-pub const BINDING_COUNT: u32 = 14;
+pub const BINDING_COUNT: u32 = 16;
 
 /// Workgroup width of the render kernel: lavapipe's subgroup size of 8, so one SIMD batch
 /// is a row of 8 neighbouring pixels.
@@ -91,6 +96,15 @@ pub const LIGHT_GLTF_SPOT: u32 = 3;
 pub const MAX_RAY_DEPTH: u32 = 16;
 /// Most transparent surfaces a shadow ray passes through before it counts as blocked.
 pub const MAX_SHADOW_LAYERS: u32 = 16;
+
+/// `GpuMaterial::texture` of an untextured material.
+pub const NO_TEXTURE: u32 = u32::MAX;
+/// `GpuTexture::wrap_s`/`wrap_t`: GL_REPEAT.
+pub const WRAP_REPEAT: u32 = 0;
+/// `GpuTexture::wrap_s`/`wrap_t`: GL_CLAMP_TO_EDGE.
+pub const WRAP_CLAMP_TO_EDGE: u32 = 1;
+/// `GpuTexture::wrap_s`/`wrap_t`: GL_MIRRORED_REPEAT.
+pub const WRAP_MIRRORED_REPEAT: u32 = 2;
 
 /// Marks "no material": a vertex outside any Gouraud-shaded mesh.
 pub const NO_MATERIAL: u32 = u32::MAX;
@@ -157,7 +171,8 @@ pub struct GpuMaterial {
     /// 1 to split reflection and refraction with Schlick's Fresnel term, 0 not to.
     pub fresnel: u32,
     pub emission: [f32; 3],
-    pub _pad0: u32,
+    /// Index into the textures, or `NO_TEXTURE`.
+    pub texture: u32,
     /// Weight of the mirror-reflected ray.
     pub reflectivity: [f32; 3],
     pub _pad1: u32,
@@ -257,6 +272,21 @@ pub struct GpuFrame {
     pub _pad: u32,
 }
 
+/// One texture, 32 bytes: its texels are `texels[first_texel ..][.. width * height]`,
+/// row-major from the top-left.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTexture {
+    pub first_texel: u32,
+    pub width: u32,
+    pub height: u32,
+    /// One of the `WRAP_*` constants, along u.
+    pub wrap_s: u32,
+    /// One of the `WRAP_*` constants, along v.
+    pub wrap_t: u32,
+    pub _pad: [u32; 3],
+}
+
 /// A ray for the trace kernel, 32 bytes. Intersections count at `0 < t < t_max`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -305,6 +335,7 @@ const _: () = {
     assert!(size_of::<GpuFrame>() == 128);
     assert!(size_of::<GpuTile>() == 32);
     assert!(size_of::<GpuRay>() == 32);
+    assert!(size_of::<GpuTexture>() == 32);
     assert!(size_of::<GpuRayHit>() == 16);
 };
 
@@ -327,6 +358,12 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("BINDING_OUTPUT", u(BINDING_OUTPUT)),
         ("BINDING_RAYS", u(BINDING_RAYS)),
         ("BINDING_RAY_HITS", u(BINDING_RAY_HITS)),
+        ("BINDING_TEXTURES", u(BINDING_TEXTURES)),
+        ("BINDING_TEXELS", u(BINDING_TEXELS)),
+        ("NO_TEXTURE", u(NO_TEXTURE)),
+        ("WRAP_REPEAT", u(WRAP_REPEAT)),
+        ("WRAP_CLAMP_TO_EDGE", u(WRAP_CLAMP_TO_EDGE)),
+        ("WRAP_MIRRORED_REPEAT", u(WRAP_MIRRORED_REPEAT)),
         ("TRACE_WORKGROUP_SIZE", u(TRACE_WORKGROUP_SIZE)),
         ("TRACE_CLOSEST", u(TRACE_CLOSEST)),
         ("TRACE_ANY", u(TRACE_ANY)),

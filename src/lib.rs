@@ -17,6 +17,7 @@ pub mod prepared;
 pub mod sampling;
 pub mod scene;
 pub mod shading;
+pub mod texture;
 
 pub use error::{Error, Result};
 pub use image_io::Image;

@@ -8,7 +8,7 @@ use glam::Vec3;
 use crate::bvh::{self, BvhPreset};
 use crate::error::Error;
 use crate::layout::*;
-use crate::scene::{LightKind, Projection, Scene, ShadingMode, SpecularModel};
+use crate::scene::{LightKind, Projection, Scene, ShadingMode, SpecularModel, Wrap};
 
 /// Settings of one render that are not part of the scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -42,6 +42,9 @@ pub struct PreparedScene {
     pub lights: Vec<GpuLight>,
     pub spheres: Vec<GpuSphere>,
     pub planes: Vec<GpuPlane>,
+    pub textures: Vec<GpuTexture>,
+    /// Every texture's texels, linear RGBA (alpha unused).
+    pub texels: Vec<[f32; 4]>,
     /// Traversal stack entries the BVH needs.
     pub bvh_depth: u32,
     pub bvh_build_time: Duration,
@@ -174,6 +177,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
                 emission: m.emission.into(),
                 reflectivity: m.reflectivity.into(),
                 transparency: m.transparency.into(),
+                texture: m.texture.unwrap_or(NO_TEXTURE),
                 ..GpuMaterial::default()
             })
             .collect(),
@@ -198,11 +202,42 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
                 _pad: [0; 3],
             })
             .collect(),
+        textures: gpu_textures(scene),
+        texels: scene
+            .textures
+            .iter()
+            .flat_map(|t| t.texels.iter().map(|c| [c.x, c.y, c.z, 1.0]))
+            .collect(),
         bvh_depth: flat.depth,
         bvh_build_time: flat.build_time,
         bvh_preset: options.bvh_preset,
     };
     Ok(prepared)
+}
+
+fn gpu_textures(scene: &Scene) -> Vec<GpuTexture> {
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => WRAP_REPEAT,
+        Wrap::ClampToEdge => WRAP_CLAMP_TO_EDGE,
+        Wrap::MirroredRepeat => WRAP_MIRRORED_REPEAT,
+    };
+    let mut first_texel = 0;
+    scene
+        .textures
+        .iter()
+        .map(|t| {
+            let g = GpuTexture {
+                first_texel,
+                width: t.width,
+                height: t.height,
+                wrap_s: wrap(t.wrap_s),
+                wrap_t: wrap(t.wrap_t),
+                _pad: [0; 3],
+            };
+            first_texel += t.width * t.height;
+            g
+        })
+        .collect()
 }
 
 /// Refuses sizes that are zero or whose frame buffer cannot be allocated.

@@ -17,7 +17,7 @@
 //! `exp2(n·log2(x))`), `normalize` (GLSL may use `inversesqrt`) and fused multiply-adds
 //! the shader compiler may form.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::cpu::traverse::{self, HIT_NONE, HIT_PLANE, HIT_SPHERE, Hit, Ray};
 use crate::layout::*;
@@ -240,6 +240,9 @@ pub struct Surface {
     pub material: u32,
     /// `Some` when the colour is already known (Gouraud).
     pub color: Option<Vec3>,
+    /// The material's texture at the hit's UV (white without one): it multiplies the
+    /// ambient and diffuse colours, and a Gouraud colour as GL_MODULATE does.
+    pub tint: Vec3,
 }
 
 /// The shading inputs at `hit`: exact normals for spheres and planes, the triangle's
@@ -277,6 +280,7 @@ pub fn surface_at(
         offset_normal: n,
         material,
         color: None,
+        tint: Vec3::ONE,
     }
 }
 
@@ -312,7 +316,14 @@ fn triangle_surface(
         offset_normal: toward_viewer,
         material: tri.material,
         color: None,
+        tint: Vec3::ONE,
     };
+    let texture = scene.materials[tri.material as usize].texture;
+    if texture != NO_TEXTURE {
+        let uv =
+            w * Vec2::new(a.u, a.v) + hit.u * Vec2::new(b.u, b.v) + hit.v * Vec2::new(c.u, c.v);
+        surface.tint = crate::texture::sample(&scene.textures[texture as usize], &scene.texels, uv);
+    }
     if tri.shading == SHADING_FLAT {
         let centroid = (v0 + v1 + v2) / 3.0;
         let v = view_direction(scene, centroid);
@@ -422,8 +433,13 @@ pub fn trace(scene: &PreparedScene, camera_ray: Ray, vertex_colors: &[[Vec3; 2]]
         let s = surface_at(scene, &ray, &hit, vertex_colors);
         let material = &scene.materials[s.material as usize];
         let local = match s.color {
-            Some(c) => c,
-            None => illuminate(scene, s.p, s.n, s.v, s.offset_normal, material),
+            Some(c) => c * s.tint,
+            None => {
+                let mut textured = *material;
+                textured.ambient = (Vec3::from(material.ambient) * s.tint).into();
+                textured.diffuse = (Vec3::from(material.diffuse) * s.tint).into();
+                illuminate(scene, s.p, s.n, s.v, s.offset_normal, &textured)
+            }
         };
         color += pending.weight * local;
         if pending.depth >= scene.frame.max_depth {

@@ -159,7 +159,7 @@ fn rust_and_glsl_layouts_agree() {
         (
             "GpuMaterial",
             fields!(GpuMaterial: ambient, shininess, diffuse, ior, specular, fresnel, emission,
-                reflectivity, transparency),
+                texture, reflectivity, transparency),
         ),
         (
             "GpuLight",
@@ -170,6 +170,10 @@ fn rust_and_glsl_layouts_agree() {
         ),
         ("GpuSphere", fields!(GpuSphere: center, radius, material)),
         ("GpuPlane", fields!(GpuPlane: normal, d, material)),
+        (
+            "GpuTexture",
+            fields!(GpuTexture: first_texel, width, height, wrap_s, wrap_t),
+        ),
         (
             "FrameBlock",
             fields!(GpuFrame: eye, projection, forward, width, right, height, up, spp,

@@ -194,12 +194,9 @@ fn duck_has_4212_triangles_and_its_camera() {
     };
     assert!((fov_y_deg - 37.849_17).abs() < 1e-3, "{fov_y_deg}");
     assert_eq!((scene.width, scene.height), (900, 600));
-    // The texture is present but not sampled: a warning says so.
-    assert!(
-        scene.warnings.iter().any(|w| w.contains("not sampled")),
-        "{:?}",
-        scene.warnings
-    );
+    // The texture is present and loads without a warning.
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    assert_eq!(scene.textures.len(), 1);
     assert_renders_something("Duck", &scene, 16);
 }
 
@@ -388,6 +385,7 @@ position = [1.0, 2.0, 3.0, 1.0]
         transparency: Vec3::ZERO,
         ior: 1.5,
         fresnel: false,
+        texture: None,
     };
     assert_eq!(
         scene.materials,

@@ -843,6 +843,8 @@ fn storage_arrays(scene: &PreparedScene) -> Vec<(u32, &[u8])> {
         (BINDING_LIGHTS, as_bytes(&scene.lights)),
         (BINDING_SPHERES, as_bytes(&scene.spheres)),
         (BINDING_PLANES, as_bytes(&scene.planes)),
+        (BINDING_TEXTURES, as_bytes(&scene.textures)),
+        (BINDING_TEXELS, as_bytes(&scene.texels)),
     ]
 }
 
@@ -869,6 +871,8 @@ fn binding_name(binding: u32) -> &'static str {
         BINDING_VERTEX_COLORS => "vertex colours",
         BINDING_RAYS => "rays",
         BINDING_RAY_HITS => "ray hits",
+        BINDING_TEXTURES => "textures",
+        BINDING_TEXELS => "texels",
         _ => "output",
     }
 }

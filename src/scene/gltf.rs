@@ -10,7 +10,7 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::khr_lights_punctual::Kind as GltfLightKind;
 use gltf::mesh::Mode;
 
-use super::{Bounds, Camera, Light, LightKind, Material, Mesh, Projection, Scene};
+use super::{Bounds, Camera, Light, LightKind, Material, Mesh, Projection, Scene, Texture, Wrap};
 use crate::error::Error;
 
 /// Height of the image when a glTF camera gives only an aspect ratio.
@@ -115,13 +115,14 @@ pub fn headlight(camera: &Camera) -> Light {
 ///   normal incidence, fading as the highlight spreads into the diffuse term;
 /// - `shininess = clamp(2 / α² − 2, 0, 128)` with `α = roughness²`, the Phong exponent
 ///   whose lobe matches a Beckmann distribution of that roughness (Walter et al. 2007);
-/// - `emission = emissive_factor`;
+/// - `emission = emissive_factor`; the base-colour texture (from TEXCOORD_0) multiplies
+///   ambient and diffuse;
 /// - `reflectivity = base · metallic · (1 − roughness)`: smooth metals are mirrors tinted
 ///   by their colour, rough ones scatter rather than reflect;
 /// - `transparency = base · transmission_factor` (KHR_materials_transmission), with
 ///   `ior` from KHR_materials_ior (1.5 without it) and Fresnel's split on whenever the
 ///   material transmits.
-pub fn material_from_gltf(material: &gltf::Material) -> Material {
+pub fn material_from_gltf(material: &gltf::Material, base_color_texture: Option<u32>) -> Material {
     let pbr = material.pbr_metallic_roughness();
     let [r, g, b, _] = pbr.base_color_factor();
     let base = Vec3::new(r, g, b);
@@ -150,6 +151,7 @@ pub fn material_from_gltf(material: &gltf::Material) -> Material {
             .filter(|i| i.is_finite() && *i > 0.0)
             .unwrap_or(1.5),
         fresnel: transmission > 0.0,
+        texture: base_color_texture,
     }
 }
 
@@ -273,11 +275,16 @@ impl<'p> Document<'p> {
         scene: &mut Scene,
     ) -> Result<Vec<Mesh>, Error> {
         let fail = |message: String| Error::scene(self.path, message);
-        self.warn_about_images(scene);
+        let textures = self.load_textures(scene);
         let first_material = scene.materials.len() as u32;
-        scene
-            .materials
-            .extend(self.document.materials().map(|m| material_from_gltf(&m)));
+        scene.materials.extend(self.document.materials().map(|m| {
+            let texture = m
+                .pbr_metallic_roughness()
+                .base_color_texture()
+                .filter(|info| info.tex_coord() == 0)
+                .and_then(|info| textures[info.texture().index()]);
+            material_from_gltf(&m, texture)
+        }));
 
         let mut meshes = Vec::new();
         for (node, world) in instances {
@@ -338,21 +345,79 @@ impl<'p> Document<'p> {
         Ok(meshes)
     }
 
-    fn warn_about_images(&self, scene: &mut Scene) {
+    /// Loads every texture's image into `scene.textures`; returns, per glTF texture, its
+    /// index there. A missing or unreadable image gives a warning and no texture (the
+    /// material factors alone are used).
+    fn load_textures(&self, scene: &mut Scene) -> Vec<Option<u32>> {
         let base = self.path.parent().unwrap_or(Path::new("."));
         let mut missing = Vec::new();
-        let mut present = 0;
-        for image in self.document.images() {
-            match image.source() {
-                gltf::image::Source::Uri { uri, .. }
-                    if !uri.starts_with("data:") && !base.join(percent_decode(uri)).exists() =>
-                {
-                    missing.push(uri.to_string())
-                }
-                _ => present += 1,
+        // Textures sharing an image and wrap modes share one decoded copy.
+        let mut loaded_images: std::collections::HashMap<(usize, Wrap, Wrap), Option<u32>> =
+            Default::default();
+        let wrap = |mode: gltf::texture::WrappingMode| match mode {
+            gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+            gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+            gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+        };
+        let mut result = Vec::new();
+        for texture in self.document.textures() {
+            let image = texture.source();
+            let sampler = texture.sampler();
+            let (wrap_s, wrap_t) = (wrap(sampler.wrap_s()), wrap(sampler.wrap_t()));
+            let key = (image.index(), wrap_s, wrap_t);
+            if let Some(&index) = loaded_images.get(&key) {
+                result.push(index);
+                continue;
             }
+            let loaded = match image.source() {
+                gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => Err(format!(
+                    "image \"{}\" is a data URI, which is not supported",
+                    truncate(uri)
+                )),
+                gltf::image::Source::Uri { uri, .. } => {
+                    let path = base.join(percent_decode(uri));
+                    if path.exists() {
+                        Texture::load(&path, wrap_s, wrap_t).map_err(|e| e.to_string())
+                    } else {
+                        missing.push(uri.to_string());
+                        Err(String::new())
+                    }
+                }
+                gltf::image::Source::View { view, .. } => {
+                    let buffer = &self.buffers[view.buffer().index()].0;
+                    let range = view.offset()..view.offset() + view.length();
+                    match buffer.get(range) {
+                        Some(bytes) => Texture::decode(
+                            bytes,
+                            &format!("image {}", image.index()),
+                            wrap_s,
+                            wrap_t,
+                        ),
+                        None => Err(format!("image {} lies outside its buffer", image.index())),
+                    }
+                }
+            };
+            let index = match loaded {
+                Ok(t) => {
+                    scene.textures.push(t);
+                    Some(scene.textures.len() as u32 - 1)
+                }
+                Err(message) => {
+                    if !message.is_empty() {
+                        scene.warnings.push(format!(
+                            "{}: {message}; using the material factors",
+                            self.path.display()
+                        ));
+                    }
+                    None
+                }
+            };
+            loaded_images.insert(key, index);
+            result.push(index);
         }
         if !missing.is_empty() {
+            missing.sort();
+            missing.dedup();
             scene.warnings.push(format!(
                 "{}: {} image file(s) missing ({}); using the material factors",
                 self.path.display(),
@@ -360,13 +425,12 @@ impl<'p> Document<'p> {
                 missing.join(", ")
             ));
         }
-        if present > 0 {
-            scene.warnings.push(format!(
-                "{}: textures are not sampled yet; using the material factors",
-                self.path.display()
-            ));
-        }
+        result
     }
+}
+
+fn truncate(s: &str) -> &str {
+    &s[..s.char_indices().nth(32).map_or(s.len(), |(i, _)| i)]
 }
 
 /// Triangle index triples for a primitive mode, or `None` for points and lines.

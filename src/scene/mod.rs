@@ -117,6 +117,71 @@ pub struct Material {
     pub ior: f32,
     /// Split reflection and refraction with Schlick's approximation of Fresnel's terms.
     pub fresnel: bool,
+    /// Index into `Scene::textures`: a colour texture that multiplies `ambient` and
+    /// `diffuse` at the hit's UV (meshes only; spheres and planes have no UVs).
+    pub texture: Option<u32>,
+}
+
+/// How texture coordinates outside [0, 1] wrap (glTF's sampler modes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    ClampToEdge,
+    MirroredRepeat,
+}
+
+/// A colour texture in linear RGB, row-major from the top-left texel (the glTF UV
+/// convention: v = 0 is the top row).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub texels: Vec<Vec3>,
+    pub wrap_s: Wrap,
+    pub wrap_t: Wrap,
+}
+
+impl Texture {
+    /// Loads a PNG or JPEG file whose colours are sRGB-encoded (as glTF base-colour
+    /// textures are), decoding them to linear.
+    pub fn load(path: &Path, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, Error> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Texture::decode(&bytes, &path.display().to_string(), wrap_s, wrap_t)
+            .map_err(|m| Error::scene(path, m))
+    }
+
+    /// Decodes an encoded PNG or JPEG image, as [`Texture::load`].
+    pub fn decode(bytes: &[u8], name: &str, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, String> {
+        let image = image::load_from_memory(bytes)
+            .map_err(|e| format!("cannot decode texture image: {e}"))?
+            .to_rgb8();
+        let (width, height) = image.dimensions();
+        if width == 0 || height == 0 {
+            return Err("texture image is empty".into());
+        }
+        let decode = |c: u8| {
+            let c = c as f32 / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        let texels = image
+            .pixels()
+            .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])))
+            .collect();
+        Ok(Texture {
+            name: name.to_string(),
+            width,
+            height,
+            texels,
+            wrap_s,
+            wrap_t,
+        })
+    }
 }
 
 impl Default for Material {
@@ -132,6 +197,7 @@ impl Default for Material {
             transparency: Vec3::ZERO,
             ior: 1.5,
             fresnel: false,
+            texture: None,
         }
     }
 }
@@ -245,6 +311,7 @@ pub struct Scene {
     pub spheres: Vec<Sphere>,
     pub planes: Vec<Plane>,
     pub meshes: Vec<Mesh>,
+    pub textures: Vec<Texture>,
     /// What a loader could not honour but rendered around (a missing texture, ...), for
     /// the caller to show.
     pub warnings: Vec<String>,
@@ -265,6 +332,7 @@ impl Default for Scene {
             spheres: Vec::new(),
             planes: Vec::new(),
             meshes: Vec::new(),
+            textures: Vec::new(),
             warnings: Vec::new(),
         }
     }
@@ -406,6 +474,9 @@ impl Scene {
             }
             if m.ior <= 0.0 {
                 return fail(format!("{what}: ior {} must be positive", m.ior));
+            }
+            if m.texture.is_some_and(|t| t as usize >= self.textures.len()) {
+                return fail(format!("{what}: texture index out of range"));
             }
         }
         for (i, l) in self.lights.iter().enumerate() {

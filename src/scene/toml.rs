@@ -9,7 +9,7 @@ use serde::Deserialize;
 
 use super::{
     Camera, Light, LightKind, Material, Mesh, Plane, Projection, RenderSettings, Scene,
-    ShadingMode, SpecularModel, Sphere, Spot,
+    ShadingMode, SpecularModel, Sphere, Spot, Texture, Wrap,
 };
 use crate::error::Error;
 
@@ -158,6 +158,9 @@ struct MaterialEntry {
     transparency: Option<Rgb>,
     ior: Option<f32>,
     fresnel: Option<bool>,
+    /// A PNG or JPEG (sRGB) file, relative to the scene file, that multiplies ambient and
+    /// diffuse at the hit's UV.
+    texture: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -225,6 +228,8 @@ struct MeshEntry {
     positions: Option<Vec<[f32; 3]>>,
     indices: Option<Vec<[u32; 3]>>,
     normals: Option<Vec<[f32; 3]>>,
+    /// Texture coordinates per position (v = 0 at the image's top row).
+    uvs: Option<Vec<[f32; 2]>>,
     material: Option<String>,
     shading: Option<ShadingMode>,
     translate: Option<[f32; 3]>,
@@ -261,6 +266,14 @@ impl SceneFile {
                 )));
             }
             let both = m.ambient_and_diffuse.map(|c| c.0);
+            let texture = match &m.texture {
+                Some(file) => {
+                    let t = Texture::load(&base.join(file), Wrap::Repeat, Wrap::Repeat)?;
+                    scene.textures.push(t);
+                    Some(scene.textures.len() as u32 - 1)
+                }
+                None => None,
+            };
             scene.materials.push(Material {
                 name: m.name,
                 ambient: m.ambient.map(|c| c.0).or(both).unwrap_or(d.ambient),
@@ -272,6 +285,7 @@ impl SceneFile {
                 transparency: m.transparency.map_or(d.transparency, |c| c.0),
                 ior: m.ior.unwrap_or(d.ior),
                 fresnel: m.fresnel.unwrap_or(d.fresnel),
+                texture,
             });
         }
         let lookup = |what: &str, name: &Option<String>| -> Result<u32, Error> {
@@ -436,10 +450,14 @@ impl MeshEntry {
                 .to_string()
                 .into());
         }
-        if self.positions.is_none() && (self.indices.is_some() || self.normals.is_some()) {
-            return Err("indices and normals belong to an inline mesh (positions)"
-                .to_string()
-                .into());
+        if self.positions.is_none()
+            && (self.indices.is_some() || self.normals.is_some() || self.uvs.is_some())
+        {
+            return Err(
+                "indices, normals and uvs belong to an inline mesh (positions)"
+                    .to_string()
+                    .into(),
+            );
         }
         let mut meshes = if let Some(file) = &self.file {
             let path = base.join(file);
@@ -492,9 +510,19 @@ impl MeshEntry {
                 .into_iter()
                 .map(Vec3::from)
                 .collect();
+            let uvs: Vec<glam::Vec2> = self
+                .uvs
+                .unwrap_or_default()
+                .into_iter()
+                .map(glam::Vec2::from)
+                .collect();
+            if !uvs.is_empty() && uvs.len() != positions.len() {
+                return Err(format!("{} uvs for {} positions", uvs.len(), positions.len()).into());
+            }
             let mut mesh = Mesh {
                 positions,
                 normals,
+                uvs,
                 indices,
                 ..Mesh::default()
             };

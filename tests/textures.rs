@@ -1,0 +1,152 @@
+//! Texture sampling: bilinear filtering and wrap modes against values worked out by
+//! hand, a textured TOML scene, and the textured Duck.
+
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+use specula::layout::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT};
+use specula::texture::sample;
+use specula::{RenderOptions, prepare};
+
+/// A 2 × 2 texture: red, green on the top row; blue, white below.
+fn checker(wrap: u32) -> (GpuTexture, Vec<[f32; 4]>) {
+    let texture = GpuTexture {
+        first_texel: 1,
+        width: 2,
+        height: 2,
+        wrap_s: wrap,
+        wrap_t: wrap,
+        _pad: [0; 3],
+    };
+    // Texel 0 belongs to another texture: first_texel must be honoured.
+    let texels = vec![
+        [9.0, 9.0, 9.0, 1.0],
+        [1.0, 0.0, 0.0, 1.0],
+        [0.0, 1.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0, 1.0],
+        [1.0, 1.0, 1.0, 1.0],
+    ];
+    (texture, texels)
+}
+
+fn close(a: Vec3, b: Vec3) -> bool {
+    (a - b).abs().max_element() < 1e-6
+}
+
+#[test]
+fn texel_centres_give_the_texel_and_midpoints_the_mean() {
+    let (t, texels) = checker(WRAP_CLAMP_TO_EDGE);
+    assert!(close(sample(&t, &texels, Vec2::new(0.25, 0.25)), Vec3::X));
+    assert!(close(sample(&t, &texels, Vec2::new(0.75, 0.25)), Vec3::Y));
+    assert!(close(sample(&t, &texels, Vec2::new(0.25, 0.75)), Vec3::Z));
+    assert!(close(sample(&t, &texels, Vec2::new(0.75, 0.75)), Vec3::ONE));
+    // Halfway between the four centres: their mean.
+    assert!(close(
+        sample(&t, &texels, Vec2::new(0.5, 0.5)),
+        Vec3::new(0.5, 0.5, 0.5)
+    ));
+    // A quarter of the way from red to green.
+    assert!(close(
+        sample(&t, &texels, Vec2::new(0.375, 0.25)),
+        Vec3::new(0.75, 0.25, 0.0)
+    ));
+}
+
+#[test]
+fn wrap_modes() {
+    // Repeat: u = 0 lies between the last and first texel centres.
+    let (t, texels) = checker(WRAP_REPEAT);
+    assert!(close(
+        sample(&t, &texels, Vec2::new(0.0, 0.25)),
+        Vec3::new(0.5, 0.5, 0.0)
+    ));
+    assert!(close(
+        sample(&t, &texels, Vec2::new(3.25, -1.75)),
+        sample(&t, &texels, Vec2::new(0.25, 0.25))
+    ));
+    // Clamp: beyond the edge, the edge texel.
+    let (t, texels) = checker(WRAP_CLAMP_TO_EDGE);
+    assert!(close(sample(&t, &texels, Vec2::new(-5.0, 0.25)), Vec3::X));
+    assert!(close(sample(&t, &texels, Vec2::new(0.0, 0.25)), Vec3::X));
+    // Mirrored repeat: [1, 2) is [0, 1) backwards, so u = 1.25 looks like u = 0.75.
+    let (t, texels) = checker(WRAP_MIRRORED_REPEAT);
+    assert!(close(
+        sample(&t, &texels, Vec2::new(1.25, 0.25)),
+        sample(&t, &texels, Vec2::new(0.75, 0.25))
+    ));
+    assert!(close(sample(&t, &texels, Vec2::new(1.0, 0.25)), Vec3::Y));
+}
+
+#[test]
+fn a_textured_toml_quad_shows_its_texels() {
+    let dir = std::env::temp_dir().join(format!("specula-texture-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // sRGB 255 and 0 decode to exactly 1 and 0.
+    let png = image::RgbImage::from_fn(2, 2, |x, y| match (x, y) {
+        (0, 0) => image::Rgb([255, 0, 0]),
+        (1, 0) => image::Rgb([0, 255, 0]),
+        (0, 1) => image::Rgb([0, 0, 255]),
+        _ => image::Rgb([255, 255, 255]),
+    });
+    png.save(dir.join("checker.png")).unwrap();
+    let text = r#"
+        [camera]
+        projection = "orthographic"
+        half_height = 1.0
+        eye = [0.0, 0.0, 5.0]
+        width = 64
+        height = 64
+        [render]
+        global_ambient = [1.0, 1.0, 1.0]
+        shadows = false
+        [[material]]
+        name = "textured"
+        ambient = [1.0, 1.0, 1.0]
+        diffuse = [0.0, 0.0, 0.0]
+        texture = "checker.png"
+        [[mesh]]
+        positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+        indices = [[0, 1, 2], [0, 2, 3]]
+        uvs = [[0, 1], [1, 1], [1, 0], [0, 0]]
+        material = "textured"
+    "#;
+    let scene = specula::scene::toml::parse(text, Path::new("t.toml"), &dir).unwrap();
+    let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
+    let (image, _) = specula::cpu::render(&prepared, &|_| {});
+    // Pixels 16 and 47 sit 1/64 of a texel from the texel centres (u, v = 0.25, 0.75):
+    // the image's top-left texel (red) at the top left, and so on: 1.6% of the next
+    // texel blends in along each axis, 3% at most in all.
+    let at = |x: u32, y: u32| image.pixel(x, y);
+    let near = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 0.04;
+    assert!(near(at(16, 16), Vec3::X), "{}", at(16, 16));
+    assert!(near(at(47, 16), Vec3::Y), "{}", at(47, 16));
+    assert!(near(at(16, 47), Vec3::Z), "{}", at(16, 47));
+    assert!(near(at(47, 47), Vec3::ONE), "{}", at(47, 47));
+    let missing = specula::scene::toml::parse(
+        &text.replace("checker.png", "nowhere.png"),
+        Path::new("t.toml"),
+        &dir,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(missing.contains("nowhere.png"), "{missing}");
+}
+
+#[test]
+fn the_duck_is_textured() {
+    let scene = specula::Scene::load(Path::new("tests/data/Duck/Duck.gltf")).unwrap();
+    assert_eq!(scene.textures.len(), 1);
+    assert_eq!(
+        (scene.textures[0].width, scene.textures[0].height),
+        (512, 512)
+    );
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    let material = &scene.materials[scene.meshes[0].material as usize];
+    assert_eq!(material.texture, Some(0));
+    // The texture is mostly yellow: its mean is far from grey.
+    let mean: Vec3 = scene.textures[0].texels.iter().copied().sum::<Vec3>() / (512.0 * 512.0);
+    assert!(
+        mean.x > 0.3 && mean.y > 0.3 && mean.z < 0.1 * mean.x,
+        "{mean}"
+    );
+}
