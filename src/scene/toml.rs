@@ -86,6 +86,16 @@ struct SceneFile {
     plane: Vec<PlaneEntry>,
     #[serde(default)]
     mesh: Vec<MeshEntry>,
+    #[serde(default)]
+    polygon: Vec<PolygonEntry>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolygonEntry {
+    /// The corners in order, convex or not, in one plane.
+    vertices: Vec<[f32; 3]>,
+    material: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -324,6 +334,14 @@ impl SceneFile {
                 d: p.d / length,
                 material: lookup(&format!("plane {i}"), &p.material)?,
             });
+        }
+        for (i, p) in self.polygon.iter().enumerate() {
+            let vertices: Vec<Vec3> = p.vertices.iter().copied().map(Vec3::from).collect();
+            let mut mesh = super::polygon::triangulate(&vertices)
+                .map_err(|m| fail(format!("polygon {i}: {m}")))?;
+            mesh.name = format!("polygon {i}");
+            mesh.material = lookup(&format!("polygon {i}"), &p.material)?;
+            scene.meshes.push(mesh);
         }
         for (i, m) in self.mesh.into_iter().enumerate() {
             let what = format!("mesh {i}");
