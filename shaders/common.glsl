@@ -62,6 +62,10 @@ struct GpuLight {
     float cone_offset;
     uint spot_cutoff_is_180;
     uint _pad[3];
+    vec3 area_u;
+    uint samples;
+    vec3 area_v;
+    float radius;
 };
 
 struct GpuTexture {

@@ -6,7 +6,6 @@ layout(local_size_x = RENDER_WORKGROUP_WIDTH, local_size_y = RENDER_WORKGROUP_HE
 
 #include "common.glsl"
 #include "traverse.glsl"
-#include "sampling.glsl"
 #include "shading.glsl"
 
 
@@ -34,7 +33,7 @@ void main() {
     uint pixel_index = y * frame.width + x;
     vec3 sum = vec3(0.0);
     for (uint s = 0u; s < frame.spp; ++s) {
-        sum += trace(primary_ray(x, y, pixel_sample_offset(pixel_index, s, frame.spp)));
+        sum += trace(primary_ray(x, y, pixel_sample_offset(pixel_index, s, frame.spp)), pixel_index, s);
     }
     pixels[pixel_index - tile.output_first_pixel] = vec4(sum / float(frame.spp), 1.0);
 }

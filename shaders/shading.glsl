@@ -1,4 +1,5 @@
 #include "texture.glsl"
+#include "sampling.glsl"
 
 // The illumination model and the three shading modes. Mirrors src/shading.rs function by
 // function; see its module documentation for the formula.
@@ -59,6 +60,48 @@ void light_geometry(GpuLight light, vec3 p, out vec3 l, out float distance_to_li
     }
 }
 
+void orthonormal_basis(vec3 n, out vec3 u, out vec3 v) {
+    float sign_z = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (sign_z + n.z);
+    float b = n.x * n.y * a;
+    u = vec3(1.0 + sign_z * n.x * n.x * a, sign_z * b, -sign_z * n.x);
+    v = vec3(b, sign_z + n.y * n.y * a, -n.y);
+}
+
+// light_geometry for one sample of a light: a stratified point on an area light carrying
+// 1/samples of it. Mirrors light_sample in src/shading.rs.
+void light_sample(GpuLight light, uint light_index, vec3 p, uint seed, uint sample_index, out vec3 l,
+                  out float distance_to_light, out float factor) {
+    if (light.kind != LIGHT_AREA_RECT && light.kind != LIGHT_AREA_SPHERE) {
+        light_geometry(light, p, l, distance_to_light, factor);
+        return;
+    }
+    uint columns = ceil_sqrt(light.samples);
+    uint rows = (light.samples + columns - 1u) / columns;
+    float a = (float(sample_index % columns) + light_random(seed, light_index, sample_index, 0u)) / float(columns);
+    float b = (float(sample_index / columns) + light_random(seed, light_index, sample_index, 1u)) / float(rows);
+    vec3 q;
+    if (light.kind == LIGHT_AREA_RECT) {
+        q = light.position + a * light.area_u + b * light.area_v;
+    } else {
+        vec3 to_point = p - light.position;
+        float len = length(to_point);
+        vec3 w = len > 0.0 ? to_point * (1.0 / len) : vec3(0.0, 0.0, 1.0);
+        vec3 u;
+        vec3 v;
+        orthonormal_basis(w, u, v);
+        float angle = 6.2831853071795864 * a;
+        q = light.position + light.radius * sqrt(b) * (cos(angle) * u + sin(angle) * v);
+    }
+    vec3 to_light = q - p;
+    float distance = length(to_light);
+    l = to_light / distance;
+    distance_to_light = distance;
+    float attenuation = 1.0 / (light.constant_attenuation + light.linear_attenuation * distance
+                               + light.quadratic_attenuation * distance * distance);
+    factor = attenuation / float(light.samples);
+}
+
 vec3 normalize_or_zero(vec3 v) {
     float len = length(v);
     return len > 0.0 ? v * (1.0 / len) : vec3(0.0);
@@ -110,15 +153,16 @@ vec3 shadow_transmittance(Ray ray, float t_max) {
     return vec3(0.0);
 }
 
-vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material) {
+vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material, uint seed) {
     vec3 color = material.emission + material.ambient * frame.global_ambient;
     vec3 shadow_origin = p + offset_normal * shadow_offset(p);
     for (uint i = 0u; i < frame.light_count; ++i) {
-        GpuLight light = lights[i];
+      GpuLight light = lights[i];
+      for (uint sample_index = 0u; sample_index < light.samples; ++sample_index) {
         vec3 l;
         float distance_to_light;
         float factor;
-        light_geometry(light, p, l, distance_to_light, factor);
+        light_sample(light, i, p, seed, sample_index, l, distance_to_light, factor);
         if (factor <= 0.0) {
             continue;
         }
@@ -135,6 +179,7 @@ vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material
             }
         }
         color += factor * term;
+      }
     }
     return color;
 }
@@ -157,6 +202,7 @@ struct Surface {
     bool has_color;
     vec3 color;
     vec3 tint;
+    uint seed_key;
 };
 
 Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
@@ -177,7 +223,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
     vec3 toward_viewer = front ? face_normal : -face_normal;
     float w = 1.0 - hit.u - hit.v;
     Surface surface = Surface(p, front, p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0),
-                              vec3(1.0));
+                              vec3(1.0), SEED_FROM_PIXEL);
     uint texture_index = materials[tri.material].texture;
     if (texture_index != NO_TEXTURE) {
         vec2 uv = w * vec2(a.u, a.v) + hit.u * vec2(b.u, b.v) + hit.v * vec2(c.u, c.v);
@@ -191,6 +237,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
         surface.n = n;
         surface.v = v;
         surface.offset_normal = n;
+        surface.seed_key = triangle_seed(tri.scene_index);
     } else if (tri.shading == SHADING_GOURAUD) {
         uint side = front ? 0u : 1u;
         surface.has_color = true;
@@ -222,7 +269,7 @@ Surface surface_at(Ray ray, Hit hit) {
     }
     bool entering = dot(n, ray.direction) <= 0.0;
     n = entering ? n : -n;
-    return Surface(p, entering, p, n, v, n, material, false, vec3(0.0), vec3(1.0));
+    return Surface(p, entering, p, n, v, n, material, false, vec3(0.0), vec3(1.0), SEED_FROM_PIXEL);
 }
 
 const float MIN_RAY_WEIGHT = 0.5 / 255.0;
@@ -266,13 +313,16 @@ void split_weights(GpuMaterial material, vec3 n, vec3 d, bool entering, out vec3
 
 // The Whitted ray tree of one camera ray, walked with an explicit stack (reflected ray
 // first), as trace() in src/shading.rs walks it.
-vec3 trace(Ray camera_ray) {
+vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
     PendingRay stack[MAX_RAY_DEPTH + 1u];
     stack[0] = PendingRay(camera_ray, vec3(1.0), 0u);
     uint stack_size = 1u;
     vec3 color = vec3(0.0);
+    uint node = 0u;
     while (stack_size > 0u) {
         PendingRay pending = stack[--stack_size];
+        uint node_seed = shading_seed(pixel, sample_index, node);
+        node += 1u;
         Ray ray = pending.ray;
         Hit hit = closest_hit(ray, INFINITY);
         if (hit.kind == HIT_NONE) {
@@ -288,7 +338,8 @@ vec3 trace(Ray camera_ray) {
             GpuMaterial textured = material;
             textured.ambient *= s.tint;
             textured.diffuse *= s.tint;
-            local = illuminate(s.p, s.n, s.v, s.offset_normal, textured);
+            uint seed = s.seed_key == SEED_FROM_PIXEL ? node_seed : s.seed_key;
+            local = illuminate(s.p, s.n, s.v, s.offset_normal, textured, seed);
         }
         color += pending.weight * local;
         if (pending.depth >= frame.max_depth) {

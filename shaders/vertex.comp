@@ -29,6 +29,6 @@ void main() {
     // One call site of illuminate, for the front (side 0) and back (side 1) colours.
     for (uint side = 0u; side < 2u; ++side) {
         vec3 n = side == 0u ? vertex.normal : -vertex.normal;
-        vertex_colors[2u * index + side] = vec4(illuminate(vertex.position, n, v, n, material), 1.0);
+        vertex_colors[2u * index + side] = vec4(illuminate(vertex.position, n, v, n, material, vertex_seed(index)), 1.0);
     }
 }

@@ -91,11 +91,22 @@ pub const LIGHT_GL_POSITIONAL: u32 = 1;
 pub const LIGHT_GLTF_POINT: u32 = 2;
 /// `GpuLight::kind`: KHR_lights_punctual spot light (point falloff times smooth cone).
 pub const LIGHT_GLTF_SPOT: u32 = 3;
+/// `GpuLight::kind`: a rectangle `position + a·area_u + b·area_v`, `a, b` in [0, 1],
+/// sampled at `samples` stratified points, attenuated like a GL positional light.
+pub const LIGHT_AREA_RECT: u32 = 4;
+/// `GpuLight::kind`: a sphere of `radius` around `position`, sampled on the disk it shows
+/// the shading point.
+pub const LIGHT_AREA_SPHERE: u32 = 5;
 
 /// Deepest ray tree `max_depth` may ask for; the ray stack holds one entry more.
 pub const MAX_RAY_DEPTH: u32 = 16;
 /// Most transparent surfaces a shadow ray passes through before it counts as blocked.
 pub const MAX_SHADOW_LAYERS: u32 = 16;
+
+/// Most samples an area light may ask for.
+pub const MAX_LIGHT_SAMPLES: u32 = 1024;
+/// `Surface::seed_key` when the shading point's random numbers come from the pixel.
+pub const SEED_FROM_PIXEL: u32 = u32::MAX;
 
 /// `GpuMaterial::texture` of an untextured material.
 pub const NO_TEXTURE: u32 = u32::MAX;
@@ -181,7 +192,7 @@ pub struct GpuMaterial {
     pub _pad2: u32,
 }
 
-/// One light, 112 bytes.
+/// One light, 144 bytes.
 ///
 /// For `LIGHT_GL_DIRECTIONAL`, `position` is the unit direction *toward* the light.
 /// The attenuation factors apply to `LIGHT_GL_POSITIONAL` only; the cone fields to the spots:
@@ -210,6 +221,14 @@ pub struct GpuLight {
     /// 1 when GL_SPOT_CUTOFF is 180 (a plain point light), 0 otherwise.
     pub spot_cutoff_is_180: u32,
     pub _pad: [u32; 3],
+    /// Rectangle lights: the first edge.
+    pub area_u: [f32; 3],
+    /// Area lights: shadow rays (light samples) per shading point; 1 for the others.
+    pub samples: u32,
+    /// Rectangle lights: the second edge.
+    pub area_v: [f32; 3],
+    /// Sphere lights: the radius.
+    pub radius: f32,
 }
 
 /// An analytic sphere, 32 bytes.
@@ -329,7 +348,7 @@ const _: () = {
     assert!(size_of::<GpuTriangleIndices>() == 16);
     assert!(size_of::<GpuVertex>() == 32);
     assert!(size_of::<GpuMaterial>() == 96);
-    assert!(size_of::<GpuLight>() == 112);
+    assert!(size_of::<GpuLight>() == 144);
     assert!(size_of::<GpuSphere>() == 32);
     assert!(size_of::<GpuPlane>() == 32);
     assert!(size_of::<GpuFrame>() == 128);
@@ -382,8 +401,11 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("LIGHT_GL_POSITIONAL", u(LIGHT_GL_POSITIONAL)),
         ("LIGHT_GLTF_POINT", u(LIGHT_GLTF_POINT)),
         ("LIGHT_GLTF_SPOT", u(LIGHT_GLTF_SPOT)),
+        ("LIGHT_AREA_RECT", u(LIGHT_AREA_RECT)),
+        ("LIGHT_AREA_SPHERE", u(LIGHT_AREA_SPHERE)),
         ("NO_MATERIAL", u(NO_MATERIAL)),
         ("MAX_RAY_DEPTH", u(MAX_RAY_DEPTH)),
         ("MAX_SHADOW_LAYERS", u(MAX_SHADOW_LAYERS)),
+        ("SEED_FROM_PIXEL", u(SEED_FROM_PIXEL)),
     ]
 }

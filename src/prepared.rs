@@ -8,7 +8,7 @@ use glam::Vec3;
 use crate::bvh::{self, BvhPreset};
 use crate::error::Error;
 use crate::layout::*;
-use crate::scene::{LightKind, Projection, Scene, ShadingMode, SpecularModel, Wrap};
+use crate::scene::{AreaShape, LightKind, Projection, Scene, ShadingMode, SpecularModel, Wrap};
 
 /// Settings of one render that are not part of the scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -337,6 +337,7 @@ fn gpu_light(light: &crate::scene::Light) -> GpuLight {
         spot_cutoff_is_180: 1,
         spot_direction: [0.0, 0.0, -1.0],
         spot_cos_cutoff: -1.0,
+        samples: 1,
         ..GpuLight::default()
     };
     match light.kind {
@@ -360,6 +361,35 @@ fn gpu_light(light: &crate::scene::Light) -> GpuLight {
             g.spot_direction = spot.direction.normalize_or_zero().into();
             g.spot_cos_cutoff = spot.cutoff_deg.to_radians().cos();
             g.spot_exponent = spot.exponent;
+        }
+        LightKind::Area {
+            shape,
+            samples,
+            constant_attenuation,
+            linear_attenuation,
+            quadratic_attenuation,
+        } => {
+            g.samples = samples;
+            g.constant_attenuation = constant_attenuation;
+            g.linear_attenuation = linear_attenuation;
+            g.quadratic_attenuation = quadratic_attenuation;
+            match shape {
+                AreaShape::Rect {
+                    corner,
+                    edge_u,
+                    edge_v,
+                } => {
+                    g.kind = LIGHT_AREA_RECT;
+                    g.position = corner.into();
+                    g.area_u = edge_u.into();
+                    g.area_v = edge_v.into();
+                }
+                AreaShape::Sphere { center, radius } => {
+                    g.kind = LIGHT_AREA_SPHERE;
+                    g.position = center.into();
+                    g.radius = radius;
+                }
+            }
         }
         LightKind::GltfPoint { position, range } => {
             g.kind = LIGHT_GLTF_POINT;

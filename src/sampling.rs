@@ -24,11 +24,7 @@ pub fn pixel_sample_offset(pixel: u32, sample: u32, spp: u32) -> (f32, f32) {
     if spp <= 1 {
         return (0.5, 0.5);
     }
-    // Integer ceil(√spp): GLSL's sqrt is not exact, so neither side uses it.
-    let mut columns = 1;
-    while columns * columns < spp {
-        columns += 1;
-    }
+    let columns = ceil_sqrt(spp);
     let rows = spp.div_ceil(columns);
     let cx = (sample % columns) as f32;
     let cy = (sample / columns) as f32;
@@ -36,4 +32,41 @@ pub fn pixel_sample_offset(pixel: u32, sample: u32, spp: u32) -> (f32, f32) {
         (cx + random_unit(pixel, sample, 0)) / columns as f32,
         (cy + random_unit(pixel, sample, 1)) / rows as f32,
     )
+}
+
+/// The smallest `c` with `c² ≥ n`, in integers (GLSL's sqrt is not exact, so neither
+/// side uses it).
+pub fn ceil_sqrt(n: u32) -> u32 {
+    let mut c = 1;
+    while c * c < n {
+        c += 1;
+    }
+    c
+}
+
+/// The seed of the random numbers at the `node`-th ray (in walk order) of the ray tree
+/// of sample `sample` of pixel `pixel`.
+pub fn shading_seed(pixel: u32, sample: u32, node: u32) -> u32 {
+    pcg_hash(pcg_hash(pixel) ^ pcg_hash(sample.wrapping_mul(65536).wrapping_add(node)))
+}
+
+/// The seed of the Gouraud pass at vertex `vertex`.
+pub fn vertex_seed(vertex: u32) -> u32 {
+    pcg_hash(vertex ^ 0x8000_0000)
+}
+
+/// The seed of a flat-shaded triangle (scene order), the same for all its pixels so that
+/// it keeps one colour under area lights.
+pub fn triangle_seed(triangle: u32) -> u32 {
+    pcg_hash(triangle ^ 0x4000_0000)
+}
+
+/// A number in `[0, 1)` for dimension `dimension` of sample `sample` of light `light`
+/// at a shading point with `seed`.
+pub fn light_random(seed: u32, light: u32, sample: u32, dimension: u32) -> f32 {
+    let key = light
+        .wrapping_mul(65536)
+        .wrapping_add(sample.wrapping_mul(2))
+        .wrapping_add(dimension);
+    (pcg_hash(seed ^ pcg_hash(key)) >> 8) as f32 * (1.0 / 16_777_216.0)
 }

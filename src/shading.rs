@@ -22,6 +22,7 @@ use glam::{Vec2, Vec3};
 use crate::cpu::traverse::{self, HIT_NONE, HIT_PLANE, HIT_SPHERE, Hit, Ray};
 use crate::layout::*;
 use crate::prepared::PreparedScene;
+use crate::sampling::{ceil_sqrt, light_random, shading_seed, triangle_seed, vertex_seed};
 
 /// Shadow rays start this far from the surface, relative to the point's magnitude
 /// (`SHADOW_EPSILON · (1 + max |p_i|)`), along the geometric normal turned toward the side
@@ -89,6 +90,59 @@ pub fn light_geometry(light: &GpuLight, p: Vec3) -> (Vec3, f32, f32) {
     (l, distance, factor)
 }
 
+/// Two unit vectors completing the unit `n` to an orthonormal basis (Duff et al.,
+/// "Building an Orthonormal Basis, Revisited", JCGT 2017).
+pub fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
+    let sign = if n.z >= 0.0 { 1.0 } else { -1.0 };
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+/// [`light_geometry`] for sample `sample` of a light: for area lights, a stratified random
+/// point on the light (cell `sample` of a `ceil(√samples)`-column grid over the rectangle,
+/// or over the disk of the sphere facing `p`, in radius² and angle), carrying `1/samples`
+/// of the light with GL attenuation. Other lights have one sample, the light itself.
+pub fn light_sample(
+    light: &GpuLight,
+    light_index: u32,
+    p: Vec3,
+    seed: u32,
+    sample: u32,
+) -> (Vec3, f32, f32) {
+    if light.kind != LIGHT_AREA_RECT && light.kind != LIGHT_AREA_SPHERE {
+        return light_geometry(light, p);
+    }
+    let columns = ceil_sqrt(light.samples);
+    let rows = light.samples.div_ceil(columns);
+    let a =
+        ((sample % columns) as f32 + light_random(seed, light_index, sample, 0)) / columns as f32;
+    let b = ((sample / columns) as f32 + light_random(seed, light_index, sample, 1)) / rows as f32;
+    let position = Vec3::from(light.position);
+    let q = if light.kind == LIGHT_AREA_RECT {
+        position + a * Vec3::from(light.area_u) + b * Vec3::from(light.area_v)
+    } else {
+        let w = (p - position).normalize_or(Vec3::Z);
+        let (u, v) = orthonormal_basis(w);
+        let angle = std::f32::consts::TAU * a;
+        position + light.radius * b.sqrt() * (angle.cos() * u + angle.sin() * v)
+    };
+    let to_light = q - p;
+    let distance = to_light.length();
+    let attenuation = 1.0
+        / (light.constant_attenuation
+            + light.linear_attenuation * distance
+            + light.quadratic_attenuation * distance * distance);
+    (
+        to_light / distance,
+        distance,
+        attenuation / light.samples as f32,
+    )
+}
+
 /// The specular base `max(R·V, 0)` or `max(N·H, 0)`.
 pub fn specular_base(model: u32, n: Vec3, l: Vec3, v: Vec3) -> f32 {
     if model == SPECULAR_BLINN {
@@ -110,6 +164,7 @@ pub fn illuminate(
     v: Vec3,
     offset_normal: Vec3,
     material: &GpuMaterial,
+    seed: u32,
 ) -> Vec3 {
     let frame = &scene.frame;
     let ambient_m = Vec3::from(material.ambient);
@@ -117,37 +172,39 @@ pub fn illuminate(
     let specular_m = Vec3::from(material.specular);
     let mut color = Vec3::from(material.emission) + ambient_m * Vec3::from(frame.global_ambient);
     let shadow_origin = p + offset_normal * shadow_offset(p);
-    for light in &scene.lights {
-        let (l, distance, factor) = light_geometry(light, p);
-        if factor <= 0.0 {
-            continue;
-        }
-        let mut term = ambient_m * Vec3::from(light.ambient);
-        let n_dot_l = n.dot(l);
-        if n_dot_l > 0.0 {
-            let visibility = if frame.shadows == 0 {
-                Vec3::ONE
-            } else {
-                shadow_transmittance(
-                    scene,
-                    Ray {
-                        origin: shadow_origin,
-                        direction: l,
-                    },
-                    distance,
-                )
-            };
-            if visibility.max_element() > 0.0 {
-                let spec = pow_gl(
-                    specular_base(frame.specular_model, n, l, v),
-                    material.shininess,
-                );
-                term += visibility
-                    * (n_dot_l * diffuse_m * Vec3::from(light.diffuse)
-                        + spec * specular_m * Vec3::from(light.specular));
+    for (light_index, light) in scene.lights.iter().enumerate() {
+        for sample in 0..light.samples {
+            let (l, distance, factor) = light_sample(light, light_index as u32, p, seed, sample);
+            if factor <= 0.0 {
+                continue;
             }
+            let mut term = ambient_m * Vec3::from(light.ambient);
+            let n_dot_l = n.dot(l);
+            if n_dot_l > 0.0 {
+                let visibility = if frame.shadows == 0 {
+                    Vec3::ONE
+                } else {
+                    shadow_transmittance(
+                        scene,
+                        Ray {
+                            origin: shadow_origin,
+                            direction: l,
+                        },
+                        distance,
+                    )
+                };
+                if visibility.max_element() > 0.0 {
+                    let spec = pow_gl(
+                        specular_base(frame.specular_model, n, l, v),
+                        material.shininess,
+                    );
+                    term += visibility
+                        * (n_dot_l * diffuse_m * Vec3::from(light.diffuse)
+                            + spec * specular_m * Vec3::from(light.specular));
+                }
+            }
+            color += factor * term;
         }
-        color += factor * term;
     }
     color
 }
@@ -215,9 +272,10 @@ pub fn vertex_colors(scene: &PreparedScene, index: usize) -> [Vec3; 2] {
     let p = Vec3::from(vertex.position);
     let n = Vec3::from(vertex.normal);
     let v = view_direction(scene, p);
+    let seed = vertex_seed(index as u32);
     [
-        illuminate(scene, p, n, v, n, material),
-        illuminate(scene, p, -n, v, -n, material),
+        illuminate(scene, p, n, v, n, material, seed),
+        illuminate(scene, p, -n, v, -n, material, seed),
     ]
 }
 
@@ -243,6 +301,9 @@ pub struct Surface {
     /// The material's texture at the hit's UV (white without one): it multiplies the
     /// ambient and diffuse colours, and a Gouraud colour as GL_MODULATE does.
     pub tint: Vec3,
+    /// The seed of the shading point's random numbers, or `SEED_FROM_PIXEL` to take the
+    /// ray's (flat triangles keep one seed for all their pixels).
+    pub seed_key: u32,
 }
 
 /// The shading inputs at `hit`: exact normals for spheres and planes, the triangle's
@@ -281,6 +342,7 @@ pub fn surface_at(
         material,
         color: None,
         tint: Vec3::ONE,
+        seed_key: SEED_FROM_PIXEL,
     }
 }
 
@@ -317,6 +379,7 @@ fn triangle_surface(
         material: tri.material,
         color: None,
         tint: Vec3::ONE,
+        seed_key: SEED_FROM_PIXEL,
     };
     let texture = scene.materials[tri.material as usize].texture;
     if texture != NO_TEXTURE {
@@ -336,6 +399,7 @@ fn triangle_surface(
         surface.n = n;
         surface.v = v;
         surface.offset_normal = n;
+        surface.seed_key = triangle_seed(tri.scene_index);
     } else if tri.shading == SHADING_GOURAUD {
         let side = if front { 0 } else { 1 };
         surface.color = Some(
@@ -413,7 +477,16 @@ pub fn split_weights(
 /// and refracted rays' colours with their weights, to `max_depth` bounces. The tree is
 /// walked with an explicit stack in the order the shader walks it (reflected ray first),
 /// so both backends add the same terms in the same order.
-pub fn trace(scene: &PreparedScene, camera_ray: Ray, vertex_colors: &[[Vec3; 2]]) -> Vec3 {
+///
+/// `pixel` and `sample` seed the area lights' random numbers, with the ray's place in the
+/// walk.
+pub fn trace(
+    scene: &PreparedScene,
+    camera_ray: Ray,
+    vertex_colors: &[[Vec3; 2]],
+    pixel: u32,
+    sample: u32,
+) -> Vec3 {
     let mut stack = [PendingRay {
         ray: camera_ray,
         weight: Vec3::ONE,
@@ -421,9 +494,12 @@ pub fn trace(scene: &PreparedScene, camera_ray: Ray, vertex_colors: &[[Vec3; 2]]
     }; MAX_RAY_DEPTH as usize + 1];
     let mut stack_size = 1;
     let mut color = Vec3::ZERO;
+    let mut node = 0u32;
     while stack_size > 0 {
         stack_size -= 1;
         let pending = stack[stack_size];
+        let node_seed = shading_seed(pixel, sample, node);
+        node += 1;
         let ray = pending.ray;
         let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
         if hit.kind == HIT_NONE {
@@ -438,7 +514,12 @@ pub fn trace(scene: &PreparedScene, camera_ray: Ray, vertex_colors: &[[Vec3; 2]]
                 let mut textured = *material;
                 textured.ambient = (Vec3::from(material.ambient) * s.tint).into();
                 textured.diffuse = (Vec3::from(material.diffuse) * s.tint).into();
-                illuminate(scene, s.p, s.n, s.v, s.offset_normal, &textured)
+                let seed = if s.seed_key == SEED_FROM_PIXEL {
+                    node_seed
+                } else {
+                    s.seed_key
+                };
+                illuminate(scene, s.p, s.n, s.v, s.offset_normal, &textured, seed)
             }
         };
         color += pending.weight * local;

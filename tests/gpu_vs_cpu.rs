@@ -68,7 +68,11 @@ fn signature(scene: &PreparedScene, x: u32, y: u32) -> Vec<(u32, u32, u64)> {
     let vertex_colors = specula::cpu::vertex_pass(scene);
     let mut out = Vec::new();
     let mut pending = vec![(specula::cpu::primary_ray(scene, x, y, 0.5, 0.5), 0u32)];
+    let pixel = y * scene.width() + x;
+    let mut node = 0;
     while let Some((ray, depth)) = pending.pop() {
+        let seed = specula::sampling::shading_seed(pixel, 0, node);
+        node += 1;
         let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
         if hit.kind == HIT_NONE {
             out.push((HIT_NONE, 0, 0));
@@ -77,19 +81,22 @@ fn signature(scene: &PreparedScene, x: u32, y: u32) -> Vec<(u32, u32, u64)> {
         let s = shading::surface_at(scene, &ray, &hit, &vertex_colors);
         let p = s.hit_point;
         let origin = p + s.offset_normal * shading::shadow_offset(p);
+        // Every shadow ray of every light sample, folded into one word.
         let mut mask = 0u64;
-        for (i, light) in scene.lights.iter().enumerate().take(64) {
-            let (l, distance, factor) = shading::light_geometry(light, p);
-            let visible = factor > 0.0
-                && !traverse::any_hit(
-                    scene,
-                    &Ray {
-                        origin,
-                        direction: l,
-                    },
-                    distance,
-                );
-            mask |= (visible as u64) << i;
+        for (i, light) in scene.lights.iter().enumerate() {
+            for sample in 0..light.samples {
+                let (l, distance, factor) = shading::light_sample(light, i as u32, p, seed, sample);
+                let visible = factor > 0.0
+                    && !traverse::any_hit(
+                        scene,
+                        &Ray {
+                            origin,
+                            direction: l,
+                        },
+                        distance,
+                    );
+                mask = mask.rotate_left(1) ^ visible as u64;
+            }
         }
         out.push((hit.kind, hit.index, mask));
         if depth < scene.frame.max_depth {
@@ -410,6 +417,49 @@ fn reflection_and_refraction() {
         &glass_scene(true, 2.4),
         RenderOptions {
             max_depth: Some(16),
+            ..RenderOptions::default()
+        },
+    );
+}
+
+#[test]
+fn area_lights_and_soft_shadows() {
+    let scene = toml_scene(
+        r#"
+        [camera]
+        eye = [0.0, 3.0, 6.0]
+        target = [0.0, 0.5, 0.0]
+        [[plane]]
+        normal = [0.0, 1.0, 0.0]
+        [[sphere]]
+        center = [0.0, 1.0, 0.0]
+        radius = 1.0
+        [[mesh]]
+        uv_sphere = { center = [-2.2, 0.6, 0.5], radius = 0.6, slices = 12, stacks = 8 }
+        shading = "flat"
+        [[mesh]]
+        uv_sphere = { center = [2.2, 0.6, 0.5], radius = 0.6, slices = 12, stacks = 8 }
+        shading = "gouraud"
+        [[area_light]]
+        shape = "rect"
+        corner = [-1.0, 4.0, -1.0]
+        edge_u = [2.0, 0.0, 0.0]
+        edge_v = [0.0, 0.0, 2.0]
+        samples = 16
+        [[area_light]]
+        shape = "sphere"
+        center = [3.0, 2.0, 2.0]
+        radius = 0.5
+        samples = 9
+        diffuse = [0.3, 0.3, 0.6]
+        "#,
+    );
+    check("area lights", &scene, RenderOptions::default());
+    check(
+        "area lights, 4 spp",
+        &scene,
+        RenderOptions {
+            spp: Some(4),
             ..RenderOptions::default()
         },
     );

@@ -166,7 +166,7 @@ fn rust_and_glsl_layouts_agree() {
             fields!(GpuLight: position, kind, ambient, constant_attenuation, diffuse,
                 linear_attenuation, specular, quadratic_attenuation, spot_direction,
                 spot_cos_cutoff, spot_exponent, range, cone_scale, cone_offset,
-                spot_cutoff_is_180),
+                spot_cutoff_is_180, area_u, samples, area_v, radius),
         ),
         ("GpuSphere", fields!(GpuSphere: center, radius, material)),
         ("GpuPlane", fields!(GpuPlane: normal, d, material)),

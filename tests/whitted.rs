@@ -227,7 +227,7 @@ fn max_depth_0_is_the_local_model_only() {
             } else {
                 let s = shading::surface_at(&prepared, &ray, &hit, &[]);
                 let m = &prepared.materials[s.material as usize];
-                shading::illuminate(&prepared, s.p, s.n, s.v, s.offset_normal, m)
+                shading::illuminate(&prepared, s.p, s.n, s.v, s.offset_normal, m, 0)
             };
             assert_eq!(image.pixel(x, y), expected, "pixel ({x}, {y})");
         }

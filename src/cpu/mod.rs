@@ -59,7 +59,7 @@ pub fn render_pixel(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], x: u32, 
     for sample in 0..spp {
         let (sx, sy) = pixel_sample_offset(pixel_index, sample, spp);
         let ray = primary_ray(scene, x, y, sx, sy);
-        sum += shading::trace(scene, ray, vertex_colors);
+        sum += shading::trace(scene, ray, vertex_colors, pixel_index, sample);
     }
     sum / spp as f32
 }

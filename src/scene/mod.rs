@@ -241,6 +241,29 @@ pub enum LightKind {
         outer_cone_angle: f32,
         range: Option<f32>,
     },
+    /// An area light: many point lights spread over its shape, `samples` of them per
+    /// shading point at stratified random positions, each with `1/samples` of the light
+    /// and GL's attenuation. Shadow rays to them give soft shadows.
+    Area {
+        shape: AreaShape,
+        samples: u32,
+        constant_attenuation: f32,
+        linear_attenuation: f32,
+        quadratic_attenuation: f32,
+    },
+}
+
+/// The shape of an area light. Both shapes emit to both sides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AreaShape {
+    /// The parallelogram `corner + a·edge_u + b·edge_v`, `a, b` in [0, 1].
+    Rect {
+        corner: Vec3,
+        edge_u: Vec3,
+        edge_v: Vec3,
+    },
+    /// A sphere, sampled on the disk it shows each shading point.
+    Sphere { center: Vec3, radius: f32 },
 }
 
 /// A light with OpenGL's three colours. glTF lights put `colour × intensity` in diffuse
@@ -556,6 +579,50 @@ fn validate_light(l: &Light) -> Result<(), String> {
             }
             if attenuation.iter().all(|&a| a == 0.0) {
                 return Err("attenuation factors are all zero (infinite light)".into());
+            }
+        }
+        LightKind::Area {
+            shape,
+            samples,
+            constant_attenuation,
+            linear_attenuation,
+            quadratic_attenuation,
+        } => {
+            let attenuation = [
+                constant_attenuation,
+                linear_attenuation,
+                quadratic_attenuation,
+            ];
+            let finite = match shape {
+                AreaShape::Rect {
+                    corner,
+                    edge_u,
+                    edge_v,
+                } => corner.is_finite() && edge_u.is_finite() && edge_v.is_finite(),
+                AreaShape::Sphere { center, radius } => center.is_finite() && radius.is_finite(),
+            };
+            if !finite || attenuation.iter().any(|a| !a.is_finite()) {
+                return Err("non-finite number".into());
+            }
+            match shape {
+                AreaShape::Rect { edge_u, edge_v, .. }
+                    if edge_u.cross(edge_v).length_squared() == 0.0 =>
+                {
+                    return Err("rect edges are zero or parallel".into());
+                }
+                AreaShape::Sphere { radius, .. } if radius <= 0.0 => {
+                    return Err(format!("radius {radius} must be positive"));
+                }
+                _ => {}
+            }
+            if samples == 0 || samples > crate::layout::MAX_LIGHT_SAMPLES {
+                return Err(format!(
+                    "samples {samples} must be between 1 and {}",
+                    crate::layout::MAX_LIGHT_SAMPLES
+                ));
+            }
+            if attenuation.iter().any(|&a| a < 0.0) || attenuation.iter().all(|&a| a == 0.0) {
+                return Err("attenuation factors must not be negative, nor all zero".into());
             }
         }
         LightKind::GltfPoint { position, range } => {

@@ -8,7 +8,7 @@ use glam::{Mat3, Vec3};
 use serde::Deserialize;
 
 use super::{
-    Camera, Light, LightKind, Material, Mesh, Plane, Projection, RenderSettings, Scene,
+    AreaShape, Camera, Light, LightKind, Material, Mesh, Plane, Projection, RenderSettings, Scene,
     ShadingMode, SpecularModel, Sphere, Spot, Texture, Wrap,
 };
 use crate::error::Error;
@@ -80,6 +80,8 @@ struct SceneFile {
     material: Vec<MaterialEntry>,
     #[serde(default)]
     light: Vec<LightEntry>,
+    #[serde(default)]
+    area_light: Vec<AreaLightEntry>,
     #[serde(default)]
     sphere: Vec<SphereEntry>,
     #[serde(default)]
@@ -186,6 +188,83 @@ struct LightEntry {
     constant_attenuation: Option<f32>,
     linear_attenuation: Option<f32>,
     quadratic_attenuation: Option<f32>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "lowercase")]
+enum AreaShapeName {
+    Rect,
+    Sphere,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AreaLightEntry {
+    shape: AreaShapeName,
+    corner: Option<[f32; 3]>,
+    edge_u: Option<[f32; 3]>,
+    edge_v: Option<[f32; 3]>,
+    center: Option<[f32; 3]>,
+    radius: Option<f32>,
+    #[serde(default = "default_samples")]
+    samples: u32,
+    ambient: Option<Rgb>,
+    diffuse: Option<Rgb>,
+    specular: Option<Rgb>,
+    constant_attenuation: Option<f32>,
+    linear_attenuation: Option<f32>,
+    quadratic_attenuation: Option<f32>,
+}
+
+fn default_samples() -> u32 {
+    16
+}
+
+impl AreaLightEntry {
+    fn into_light(self) -> Result<Light, String> {
+        let shape = match self.shape {
+            AreaShapeName::Rect => {
+                if self.center.is_some() || self.radius.is_some() {
+                    return Err(
+                        "a rect light has corner, edge_u and edge_v, not center or radius".into(),
+                    );
+                }
+                match (self.corner, self.edge_u, self.edge_v) {
+                    (Some(c), Some(u), Some(v)) => AreaShape::Rect {
+                        corner: Vec3::from(c),
+                        edge_u: Vec3::from(u),
+                        edge_v: Vec3::from(v),
+                    },
+                    _ => return Err("a rect light needs corner, edge_u and edge_v".into()),
+                }
+            }
+            AreaShapeName::Sphere => {
+                if self.corner.is_some() || self.edge_u.is_some() || self.edge_v.is_some() {
+                    return Err("a sphere light has center and radius, not corner or edges".into());
+                }
+                match (self.center, self.radius) {
+                    (Some(c), Some(r)) => AreaShape::Sphere {
+                        center: Vec3::from(c),
+                        radius: r,
+                    },
+                    _ => return Err("a sphere light needs center and radius".into()),
+                }
+            }
+        };
+        let d = Light::default();
+        Ok(Light {
+            kind: LightKind::Area {
+                shape,
+                samples: self.samples,
+                constant_attenuation: self.constant_attenuation.unwrap_or(1.0),
+                linear_attenuation: self.linear_attenuation.unwrap_or(0.0),
+                quadratic_attenuation: self.quadratic_attenuation.unwrap_or(0.0),
+            },
+            ambient: self.ambient.map_or(d.ambient, |c| c.0),
+            diffuse: self.diffuse.map_or(d.diffuse, |c| c.0),
+            specular: self.specular.map_or(d.specular, |c| c.0),
+        })
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -312,6 +391,12 @@ impl SceneFile {
             scene.lights.push(
                 l.into_light()
                     .map_err(|message| fail(format!("light {i}: {message}")))?,
+            );
+        }
+        for (i, l) in self.area_light.into_iter().enumerate() {
+            scene.lights.push(
+                l.into_light()
+                    .map_err(|message| fail(format!("area_light {i}: {message}")))?,
             );
         }
         for (i, s) in self.sphere.iter().enumerate() {
