@@ -10,10 +10,11 @@ render: deps
 	cargo run --quiet -- render -o default.png
 
 # Every check: formatting, clippy, the test suite (GPU tests run on lavapipe under the
-# Khronos validation layer), and a build of the benches.
+# Khronos validation layer), the docs without warnings, and a build of the benches.
 test: deps
 	cargo fmt --check
 	cargo clippy --all-targets -- -D warnings
 	cargo test
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
 	cargo bench --no-run
 
