@@ -146,4 +146,12 @@ layout(push_constant) uniform TileBlock {
 // Traversal stack entries, set from the BVH's real depth at pipeline creation.
 layout(constant_id = SPEC_STACK_SIZE) const uint STACK_SIZE = 64;
 
+// Features the scene uses, set at pipeline creation (gpu/pipeline.rs): the driver's
+// compiler drops the code of the others, which keeps the SIMD kernel of a simple scene
+// small. Each guards code that would do nothing for such a scene anyway.
+layout(constant_id = SPEC_FEATURE_WHITTED) const bool FEATURE_WHITTED = true;
+layout(constant_id = SPEC_FEATURE_AREA_LIGHTS) const bool FEATURE_AREA_LIGHTS = true;
+layout(constant_id = SPEC_FEATURE_TEXTURES) const bool FEATURE_TEXTURES = true;
+layout(constant_id = SPEC_FEATURE_TRANSPARENT_SHADOWS) const bool FEATURE_TRANSPARENT_SHADOWS = true;
+
 const float INFINITY = 1.0 / 0.0;

@@ -72,7 +72,7 @@ void orthonormal_basis(vec3 n, out vec3 u, out vec3 v) {
 // 1/samples of it. Mirrors light_sample in src/shading.rs.
 void light_sample(GpuLight light, uint light_index, vec3 p, uint seed, uint sample_index, out vec3 l,
                   out float distance_to_light, out float factor) {
-    if (light.kind != LIGHT_AREA_RECT && light.kind != LIGHT_AREA_SPHERE) {
+    if (!FEATURE_AREA_LIGHTS || (light.kind != LIGHT_AREA_RECT && light.kind != LIGHT_AREA_SPHERE)) {
         light_geometry(light, p, l, distance_to_light, factor);
         return;
     }
@@ -131,7 +131,7 @@ uint hit_material(Hit hit) {
 }
 
 vec3 shadow_transmittance(Ray ray, float t_max) {
-    if (frame.transparent_shadows == 0u) {
+    if (!FEATURE_TRANSPARENT_SHADOWS || frame.transparent_shadows == 0u) {
         return any_hit(ray, t_max) ? vec3(0.0) : vec3(1.0);
     }
     vec3 transmittance = vec3(1.0);
@@ -158,7 +158,8 @@ vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material
     vec3 shadow_origin = p + offset_normal * shadow_offset(p);
     for (uint i = 0u; i < frame.light_count; ++i) {
       GpuLight light = lights[i];
-      for (uint sample_index = 0u; sample_index < light.samples; ++sample_index) {
+      uint samples = FEATURE_AREA_LIGHTS ? light.samples : 1u;
+      for (uint sample_index = 0u; sample_index < samples; ++sample_index) {
         vec3 l;
         float distance_to_light;
         float factor;
@@ -225,7 +226,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
     Surface surface = Surface(p, front, p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0),
                               vec3(1.0), SEED_FROM_PIXEL);
     uint texture_index = materials[tri.material].texture;
-    if (texture_index != NO_TEXTURE) {
+    if (FEATURE_TEXTURES && texture_index != NO_TEXTURE) {
         vec2 uv = w * vec2(a.u, a.v) + hit.u * vec2(b.u, b.v) + hit.v * vec2(c.u, c.v);
         surface.tint = sample_texture(textures[texture_index], uv);
     }
@@ -313,7 +314,30 @@ void split_weights(GpuMaterial material, vec3 n, vec3 d, bool entering, out vec3
 
 // The Whitted ray tree of one camera ray, walked with an explicit stack (reflected ray
 // first), as trace() in src/shading.rs walks it.
+// The local model where `ray` hits `hit`, with the surface for the rays that follow.
+vec3 local_color(Ray ray, Hit hit, uint node_seed, out Surface s) {
+    s = surface_at(ray, hit);
+    if (s.has_color) {
+        return s.color * s.tint;
+    }
+    GpuMaterial textured = materials[s.material];
+    textured.ambient *= s.tint;
+    textured.diffuse *= s.tint;
+    uint seed = s.seed_key == SEED_FROM_PIXEL ? node_seed : s.seed_key;
+    return illuminate(s.p, s.n, s.v, s.offset_normal, textured, seed);
+}
+
 vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
+    if (!FEATURE_WHITTED) {
+        // No material reflects or refracts: the camera ray's hit is all there is, and
+        // the ray stack below is not compiled in.
+        Hit hit = closest_hit(camera_ray, INFINITY);
+        if (hit.kind == HIT_NONE) {
+            return frame.background;
+        }
+        Surface s;
+        return local_color(camera_ray, hit, shading_seed(pixel, sample_index, 0u), s);
+    }
     PendingRay stack[MAX_RAY_DEPTH + 1u];
     stack[0] = PendingRay(camera_ray, vec3(1.0), 0u);
     uint stack_size = 1u;
@@ -329,22 +353,12 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
             color += pending.weight * frame.background;
             continue;
         }
-        Surface s = surface_at(ray, hit);
-        GpuMaterial material = materials[s.material];
-        vec3 local;
-        if (s.has_color) {
-            local = s.color * s.tint;
-        } else {
-            GpuMaterial textured = material;
-            textured.ambient *= s.tint;
-            textured.diffuse *= s.tint;
-            uint seed = s.seed_key == SEED_FROM_PIXEL ? node_seed : s.seed_key;
-            local = illuminate(s.p, s.n, s.v, s.offset_normal, textured, seed);
-        }
-        color += pending.weight * local;
+        Surface s;
+        color += pending.weight * local_color(ray, hit, node_seed, s);
         if (pending.depth >= frame.max_depth) {
             continue;
         }
+        GpuMaterial material = materials[s.material];
         vec3 reflected_weight;
         vec3 refracted_weight;
         vec3 refracted;

@@ -1,6 +1,7 @@
 //! The command line: clap definitions and one function per subcommand.
 
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
@@ -40,6 +41,22 @@ enum Command {
     Devices,
     /// Measure ray throughput of both backends on standard workloads.
     Bench(BenchArgs),
+    /// Compare two images: max difference, share of pixels over a threshold, RMSE, PSNR.
+    /// Exit 0 when the share over the threshold is at most --allow, 1 when it is more,
+    /// 2 when an image cannot be read or the sizes differ.
+    Diff {
+        a: PathBuf,
+        b: PathBuf,
+        /// Write a heat map of the differences as a PNG.
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
+        /// In levels of 255: pixels whose largest channel difference exceeds it count.
+        #[arg(long, default_value_t = 2.0)]
+        threshold: f64,
+        /// The share of pixels (0 to 1) allowed over the threshold.
+        #[arg(long, default_value_t = 0.0)]
+        allow: f64,
+    },
     /// Print a built-in scene as TOML.
     Scene {
         #[arg(value_enum)]
@@ -140,18 +157,74 @@ struct RenderArgs {
     bvh: BvhPreset,
 }
 
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<ExitCode> {
     match args.command {
         Command::Render(r) => render(r),
         Command::Info { scene, bvh } => info(&scene, bvh),
         Command::Devices => devices(),
         Command::Bench(b) => bench(b),
+        Command::Diff {
+            a,
+            b,
+            heatmap,
+            threshold,
+            allow,
+        } => return Ok(diff(&a, &b, heatmap.as_deref(), threshold, allow)),
         Command::Scene { name } => {
             match name {
                 BuiltinScene::Default => print!("{}", scene::builtin::DEFAULT_SCENE_TOML),
             }
             Ok(())
         }
+    }
+    .map(|()| ExitCode::SUCCESS)
+}
+
+/// `specula diff`: its own exit codes, 2 for anything that stops the comparison.
+fn diff(a: &Path, b: &Path, heatmap: Option<&Path>, threshold: f64, allow: f64) -> ExitCode {
+    let fail = |message: String| {
+        eprintln!("error: {message}");
+        ExitCode::from(2)
+    };
+    if !(threshold >= 0.0 && (0.0..=1.0).contains(&allow)) {
+        return fail(format!(
+            "--threshold {threshold} must be at least 0 and --allow {allow} between 0 and 1"
+        ));
+    }
+    let (wa, ha, pa) = match image_io::read_rgb_f32(a) {
+        Ok(i) => i,
+        Err(e) => return fail(e.to_string()),
+    };
+    let (wb, hb, pb) = match image_io::read_rgb_f32(b) {
+        Ok(i) => i,
+        Err(e) => return fail(e.to_string()),
+    };
+    if (wa, ha) != (wb, hb) {
+        return fail(format!(
+            "{} is {wa}x{ha} but {} is {wb}x{hb}",
+            a.display(),
+            b.display()
+        ));
+    }
+    let report = specula::compare::diff_rgb(&pa, &pb, wa, ha, threshold);
+    println!("max difference: {:.3}/255", report.max_difference);
+    println!(
+        "over {threshold}/255: {} pixels ({:.4}%)",
+        report.pixels_over,
+        100.0 * report.fraction_over
+    );
+    println!("RMSE: {:.4}/255", report.rmse);
+    println!("PSNR: {:.2} dB", report.psnr_db);
+    if let Some(path) = heatmap {
+        let rgb = specula::compare::heatmap(&report, threshold);
+        if let Err(e) = image_io::write_rgb8_png(path, wa, ha, &rgb) {
+            return fail(e.to_string());
+        }
+    }
+    if report.fraction_over <= allow {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
     }
 }
 

@@ -105,3 +105,22 @@ pub fn read_png_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), Error> {
     let rgb = image.to_rgb8();
     Ok((rgb.width(), rgb.height(), rgb.into_raw()))
 }
+
+/// Reads any image the renderer writes (PNG of 8 or 16 bits, and HDR or EXR where
+/// enabled) as RGB `f32`: `[0, 1]` for integer formats, linear values for float ones.
+pub fn read_rgb_f32(path: &Path) -> Result<(u32, u32, Vec<f32>), Error> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let image = image::load_from_memory(&bytes)
+        .map_err(|e| Error::scene(path, format!("cannot decode image: {e}")))?;
+    let rgb = image.to_rgb32f();
+    Ok((rgb.width(), rgb.height(), rgb.into_raw()))
+}
+
+/// Writes 8-bit RGB bytes as a PNG, atomically.
+pub fn write_rgb8_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), Error> {
+    let mut encoded = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut encoded)
+        .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
+        .map_err(|e| Error::scene(path, format!("cannot encode PNG: {e}")))?;
+    write_atomically(path, &encoded)
+}

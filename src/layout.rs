@@ -62,6 +62,14 @@ pub const TRACE_CLOSEST: u32 = 0;
 pub const TRACE_ANY: u32 = 1;
 /// Specialization constant id of the traversal stack size.
 pub const SPEC_STACK_SIZE: u32 = 0;
+/// Specialization constant id: whether any reflected or refracted ray can be traced.
+pub const SPEC_FEATURE_WHITTED: u32 = 1;
+/// Specialization constant id: whether the scene has area lights.
+pub const SPEC_FEATURE_AREA_LIGHTS: u32 = 2;
+/// Specialization constant id: whether any material is textured.
+pub const SPEC_FEATURE_TEXTURES: u32 = 3;
+/// Specialization constant id: whether shadow rays pass through transparent surfaces.
+pub const SPEC_FEATURE_TRANSPARENT_SHADOWS: u32 = 4;
 /// Deepest BVH either traversal accepts; the GPU stack is sized from the real depth, the CPU
 /// keeps a fixed array of this size.
 pub const MAX_BVH_DEPTH: usize = 256;
@@ -390,6 +398,13 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("RENDER_WORKGROUP_HEIGHT", u(RENDER_WORKGROUP_HEIGHT)),
         ("VERTEX_WORKGROUP_SIZE", u(VERTEX_WORKGROUP_SIZE)),
         ("SPEC_STACK_SIZE", u(SPEC_STACK_SIZE)),
+        ("SPEC_FEATURE_WHITTED", u(SPEC_FEATURE_WHITTED)),
+        ("SPEC_FEATURE_AREA_LIGHTS", u(SPEC_FEATURE_AREA_LIGHTS)),
+        ("SPEC_FEATURE_TEXTURES", u(SPEC_FEATURE_TEXTURES)),
+        (
+            "SPEC_FEATURE_TRANSPARENT_SHADOWS",
+            u(SPEC_FEATURE_TRANSPARENT_SHADOWS),
+        ),
         ("PROJECTION_PERSPECTIVE", u(PROJECTION_PERSPECTIVE)),
         ("PROJECTION_ORTHOGRAPHIC", u(PROJECTION_ORTHOGRAPHIC)),
         ("SHADING_FLAT", u(SHADING_FLAT)),

@@ -473,6 +473,33 @@ pub fn split_weights(
     )
 }
 
+/// The local model where `ray` hits `hit`, and the surface for the rays that follow.
+pub fn local_color(
+    scene: &PreparedScene,
+    ray: &Ray,
+    hit: &Hit,
+    vertex_colors: &[[Vec3; 2]],
+    node_seed: u32,
+) -> (Vec3, Surface) {
+    let s = surface_at(scene, ray, hit, vertex_colors);
+    if let Some(c) = s.color {
+        return (c * s.tint, s);
+    }
+    let material = &scene.materials[s.material as usize];
+    let mut textured = *material;
+    textured.ambient = (Vec3::from(material.ambient) * s.tint).into();
+    textured.diffuse = (Vec3::from(material.diffuse) * s.tint).into();
+    let seed = if s.seed_key == SEED_FROM_PIXEL {
+        node_seed
+    } else {
+        s.seed_key
+    };
+    (
+        illuminate(scene, s.p, s.n, s.v, s.offset_normal, &textured, seed),
+        s,
+    )
+}
+
 /// The colour seen along a camera ray: the local model at every hit, plus the reflected
 /// and refracted rays' colours with their weights, to `max_depth` bounces. The tree is
 /// walked with an explicit stack in the order the shader walks it (reflected ray first),

@@ -7,6 +7,7 @@ use super::context::Context;
 use super::vk_error;
 use crate::error::Error;
 use crate::layout::*;
+use crate::prepared::PreparedScene;
 
 /// The render kernel's SPIR-V (unoptimised, names kept: tests/layout.rs reflects on it).
 pub const RENDER_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/render.spv"));
@@ -30,18 +31,62 @@ pub fn descriptor_type(binding: u32) -> vk::DescriptorType {
     }
 }
 
-/// Layouts and pipelines for one traversal stack size.
+/// What the pipelines are specialised for: the traversal stack size and the features
+/// the scene uses (the `SPEC_FEATURE_*` constants).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Specialization {
+    pub stack_size: u32,
+    pub whitted: bool,
+    pub area_lights: bool,
+    pub textures: bool,
+    pub transparent_shadows: bool,
+}
+
+impl Specialization {
+    /// What `scene` needs.
+    pub fn for_scene(scene: &PreparedScene) -> Specialization {
+        let whitted = scene.frame.max_depth > 0
+            && scene.materials.iter().any(|m| {
+                m.reflectivity
+                    .iter()
+                    .chain(&m.transparency)
+                    .any(|&w| w > 0.0)
+            });
+        Specialization {
+            stack_size: scene.bvh_depth.max(1),
+            whitted,
+            area_lights: scene
+                .lights
+                .iter()
+                .any(|l| l.kind == LIGHT_AREA_RECT || l.kind == LIGHT_AREA_SPHERE),
+            textures: scene.materials.iter().any(|m| m.texture != NO_TEXTURE),
+            transparent_shadows: scene.frame.transparent_shadows != 0,
+        }
+    }
+
+    fn data(&self) -> [u32; 5] {
+        [
+            self.stack_size,
+            self.whitted as u32,
+            self.area_lights as u32,
+            self.textures as u32,
+            self.transparent_shadows as u32,
+        ]
+    }
+}
+
+/// Layouts and pipelines for one [`Specialization`].
 pub struct Pipelines {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
     pub render: vk::Pipeline,
     pub vertex: vk::Pipeline,
     pub trace: vk::Pipeline,
-    pub stack_size: u32,
+    pub specialization: Specialization,
 }
 
 impl Context {
-    pub fn create_pipelines(&self, stack_size: u32) -> Result<Pipelines, Error> {
+    pub fn create_pipelines(&self, specialization: Specialization) -> Result<Pipelines, Error> {
         let bindings: Vec<_> = (0..BINDING_COUNT)
             .map(|b| {
                 vk::DescriptorSetLayoutBinding::default()
@@ -74,9 +119,9 @@ impl Context {
                 return Err(vk_error("creating the pipeline layout")(e));
             }
         };
-        let render = self.create_compute_pipeline(layout, RENDER_SPV, stack_size);
-        let vertex = self.create_compute_pipeline(layout, VERTEX_SPV, stack_size);
-        let trace = self.create_compute_pipeline(layout, TRACE_SPV, stack_size);
+        let render = self.create_compute_pipeline(layout, RENDER_SPV, specialization);
+        let vertex = self.create_compute_pipeline(layout, VERTEX_SPV, specialization);
+        let trace = self.create_compute_pipeline(layout, TRACE_SPV, specialization);
         match (render, vertex, trace) {
             (Ok(render), Ok(vertex), Ok(trace)) => Ok(Pipelines {
                 set_layout,
@@ -84,7 +129,7 @@ impl Context {
                 render,
                 vertex,
                 trace,
-                stack_size,
+                specialization,
             }),
             (render, vertex, trace) => {
                 // SAFETY: none of these objects has been used.
@@ -105,7 +150,7 @@ impl Context {
         &self,
         layout: vk::PipelineLayout,
         spv: &[u8],
-        stack_size: u32,
+        specialization: Specialization,
     ) -> Result<vk::Pipeline, Error> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spv))
             .map_err(|e| Error::Gpu(format!("embedded SPIR-V is invalid: {e}")))?;
@@ -113,15 +158,27 @@ impl Context {
         // SAFETY: the SPIR-V was produced by glslang at build time.
         let module = unsafe { self.device.create_shader_module(&module_info, None) }
             .map_err(vk_error("creating a shader module"))?;
-        let entries = [vk::SpecializationMapEntry {
-            constant_id: SPEC_STACK_SIZE,
-            offset: 0,
-            size: 4,
-        }];
-        let data = stack_size.to_ne_bytes();
+        let ids = [
+            SPEC_STACK_SIZE,
+            SPEC_FEATURE_WHITTED,
+            SPEC_FEATURE_AREA_LIGHTS,
+            SPEC_FEATURE_TEXTURES,
+            SPEC_FEATURE_TRANSPARENT_SHADOWS,
+        ];
+        let entries: Vec<vk::SpecializationMapEntry> = ids
+            .iter()
+            .enumerate()
+            .map(|(i, &constant_id)| vk::SpecializationMapEntry {
+                constant_id,
+                offset: 4 * i as u32,
+                size: 4,
+            })
+            .collect();
+        let values = specialization.data();
+        let data: &[u8] = bytemuck::cast_slice(&values);
         let specialization = vk::SpecializationInfo::default()
             .map_entries(&entries)
-            .data(&data);
+            .data(data);
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)

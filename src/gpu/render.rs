@@ -11,7 +11,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::buffers::Buffer;
 use super::context::{Context, ContextOptions};
-use super::pipeline::{Pipelines, descriptor_type, is_dynamic};
+use super::pipeline::{Pipelines, Specialization, descriptor_type, is_dynamic};
 use super::vk_error;
 use crate::RenderStats;
 use crate::error::Error;
@@ -210,12 +210,12 @@ impl Renderer {
     }
 
     fn ensure_pipelines(&mut self, scene: &PreparedScene) -> Result<(), Error> {
-        let stack_size = scene.bvh_depth.max(1);
-        if self.pipelines.as_ref().map(|p| p.stack_size) != Some(stack_size) {
+        let specialization = Specialization::for_scene(scene);
+        if self.pipelines.as_ref().map(|p| p.specialization) != Some(specialization) {
             if let Some(old) = self.pipelines.take() {
                 self.context.destroy_pipelines(old);
             }
-            self.pipelines = Some(self.context.create_pipelines(stack_size)?);
+            self.pipelines = Some(self.context.create_pipelines(specialization)?);
         }
         Ok(())
     }
