@@ -119,9 +119,15 @@ enum Backend {
 struct RenderArgs {
     /// A .toml, .gltf or .glb scene; the built-in default scene when omitted.
     scene: Option<PathBuf>,
-    /// Output PNG.
+    /// Output image: .png (8 or 16 bits, clamped), .exr or .hdr (linear, unclamped).
     #[arg(short, long, default_value = "out.png")]
     output: PathBuf,
+    /// Bits per channel of a PNG output: 8 or 16.
+    #[arg(long, default_value_t = 8)]
+    bit_depth: u8,
+    /// Print a JSON summary of the render on stdout (the only thing printed there).
+    #[arg(long)]
+    json: bool,
     /// Image width in pixels (overrides the scene's).
     #[arg(long)]
     width: Option<u32>,
@@ -263,6 +269,7 @@ fn load_scene(path: Option<&Path>, camera: Option<usize>) -> Result<Scene> {
 }
 
 fn render(args: RenderArgs) -> Result<()> {
+    let format = image_io::OutputFormat::for_path(&args.output, args.bit_depth)?;
     let scene = load_scene(args.scene.as_deref(), args.camera)?;
     let options = RenderOptions {
         width: args.width,
@@ -316,8 +323,24 @@ fn render(args: RenderArgs) -> Result<()> {
             (image, stats, format!("cpu ({threads} threads)"))
         }
     };
-    image_io::write_png(&args.output, &image, srgb)?;
+    image_io::write_image(&args.output, &image, srgb, format)?;
     print_summary(&args.output, &prepared, &backend, &stats);
+    if args.json {
+        let summary = serde_json::json!({
+            "width": prepared.width(),
+            "height": prepared.height(),
+            "spp": prepared.frame.spp,
+            "backend": backend,
+            "seconds": stats.seconds,
+            "gpu_seconds": stats.gpu_seconds,
+            "camera_rays": stats.primary_rays,
+            "mrays_per_second": stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6,
+            "bvh_preset": prepared.bvh_preset.name(),
+            "bvh_build_seconds": prepared.bvh_build_time.as_secs_f64(),
+            "outputs": [args.output.display().to_string()],
+        });
+        println!("{summary}");
+    }
     Ok(())
 }
 

@@ -53,6 +53,107 @@ pub fn srgb_encode(c: f32) -> f32 {
     }
 }
 
+/// What a file name's extension asks the image to be written as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// 8-bit PNG, clamped to [0, 1], optionally sRGB-encoded.
+    Png8,
+    /// 16-bit PNG, likewise.
+    Png16,
+    /// OpenEXR, 32-bit float RGB, linear and unclamped.
+    Exr,
+    /// Radiance RGBE, linear and unclamped.
+    Hdr,
+}
+
+impl OutputFormat {
+    /// The format for `path`'s extension (`.png`, `.exr`, `.hdr`) and a PNG bit depth.
+    pub fn for_path(path: &Path, png_bit_depth: u8) -> Result<OutputFormat, Error> {
+        let extension = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match (extension.as_deref(), png_bit_depth) {
+            (Some("png"), 8) => Ok(OutputFormat::Png8),
+            (Some("png"), 16) => Ok(OutputFormat::Png16),
+            (Some("png"), d) => Err(Error::Parameter(format!(
+                "--bit-depth {d}: a PNG has 8 or 16 bits per channel"
+            ))),
+            (Some("exr"), _) => Ok(OutputFormat::Exr),
+            (Some("hdr"), _) => Ok(OutputFormat::Hdr),
+            _ => Err(Error::scene(
+                path,
+                "unknown image format (expected .png, .exr or .hdr)",
+            )),
+        }
+    }
+}
+
+/// Writes `image` in `format` (PNG encodings clamp and, when `srgb`, encode; EXR and HDR
+/// keep the linear values). The file appears under `path` only once complete.
+pub fn write_image(
+    path: &Path,
+    image: &Image,
+    srgb: bool,
+    format: OutputFormat,
+) -> Result<(), Error> {
+    let encode_error =
+        |e: image::ImageError| Error::scene(path, format!("cannot encode image: {e}"));
+    let mut encoded = Vec::new();
+    match format {
+        OutputFormat::Png8 => return write_png(path, image, srgb),
+        OutputFormat::Png16 => {
+            let levels: Vec<u16> = image
+                .pixels
+                .iter()
+                .flat_map(|p| p.to_array())
+                .map(|c| quantize16(c, srgb))
+                .collect();
+            image::codecs::png::PngEncoder::new(&mut encoded)
+                .write_image(
+                    bytemuck::cast_slice(&levels),
+                    image.width,
+                    image.height,
+                    image::ExtendedColorType::Rgb16,
+                )
+                .map_err(encode_error)?;
+        }
+        OutputFormat::Exr => {
+            let floats: Vec<f32> = image.pixels.iter().flat_map(|p| p.to_array()).collect();
+            image::codecs::openexr::OpenExrEncoder::new(std::io::Cursor::new(&mut encoded))
+                .write_image(
+                    bytemuck::cast_slice(&floats),
+                    image.width,
+                    image.height,
+                    image::ExtendedColorType::Rgb32F,
+                )
+                .map_err(encode_error)?;
+        }
+        OutputFormat::Hdr => {
+            let pixels: Vec<image::Rgb<f32>> = image
+                .pixels
+                .iter()
+                .map(|p| image::Rgb(p.max(Vec3::ZERO).to_array()))
+                .collect();
+            image::codecs::hdr::HdrEncoder::new(&mut encoded)
+                .encode(&pixels, image.width as usize, image.height as usize)
+                .map_err(encode_error)?;
+        }
+    }
+    write_atomically(path, &encoded)
+}
+
+/// One linear channel to a 16-bit level, as [`quantize`] does for 8 bits.
+pub fn quantize16(linear: f32, srgb: bool) -> u16 {
+    let c = if linear.is_nan() {
+        0.0
+    } else {
+        linear.clamp(0.0, 1.0)
+    };
+    let encoded = if srgb { srgb_encode(c) } else { c };
+    (encoded * 65535.0 + 0.5).floor() as u16
+}
+
 /// Writes `image` as an 8-bit PNG. The file appears under `path` only once complete:
 /// it is written beside it under a temporary name and renamed.
 pub fn write_png(path: &Path, image: &Image, srgb: bool) -> Result<(), Error> {

@@ -1,0 +1,142 @@
+//! Output files: the format follows the extension, EXR and HDR keep unclamped linear
+//! values, 16-bit PNGs have 16-bit levels, `--json` is the only thing on stdout, and a
+//! failed render leaves the previous file alone.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn dir() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("specula-outputs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A 4 × 4 image of a plane with emission 2.5 (over-bright) and nothing else.
+fn bright_scene() -> PathBuf {
+    let path = dir().join("bright.toml");
+    std::fs::write(
+        &path,
+        r#"
+        [camera]
+        eye = [0.0, 1.0, 0.0]
+        target = [0.0, 0.0, 0.0]
+        up = [0.0, 0.0, -1.0]
+        width = 4
+        height = 4
+        [render]
+        global_ambient = [0.0, 0.0, 0.0]
+        [[material]]
+        name = "glow"
+        ambient = [0.0, 0.0, 0.0]
+        diffuse = [0.0, 0.0, 0.0]
+        emission = [2.5, 0.25, 0.0]
+        [[plane]]
+        normal = [0.0, 1.0, 0.0]
+        material = "glow"
+        "#,
+    )
+    .unwrap();
+    path
+}
+
+fn specula(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_specula"))
+        .args(args)
+        .current_dir(dir())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn exr_and_hdr_keep_the_linear_values() {
+    let scene = bright_scene();
+    let scene = scene.to_str().unwrap();
+    for name in ["bright.exr", "bright.hdr"] {
+        let out = specula(&["render", scene, "--backend", "cpu", "-o", name]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (w, h, values) = specula::image_io::read_rgb_f32(&dir().join(name)).unwrap();
+        assert_eq!((w, h), (4, 4));
+        // RGBE keeps about 8 bits of mantissa; EXR is exact.
+        let tolerance = if name.ends_with("exr") { 1e-6 } else { 0.02 };
+        assert!(
+            (values[0] - 2.5).abs() < tolerance * 2.5,
+            "{name}: {values:?}"
+        );
+        assert!((values[1] - 0.25).abs() < tolerance, "{name}: {values:?}");
+    }
+    // The PNG clamps: 255 and round(0.25 × 255) = 64.
+    let out = specula(&["render", scene, "--backend", "cpu", "-o", "bright.png"]);
+    assert!(out.status.success());
+    let (_, _, rgb) = specula::image_io::read_png_rgb8(&dir().join("bright.png")).unwrap();
+    assert_eq!(&rgb[..3], &[255, 64, 0]);
+}
+
+#[test]
+fn sixteen_bit_png_levels() {
+    let scene = bright_scene();
+    let out = specula(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--bit-depth",
+        "16",
+        "-o",
+        "bright16.png",
+    ]);
+    assert!(out.status.success());
+    let image = image::open(dir().join("bright16.png")).unwrap().to_rgb16();
+    // round(0.25 × 65535) = 16384.
+    assert_eq!(image.get_pixel(0, 0).0, [65535, 16384, 0]);
+    let out = specula(&["render", "--bit-depth", "12", "-o", "x.png"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("8 or 16 bits"));
+}
+
+#[test]
+fn json_is_the_only_thing_on_stdout() {
+    let out = specula(&[
+        "render",
+        "--backend",
+        "cpu",
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "--json",
+        "-o",
+        "j.png",
+    ]);
+    assert!(out.status.success());
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["width"], 32);
+    assert_eq!(summary["height"], 24);
+    assert_eq!(summary["camera_rays"], 32 * 24);
+    assert_eq!(summary["outputs"][0], "j.png");
+    assert!(
+        !out.stderr.is_empty(),
+        "the summary line still goes to stderr"
+    );
+}
+
+#[test]
+fn a_failed_render_leaves_the_previous_file_alone() {
+    std::fs::write(dir().join("keep.png"), b"previous").unwrap();
+    let out = specula(&["render", "missing.toml", "-o", "keep.png"]);
+    assert!(!out.status.success());
+    assert_eq!(std::fs::read(dir().join("keep.png")).unwrap(), b"previous");
+    let out = specula(&["render", "-o", "picture.jpg"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown image format"));
+    // No temporary files are left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(dir())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
