@@ -1,5 +1,21 @@
 //! The command line: clap definitions and one function per subcommand.
 
+/// `println!` that ignores a closed stdout (`specula diff a b | head -1` must not panic).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+/// `print!` that ignores a closed stdout.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -11,7 +27,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use specula::bench::{self, BenchBackend, BenchOptions, BenchReport, Workload};
 use specula::bvh::BvhPreset;
 use specula::gpu::{self, ContextOptions, DeviceSelector};
+use specula::prepared::Crop;
 use specula::scene::{self, Scene, ShadingMode};
+use specula::tiles::{self, TileInfo};
 use specula::{RenderOptions, RenderStats, image_io, prepare};
 
 #[derive(Debug, Parser)]
@@ -56,6 +74,15 @@ enum Command {
         /// The share of pixels (0 to 1) allowed over the threshold.
         #[arg(long, default_value_t = 0.0)]
         allow: f64,
+    },
+    /// Put the pieces of a frame rendered with --crop or --tile together into one PNG,
+    /// checking that they belong to the same scene, size, settings and backend.
+    Merge {
+        /// PNGs written by `specula render --crop/--tile`.
+        #[arg(required = true)]
+        pieces: Vec<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Print a built-in scene as TOML.
     Scene {
@@ -128,6 +155,12 @@ struct RenderArgs {
     /// Print a JSON summary of the render on stdout (the only thing printed there).
     #[arg(long)]
     json: bool,
+    /// Render only pixels x0..x1, y0..y1 of the frame (x1, y1 exclusive) into the output.
+    #[arg(long, value_parser = parse_crop, conflicts_with = "tile")]
+    crop: Option<Crop>,
+    /// Render tile I of N (0 <= I < N): the frame's rows split into N bands.
+    #[arg(long, value_parser = parse_tile)]
+    tile: Option<(u32, u32)>,
     /// Image width in pixels (overrides the scene's).
     #[arg(long)]
     width: Option<u32>,
@@ -176,9 +209,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
             threshold,
             allow,
         } => return Ok(diff(&a, &b, heatmap.as_deref(), threshold, allow)),
+        Command::Merge { pieces, output } => merge(&pieces, &output),
         Command::Scene { name } => {
             match name {
-                BuiltinScene::Default => print!("{}", scene::builtin::DEFAULT_SCENE_TOML),
+                BuiltinScene::Default => out!("{}", scene::builtin::DEFAULT_SCENE_TOML),
             }
             Ok(())
         }
@@ -213,14 +247,14 @@ fn diff(a: &Path, b: &Path, heatmap: Option<&Path>, threshold: f64, allow: f64) 
         ));
     }
     let report = specula::compare::diff_rgb(&pa, &pb, wa, ha, threshold);
-    println!("max difference: {:.3}/255", report.max_difference);
-    println!(
+    outln!("max difference: {:.3}/255", report.max_difference);
+    outln!(
         "over {threshold}/255: {} pixels ({:.4}%)",
         report.pixels_over,
         100.0 * report.fraction_over
     );
-    println!("RMSE: {:.4}/255", report.rmse);
-    println!("PSNR: {:.2} dB", report.psnr_db);
+    outln!("RMSE: {:.4}/255", report.rmse);
+    outln!("PSNR: {:.2} dB", report.psnr_db);
     if let Some(path) = heatmap {
         let rgb = specula::compare::heatmap(&report, threshold);
         if let Err(e) = image_io::write_rgb8_png(path, wa, ha, &rgb) {
@@ -271,14 +305,20 @@ fn load_scene(path: Option<&Path>, camera: Option<usize>) -> Result<Scene> {
 fn render(args: RenderArgs) -> Result<()> {
     let format = image_io::OutputFormat::for_path(&args.output, args.bit_depth)?;
     let scene = load_scene(args.scene.as_deref(), args.camera)?;
-    let options = RenderOptions {
+    let mut options = RenderOptions {
         width: args.width,
         height: args.height,
         shading: args.shading,
         spp: args.spp,
         max_depth: args.max_depth,
+        crop: args.crop,
         bvh_preset: args.bvh,
     };
+    if let Some((index, count)) = args.tile {
+        let width = args.width.unwrap_or(scene.width);
+        let height = args.height.unwrap_or(scene.height);
+        options.crop = Some(Crop::tile(index, count, width, height)?);
+    }
     let prepared = prepare(&scene, &options)?;
     let srgb = if args.srgb {
         true
@@ -308,6 +348,7 @@ fn render(args: RenderArgs) -> Result<()> {
             Err(e) => return Err(e.into()),
         },
     };
+    let backend_kind = if gpu.is_some() { "gpu" } else { "cpu" };
     let (image, stats, backend) = match gpu {
         Some(mut renderer) => {
             let (image, stats) = renderer.render(&prepared)?;
@@ -323,7 +364,21 @@ fn render(args: RenderArgs) -> Result<()> {
             (image, stats, format!("cpu ({threads} threads)"))
         }
     };
-    image_io::write_image(&args.output, &image, srgb, format)?;
+    match format {
+        image_io::OutputFormat::Png8 | image_io::OutputFormat::Png16 => {
+            let info = TileInfo {
+                scene_hash: tiles::scene_hash(&prepared),
+                frame_width: prepared.width(),
+                frame_height: prepared.height(),
+                crop: prepared.crop,
+                srgb,
+                bit_depth: args.bit_depth,
+                backend: backend_kind.to_string(),
+            };
+            tiles::write_png(&args.output, &image, &info)?;
+        }
+        _ => image_io::write_image(&args.output, &image, srgb, format)?,
+    }
     print_summary(&args.output, &prepared, &backend, &stats);
     if args.json {
         let summary = serde_json::json!({
@@ -339,8 +394,42 @@ fn render(args: RenderArgs) -> Result<()> {
             "bvh_build_seconds": prepared.bvh_build_time.as_secs_f64(),
             "outputs": [args.output.display().to_string()],
         });
-        println!("{summary}");
+        outln!("{summary}");
     }
+    Ok(())
+}
+
+fn parse_crop(text: &str) -> Result<Crop, String> {
+    let numbers: Vec<u32> = text
+        .split(',')
+        .map(|n| n.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{text}: expected x0,y0,x1,y1 in pixels"))?;
+    match numbers[..] {
+        [x0, y0, x1, y1] => Ok(Crop { x0, y0, x1, y1 }),
+        _ => Err(format!("{text}: expected x0,y0,x1,y1 in pixels")),
+    }
+}
+
+fn parse_tile(text: &str) -> Result<(u32, u32), String> {
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| format!("{text}: expected I/N"))?;
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{text}: expected I/N"))
+    };
+    Ok((parse(i)?, parse(n)?))
+}
+
+fn merge(paths: &[PathBuf], output: &Path) -> Result<()> {
+    let pieces = paths
+        .iter()
+        .map(|p| Ok((p.as_path(), tiles::read_piece(p)?)))
+        .collect::<Result<Vec<_>>>()?;
+    tiles::merge(&pieces, output)?;
+    eprintln!("{}: merged {} pieces", output.display(), pieces.len());
     Ok(())
 }
 
@@ -350,11 +439,15 @@ fn devices() -> Result<()> {
         bail!("no Vulkan device with a compute queue (install mesa-vulkan-drivers for lavapipe)");
     }
     for d in devices {
-        println!(
+        outln!(
             "{}: {} ({}, Vulkan {}, driver {})",
-            d.index, d.name, d.device_type, d.api_version, d.driver
+            d.index,
+            d.name,
+            d.device_type,
+            d.api_version,
+            d.driver
         );
-        println!(
+        outln!(
             "   maxStorageBufferRange {} MiB, maxComputeWorkGroupCount {:?}, maxComputeWorkGroupInvocations {}, maxPushConstantsSize {}, subgroup size {}, timestamp period {} ns, device-local memory {} MiB",
             d.max_storage_buffer_range >> 20,
             d.max_compute_work_group_count,
@@ -422,9 +515,9 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
     .with_context(|| format!("{}: preparing the scene", path.display()))?;
     let prepare_time = start.elapsed();
     let bounds = scene.bounds();
-    println!("scene:      {}", path.display());
-    println!("image:      {}x{}", scene.width, scene.height);
-    println!(
+    outln!("scene:      {}", path.display());
+    outln!("image:      {}x{}", scene.width, scene.height);
+    outln!(
         "geometry:   {} triangles in {} meshes, {} vertices, {} spheres, {} planes",
         scene.triangle_count(),
         scene.meshes.len(),
@@ -432,17 +525,22 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         scene.spheres.len(),
         scene.planes.len()
     );
-    println!("lights:     {}", scene.lights.len());
-    println!("materials:  {}", scene.materials.len());
+    outln!("lights:     {}", scene.lights.len());
+    outln!("materials:  {}", scene.materials.len());
     if bounds.is_empty() {
-        println!("bounds:     empty");
+        outln!("bounds:     empty");
     } else {
-        println!(
+        outln!(
             "bounds:     [{:.4}, {:.4}, {:.4}] to [{:.4}, {:.4}, {:.4}]",
-            bounds.min.x, bounds.min.y, bounds.min.z, bounds.max.x, bounds.max.y, bounds.max.z
+            bounds.min.x,
+            bounds.min.y,
+            bounds.min.z,
+            bounds.max.x,
+            bounds.max.y,
+            bounds.max.z
         );
     }
-    println!(
+    outln!(
         "bvh:        {} nodes, depth {}, preset {}, built in {:.3} s (prepare {:.3} s)",
         prepared.nodes.len(),
         prepared.bvh_depth,
@@ -474,7 +572,7 @@ fn bench(args: BenchArgs) -> Result<()> {
     if let Some(files) = &args.compare {
         let old = read_report(&files[0])?;
         let new = read_report(&files[1])?;
-        print!("{}", bench::format_comparison(&old, &new));
+        out!("{}", bench::format_comparison(&old, &new));
         return Ok(());
     }
     if args.runs == 0 {
@@ -538,7 +636,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             }
         }
     }
-    print!("{}", bench::format_table(&rows));
+    out!("{}", bench::format_table(&rows));
     if let Some(path) = &args.json {
         let report = BenchReport {
             schema: bench::SCHEMA.to_string(),

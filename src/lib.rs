@@ -18,6 +18,7 @@ pub mod sampling;
 pub mod scene;
 pub mod shading;
 pub mod texture;
+pub mod tiles;
 
 pub use error::{Error, Result};
 pub use image_io::Image;

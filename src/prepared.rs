@@ -10,6 +10,42 @@ use crate::error::Error;
 use crate::layout::*;
 use crate::scene::{AreaShape, LightKind, Projection, Scene, ShadingMode, SpecularModel, Wrap};
 
+/// A rectangle of the frame, in pixels: columns `x0..x1`, rows `y0..y1`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Crop {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+impl Crop {
+    pub fn width(&self) -> u32 {
+        self.x1 - self.x0
+    }
+
+    pub fn height(&self) -> u32 {
+        self.y1 - self.y0
+    }
+
+    /// Tile `index` of `count`: the frame split into `count` bands of whole rows, band
+    /// `i` covering rows `floor(i·H/count)` to `floor((i+1)·H/count)`.
+    pub fn tile(index: u32, count: u32, width: u32, height: u32) -> Result<Crop, Error> {
+        if count == 0 || index >= count || count > height {
+            return Err(Error::Parameter(format!(
+                "--tile {index}/{count}: needs 0 <= I < N and N at most the {height} rows"
+            )));
+        }
+        let row = |i: u32| (i as u64 * height as u64 / count as u64) as u32;
+        Ok(Crop {
+            x0: 0,
+            y0: row(index),
+            x1: width,
+            y1: row(index + 1),
+        })
+    }
+}
+
 /// Settings of one render that are not part of the scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RenderOptions {
@@ -23,6 +59,9 @@ pub struct RenderOptions {
     pub spp: Option<u32>,
     /// Overrides the scene's `max_depth` of reflected and refracted rays.
     pub max_depth: Option<u32>,
+    /// Renders only this part of the frame (pixels keep their place in the whole frame,
+    /// so tiles put together equal the whole render).
+    pub crop: Option<Crop>,
     pub bvh_preset: BvhPreset,
 }
 
@@ -49,6 +88,8 @@ pub struct PreparedScene {
     pub bvh_depth: u32,
     pub bvh_build_time: Duration,
     pub bvh_preset: BvhPreset,
+    /// The part of the frame to render; the whole frame unless a crop was asked for.
+    pub crop: Crop,
 }
 
 /// Largest frame buffer, in pixels, any backend accepts (a 32k × 32k image).
@@ -78,6 +119,19 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
     check_frame_size(width, height)?;
     let spp = options.spp.unwrap_or(1);
     let max_depth = options.max_depth.unwrap_or(scene.render.max_depth);
+    let full = Crop {
+        x0: 0,
+        y0: 0,
+        x1: width,
+        y1: height,
+    };
+    let crop = options.crop.unwrap_or(full);
+    if crop.x0 >= crop.x1 || crop.y0 >= crop.y1 || crop.x1 > width || crop.y1 > height {
+        return Err(Error::Parameter(format!(
+            "--crop {},{},{},{} must be a non-empty rectangle inside the {width}x{height} frame",
+            crop.x0, crop.y0, crop.x1, crop.y1
+        )));
+    }
     if max_depth > MAX_RAY_DEPTH {
         return Err(Error::Parameter(format!(
             "--max-depth {max_depth} is more than {MAX_RAY_DEPTH}"
@@ -211,6 +265,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         bvh_depth: flat.depth,
         bvh_build_time: flat.build_time,
         bvh_preset: options.bvh_preset,
+        crop,
     };
     Ok(prepared)
 }

@@ -64,19 +64,22 @@ pub fn render_pixel(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], x: u32, 
     sum / spp as f32
 }
 
-/// Renders the whole frame. `progress` is told after each row.
+/// Renders the frame (or its crop: the image then holds only the crop's pixels, each
+/// computed exactly as in the whole frame). `progress` is told after each row.
 pub fn render(scene: &PreparedScene, progress: &(dyn Fn(u64) + Sync)) -> (Image, RenderStats) {
     let start = Instant::now();
-    let (width, height) = (scene.width(), scene.height());
+    let crop = scene.crop;
+    let (width, height) = (crop.width(), crop.height());
     let vertex_colors = vertex_pass(scene);
     let mut pixels = vec![Vec3::ZERO; width as usize * height as usize];
     let rows_done = AtomicU64::new(0);
     pixels
         .par_chunks_mut(width as usize)
         .enumerate()
-        .for_each(|(y, row)| {
-            for (x, pixel) in row.iter_mut().enumerate() {
-                *pixel = render_pixel(scene, &vertex_colors, x as u32, y as u32);
+        .for_each(|(row_index, row)| {
+            let y = crop.y0 + row_index as u32;
+            for (column, pixel) in row.iter_mut().enumerate() {
+                *pixel = render_pixel(scene, &vertex_colors, crop.x0 + column as u32, y);
             }
             progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
         });

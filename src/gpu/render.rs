@@ -110,7 +110,9 @@ impl Renderer {
         self.check_limits(scene)?;
         let bands = OutputBands::new(scene, &self.context)?;
         self.ensure_pipelines(scene)?;
-        let image_bytes = scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES;
+        // The crop's rows are rendered and read back whole; the columns are cut out here.
+        let crop = scene.crop;
+        let image_bytes = scene.width() as u64 * crop.height() as u64 * PIXEL_BYTES;
         let buffers = self.upload(
             scene,
             &RunBuffers {
@@ -131,10 +133,14 @@ impl Renderer {
         let image = result.and_then(|gpu_seconds| {
             let mapped = buffers.get(TAG_READBACK).mapped()?;
             let floats: &[[f32; 4]] = bytemuck::cast_slice(&mapped[..image_bytes as usize]);
-            let pixels = floats.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+            let pixels = floats
+                .chunks_exact(scene.width() as usize)
+                .flat_map(|row| &row[crop.x0 as usize..crop.x1 as usize])
+                .map(|p| Vec3::new(p[0], p[1], p[2]))
+                .collect();
             let image = Image {
-                width: scene.width(),
-                height: scene.height(),
+                width: crop.width(),
+                height: crop.height(),
                 pixels,
             };
             Ok((image, gpu_seconds))
@@ -144,7 +150,7 @@ impl Renderer {
         let stats = RenderStats {
             seconds: start.elapsed().as_secs_f64(),
             gpu_seconds,
-            primary_rays: scene.width() as u64 * scene.height() as u64 * scene.frame.spp as u64,
+            primary_rays: crop.width() as u64 * crop.height() as u64 * scene.frame.spp as u64,
         };
         Ok((image, stats))
     }
@@ -630,17 +636,18 @@ impl Renderer {
                 ),
             );
         }
+        let crop = scene.crop;
         for band in 0..bands.count {
-            let first_row = band * bands.rows;
-            let last_row = (first_row + bands.rows).min(scene.height());
+            let first_row = crop.y0 + band * bands.rows;
+            let last_row = (first_row + bands.rows).min(crop.y1);
             let output_offset = (band as u64 * bands.band_bytes) as u32;
             self.bind(cb, set, p.render, [output_offset, 0, 0]);
             for tile_y in (first_row..last_row).step_by(TILE_SIZE as usize) {
-                for tile_x in (0..scene.width()).step_by(TILE_SIZE as usize) {
+                for tile_x in (crop.x0..crop.x1).step_by(TILE_SIZE as usize) {
                     let tile = GpuTile {
                         origin_x: tile_x,
                         origin_y: tile_y,
-                        width: TILE_SIZE.min(scene.width() - tile_x),
+                        width: TILE_SIZE.min(crop.x1 - tile_x),
                         height: TILE_SIZE.min(last_row - tile_y),
                         output_first_pixel: first_row * scene.width(),
                         _pad: [0; 3],
@@ -798,7 +805,7 @@ impl OutputBands {
     fn new(scene: &PreparedScene, ctx: &Context) -> Result<OutputBands, Error> {
         let row_bytes = scene.width() as u64 * PIXEL_BYTES;
         let limit = ctx.info.max_storage_buffer_range as u64;
-        let height = scene.height();
+        let height = scene.crop.height();
         let rows = if row_bytes * height as u64 <= limit {
             height
         } else {

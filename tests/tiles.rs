@@ -1,0 +1,132 @@
+//! Frames split with --tile and --crop and merged again equal the whole render bit for
+//! bit, on each backend; pieces that do not belong together are refused.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn dir() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("specula-tiles-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn specula(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_specula"))
+        .args(args)
+        .current_dir(dir())
+        .output()
+        .unwrap()
+}
+
+fn ok(args: &[&str]) {
+    let out = specula(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn pixels(name: &str) -> Vec<u8> {
+    image::open(dir().join(name)).unwrap().to_rgb8().into_raw()
+}
+
+fn gpu_present() -> bool {
+    specula::gpu::Renderer::new(&Default::default()).is_ok()
+}
+
+#[test]
+fn merged_tiles_equal_the_whole_frame_on_each_backend() {
+    let size = ["--width", "200", "--height", "110", "--spp", "2"];
+    let mut backends = vec!["cpu"];
+    if gpu_present() {
+        backends.push("gpu");
+    } else {
+        eprintln!("\n*** SKIPPED the GPU half: no Vulkan device ***\n");
+    }
+    for backend in backends {
+        let whole = format!("whole-{backend}.png");
+        ok(&[
+            &["render", "--backend", backend, "-o", &whole][..],
+            &size[..],
+        ]
+        .concat());
+        let mut pieces = Vec::new();
+        for i in 0..3 {
+            let piece = format!("tile{i}-{backend}.png");
+            let tile = format!("{i}/3");
+            ok(&[
+                &[
+                    "render",
+                    "--backend",
+                    backend,
+                    "--tile",
+                    &tile,
+                    "-o",
+                    &piece,
+                ][..],
+                &size[..],
+            ]
+            .concat());
+            pieces.push(piece);
+        }
+        // And an uneven split from crops, merged in another order.
+        let crops = ["0,0,120,50", "120,0,200,50", "0,50,200,110"];
+        let mut crop_pieces = Vec::new();
+        for (i, crop) in crops.iter().enumerate() {
+            let piece = format!("crop{i}-{backend}.png");
+            ok(&[
+                &["render", "--backend", backend, "--crop", crop, "-o", &piece][..],
+                &size[..],
+            ]
+            .concat());
+            crop_pieces.push(piece);
+        }
+        crop_pieces.reverse();
+        for (list, merged) in [(&pieces, "merged-tiles"), (&crop_pieces, "merged-crops")] {
+            let merged = format!("{merged}-{backend}.png");
+            let mut args = vec!["merge"];
+            args.extend(list.iter().map(String::as_str));
+            args.extend(["-o", merged.as_str()]);
+            ok(&args);
+            assert!(
+                pixels(&merged) == pixels(&whole),
+                "{backend}: {merged} differs"
+            );
+        }
+    }
+}
+
+#[test]
+fn pieces_that_do_not_belong_together_are_refused() {
+    let size = ["--width", "64", "--height", "40", "--backend", "cpu"];
+    let render = |extra: &[&str], name: &str| {
+        ok(&[&["render", "-o", name][..], &size[..], extra].concat());
+    };
+    render(&["--tile", "0/2"], "a0.png");
+    render(&["--tile", "1/2"], "a1.png");
+    render(&["--tile", "1/2", "--shading", "flat"], "b1.png");
+    render(&["--crop", "0,10,64,40"], "overlap.png");
+    let merge = |pieces: &[&str]| {
+        let mut args = vec!["merge"];
+        args.extend(pieces);
+        args.extend(["-o", "m.png"]);
+        let out = specula(&args);
+        assert!(!out.status.success(), "{pieces:?} merged");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    assert!(merge(&["a0.png", "b1.png"]).contains("does not belong"));
+    assert!(merge(&["a0.png"]).contains("uncovered"));
+    assert!(merge(&["a0.png", "overlap.png"]).contains("overlaps"));
+    std::fs::write(dir().join("plain.png"), b"not a png").unwrap();
+    assert!(merge(&["plain.png"]).contains("plain.png"));
+
+    for bad in [["--tile", "2/2"], ["--crop", "0,0,65,10"]] {
+        let out = specula(&[&["render", "-o", "bad.png"][..], &size[..], &bad[..]].concat());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.trim_end().lines().count() == 1,
+            "{stderr}"
+        );
+    }
+}
