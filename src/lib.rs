@@ -3,7 +3,15 @@
 //!
 //! A [`scene::Scene`] (loaded from TOML or glTF, or built in code) is flattened by
 //! [`prepared::prepare`] into the arrays both backends read; [`cpu::render`] and
-//! [`gpu::Renderer`] turn those into an [`image_io::Image`].
+//! [`gpu::Renderer`] turn those into an [`image_io::Image`]. [`render`] does all of it
+//! in one call:
+//!
+//! ```no_run
+//! let scene = specula::Scene::load(std::path::Path::new("scene.toml"))?;
+//! let (image, _stats) = specula::render(&scene, &Default::default(), specula::Backend::Auto)?;
+//! specula::image_io::write_png(std::path::Path::new("out.png"), &image, scene.render.srgb)?;
+//! # Ok::<(), specula::Error>(())
+//! ```
 
 pub mod bench;
 pub mod bvh;
@@ -24,6 +32,37 @@ pub use error::{Error, Result};
 pub use image_io::Image;
 pub use prepared::{PreparedScene, RenderOptions, prepare};
 pub use scene::Scene;
+
+/// Which renderer [`render`] uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Backend {
+    /// The GPU when a Vulkan device can be used, else the CPU.
+    #[default]
+    Auto,
+    /// The Vulkan compute backend on the preferred device; an error without one.
+    Gpu,
+    /// The CPU reference renderer.
+    Cpu,
+}
+
+/// Renders `scene` with `options` on `backend`: the image (of the crop, when the options
+/// ask for one) in linear RGB, and what the render measured.
+pub fn render(
+    scene: &Scene,
+    options: &RenderOptions,
+    backend: Backend,
+) -> Result<(Image, RenderStats)> {
+    let prepared = prepare(scene, options)?;
+    let gpu = match backend {
+        Backend::Cpu => None,
+        Backend::Gpu => Some(gpu::Renderer::new(&Default::default())?),
+        Backend::Auto => gpu::Renderer::new(&Default::default()).ok(),
+    };
+    match gpu {
+        Some(mut renderer) => renderer.render(&prepared),
+        None => Ok(cpu::render(&prepared, &|_| {})),
+    }
+}
 
 /// What a render measured.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
