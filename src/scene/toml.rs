@@ -13,6 +13,10 @@ use super::{
 };
 use crate::error::Error;
 
+/// Most vertices a `uv_sphere` may have (a 4096 × 4096 sphere): beyond, a typo in a
+/// scene would take all the memory before anything could say so.
+pub const MAX_UV_SPHERE_VERTICES: u64 = 1 << 24;
+
 /// Reads and parses a `.toml` scene; relative mesh files resolve against its folder.
 pub fn load(path: &Path) -> Result<Scene, Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
@@ -574,10 +578,13 @@ impl MeshEntry {
             if !(s.radius > 0.0 && s.radius.is_finite()) {
                 return Err("uv_sphere radius must be positive".to_string().into());
             }
-            if (s.slices as u64 + 1) * (s.stacks as u64 + 1) > u32::MAX as u64 / 2 {
-                return Err("uv_sphere has too many slices and stacks"
-                    .to_string()
-                    .into());
+            let vertices = (s.slices as u64 + 1) * (s.stacks as u64 + 1);
+            if vertices > MAX_UV_SPHERE_VERTICES {
+                return Err(format!(
+                    "uv_sphere with {} slices and {} stacks has {vertices} vertices, more than {MAX_UV_SPHERE_VERTICES}",
+                    s.slices, s.stacks
+                )
+                .into());
             }
             vec![super::uv_sphere(
                 Vec3::from(s.center),
