@@ -40,9 +40,11 @@ impl Random {
 
 fn random_scene(seed: u64) -> Scene {
     let mut r = Random(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
-    let mut scene = Scene::default();
-    scene.width = 80;
-    scene.height = 60;
+    let mut scene = Scene {
+        width: 80,
+        height: 60,
+        ..Scene::default()
+    };
     scene.camera.eye = Vec3::new(r.range(-1.0, 1.0), r.range(1.0, 3.0), 7.0);
     scene.camera.target = Vec3::new(0.0, 0.5, 0.0);
     if r.next() < 0.2 {
