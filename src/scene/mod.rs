@@ -569,17 +569,11 @@ fn validate_light(l: &Light) -> Result<(), String> {
                 || !spot.direction.is_finite()
                 || !spot.cutoff_deg.is_finite()
                 || !spot.exponent.is_finite()
-                || attenuation.iter().any(|a| !a.is_finite())
             {
                 return Err("non-finite number".into());
             }
             validate_spot(&spot)?;
-            if attenuation.iter().any(|&a| a < 0.0) {
-                return Err("attenuation factors must not be negative".into());
-            }
-            if attenuation.iter().all(|&a| a == 0.0) {
-                return Err("attenuation factors are all zero (infinite light)".into());
-            }
+            validate_attenuation(attenuation)?;
         }
         LightKind::Area {
             shape,
@@ -601,9 +595,10 @@ fn validate_light(l: &Light) -> Result<(), String> {
                 } => corner.is_finite() && edge_u.is_finite() && edge_v.is_finite(),
                 AreaShape::Sphere { center, radius } => center.is_finite() && radius.is_finite(),
             };
-            if !finite || attenuation.iter().any(|a| !a.is_finite()) {
+            if !finite {
                 return Err("non-finite number".into());
             }
+            validate_attenuation(attenuation)?;
             match shape {
                 AreaShape::Rect { edge_u, edge_v, .. }
                     if edge_u.cross(edge_v).length_squared() == 0.0 =>
@@ -620,9 +615,6 @@ fn validate_light(l: &Light) -> Result<(), String> {
                     "samples {samples} must be between 1 and {}",
                     crate::layout::MAX_LIGHT_SAMPLES
                 ));
-            }
-            if attenuation.iter().any(|&a| a < 0.0) || attenuation.iter().all(|&a| a == 0.0) {
-                return Err("attenuation factors must not be negative, nor all zero".into());
             }
         }
         LightKind::GltfPoint { position, range } => {
@@ -645,6 +637,20 @@ fn validate_light(l: &Light) -> Result<(), String> {
                 return Err("non-finite number or non-positive range".into());
             }
         }
+    }
+    Ok(())
+}
+
+/// GL's three attenuation factors: finite, none negative, not all zero.
+fn validate_attenuation(attenuation: [f32; 3]) -> Result<(), String> {
+    if attenuation.iter().any(|a| !a.is_finite()) {
+        return Err("non-finite attenuation factor".into());
+    }
+    if attenuation.iter().any(|&a| a < 0.0) {
+        return Err("attenuation factors must not be negative".into());
+    }
+    if attenuation.iter().all(|&a| a == 0.0) {
+        return Err("attenuation factors are all zero (infinite light)".into());
     }
     Ok(())
 }
@@ -687,28 +693,10 @@ fn validate_mesh(m: &Mesh, material_count: u32) -> Result<(), String> {
             m.positions.len()
         ));
     }
-    if let Some(i) = m.positions.iter().position(|p| !p.is_finite()) {
-        return Err(format!("position {i} is not finite"));
-    }
-    if let Some(i) = m.normals.iter().position(|n| !n.is_finite()) {
-        return Err(format!("normal {i} is not finite"));
-    }
     if let Some(i) = m.uvs.iter().position(|uv| !uv.is_finite()) {
         return Err(format!("uv {i} is not finite"));
     }
-    let n = m.positions.len() as u32;
-    if let Some((t, tri)) = m
-        .indices
-        .iter()
-        .enumerate()
-        .find(|(_, tri)| tri.iter().any(|&i| i >= n))
-    {
-        return Err(format!(
-            "triangle {t} has index {:?} out of range for {n} vertices",
-            tri
-        ));
-    }
-    Ok(())
+    validate_mesh_indices(m)
 }
 
 /// Per-vertex normals as Gouraud defined them: the normalised sum of the normals of the
@@ -756,6 +744,7 @@ pub(crate) fn finish_mesh(mesh: &mut Mesh) -> Result<(), String> {
     Ok(())
 }
 
+/// Finite positions and normals, as many normals as positions (or none), indices in range.
 fn validate_mesh_indices(mesh: &Mesh) -> Result<(), String> {
     if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
         return Err(format!("position {i} is not finite"));
