@@ -161,6 +161,10 @@ struct RenderArgs {
     /// Render tile I of N (0 <= I < N): the frame's rows split into N bands.
     #[arg(long, value_parser = parse_tile)]
     tile: Option<(u32, u32)>,
+    /// Refuse a frame buffer and BVH needing more host memory than this (bytes, or with
+    /// a K, M or G suffix).
+    #[arg(long, value_parser = parse_size)]
+    max_memory: Option<u64>,
     /// Image width in pixels (overrides the scene's).
     #[arg(long)]
     width: Option<u32>,
@@ -312,6 +316,7 @@ fn render(args: RenderArgs) -> Result<()> {
         spp: args.spp,
         max_depth: args.max_depth,
         crop: args.crop,
+        max_memory: args.max_memory,
         bvh_preset: args.bvh,
     };
     if let Some((index, count)) = args.tile {
@@ -409,6 +414,31 @@ fn parse_crop(text: &str) -> Result<Crop, String> {
         [x0, y0, x1, y1] => Ok(Crop { x0, y0, x1, y1 }),
         _ => Err(format!("{text}: expected x0,y0,x1,y1 in pixels")),
     }
+}
+
+fn parse_size(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let (digits, unit) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
+        _ => (t, 'B'),
+    };
+    let shift = match unit {
+        'B' => 0,
+        'K' => 10,
+        'M' => 20,
+        'G' => 30,
+        _ => {
+            return Err(format!(
+                "{text}: expected bytes, or a number with K, M or G"
+            ));
+        }
+    };
+    digits
+        .trim()
+        .parse::<u64>()
+        .ok()
+        .and_then(|n| n.checked_mul(1 << shift))
+        .ok_or_else(|| format!("{text}: expected bytes, or a number with K, M or G"))
 }
 
 fn parse_tile(text: &str) -> Result<(u32, u32), String> {

@@ -62,6 +62,9 @@ pub struct RenderOptions {
     /// Renders only this part of the frame (pixels keep their place in the whole frame,
     /// so tiles put together equal the whole render).
     pub crop: Option<Crop>,
+    /// Refuse, before allocating, a frame buffer and BVH estimated to need more host
+    /// memory than this many bytes.
+    pub max_memory: Option<u64>,
     pub bvh_preset: BvhPreset,
 }
 
@@ -91,6 +94,14 @@ pub struct PreparedScene {
     /// The part of the frame to render; the whole frame unless a crop was asked for.
     pub crop: Crop,
 }
+
+/// Host bytes a pixel of the frame takes: the linear buffer (12), the GPU read-back
+/// (16) and the encoded image (up to 8).
+pub const FRAME_BYTES_PER_PIXEL: u64 = 36;
+/// Host bytes a triangle takes while the BVH is built and flattened (obvhs's boxes,
+/// sort keys and nodes, then our triangle, index and node arrays), measured as the peak
+/// RSS growth of `specula info` on the million-triangle sample, rounded up.
+pub const BVH_BYTES_PER_TRIANGLE: u64 = 400;
 
 /// Largest frame buffer, in pixels, any backend accepts (a 32k × 32k image).
 pub const MAX_PIXELS: u64 = 1 << 30;
@@ -143,6 +154,21 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         )));
     }
 
+    if let Some(limit) = options.max_memory {
+        let pixels = crop.width() as u64 * crop.height() as u64;
+        let frame_bytes = pixels * FRAME_BYTES_PER_PIXEL;
+        let bvh_bytes = scene.triangle_count() as u64 * BVH_BYTES_PER_TRIANGLE;
+        if frame_bytes + bvh_bytes > limit {
+            return Err(Error::Parameter(format!(
+                "the frame buffer ({} MiB for {pixels} pixels) and the BVH ({} MiB for {} triangles) need about {} MiB, more than --max-memory {} MiB",
+                frame_bytes >> 20,
+                bvh_bytes >> 20,
+                scene.triangle_count(),
+                (frame_bytes + bvh_bytes) >> 20,
+                limit >> 20
+            )));
+        }
+    }
     let mut vertices = Vec::new();
     let mut vertex_materials = Vec::new();
     let mut triangle_indices = Vec::new();

@@ -11,6 +11,9 @@
 //! backends run the same float operations, so a systematic error (a term off by 2%)
 //! shows there even while every pixel stays within 2/255.
 //!
+//! A failing comparison leaves both images and their heat map (the same code as
+//! `specula diff`) in `target/gpu-vs-cpu/`.
+//!
 //! Every render runs with `VK_LAYER_KHRONOS_validation` when it is installed, and any
 //! validation message fails the test. Without a Vulkan device the tests say loudly that
 //! they skipped; under CI (`CI` set) a missing device is a failure.
@@ -200,6 +203,10 @@ fn check(name: &str, scene: &Scene, options: RenderOptions) {
                 .map(|&i| (i as u32 % prepared.width(), i as u32 / prepared.width()))
         );
         eprintln!("{report}");
+        let passed = over_2 <= 0.001 && over_8 <= 0.0001 && stray.is_empty() && c.rmse <= 0.25;
+        if !passed {
+            leave_evidence(name, &gpu, &cpu, srgb);
+        }
         assert!(over_2 <= 0.001, "{report}");
         assert!(over_8 <= 0.0001, "{report}");
         assert!(stray.is_empty(), "{report}");
@@ -220,6 +227,36 @@ fn check(name: &str, scene: &Scene, options: RenderOptions) {
             "{name}: the CPU image is only background"
         );
     });
+}
+
+/// For a failing comparison: both images and the heat map of `specula diff` under
+/// `target/gpu-vs-cpu/`, for the reader.
+fn leave_evidence(name: &str, gpu: &specula::Image, cpu: &specula::Image, srgb: bool) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/gpu-vs-cpu");
+    let _ = std::fs::create_dir_all(&dir);
+    let stem: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    let to_unit = |image: &specula::Image| -> Vec<f32> {
+        image
+            .to_rgb8(srgb)
+            .iter()
+            .map(|&v| v as f32 / 255.0)
+            .collect()
+    };
+    let report =
+        specula::compare::diff_rgb(&to_unit(gpu), &to_unit(cpu), gpu.width, gpu.height, 2.0);
+    let heat = specula::compare::heatmap(&report, 2.0);
+    let _ = specula::image_io::write_rgb8_png(
+        &dir.join(format!("{stem}.heatmap.png")),
+        gpu.width,
+        gpu.height,
+        &heat,
+    );
+    let _ = specula::image_io::write_png(&dir.join(format!("{stem}.gpu.png")), gpu, srgb);
+    let _ = specula::image_io::write_png(&dir.join(format!("{stem}.cpu.png")), cpu, srgb);
+    eprintln!("{name}: images and heat map left in {}", dir.display());
 }
 
 fn toml_scene(text: &str) -> Scene {

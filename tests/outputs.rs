@@ -140,3 +140,30 @@ fn a_failed_render_leaves_the_previous_file_alone() {
         .collect();
     assert!(leftovers.is_empty());
 }
+
+#[test]
+fn max_memory_refuses_before_allocating() {
+    // 960 × 540 pixels at 36 bytes each is 18 MiB, over a 1 MiB cap.
+    let out = specula(&["render", "--max-memory", "1M", "-o", "capped.png"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("more than --max-memory 1 MiB"), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(!dir().join("capped.png").exists());
+    let out = specula(&[
+        "render",
+        "--backend",
+        "cpu",
+        "--max-memory",
+        "1G",
+        "-o",
+        "roomy.png",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = specula(&["render", "--max-memory", "lots", "-o", "x.png"]);
+    assert!(!out.status.success());
+}
