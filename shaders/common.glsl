@@ -138,9 +138,9 @@ layout(push_constant) uniform TileBlock {
     uint width;
     uint height;
     uint output_first_pixel;
+    uint aov;
     uint _pad0;
     uint _pad1;
-    uint _pad2;
 } tile;
 
 // Traversal stack entries, set from the BVH's real depth at pipeline creation.

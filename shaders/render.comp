@@ -31,6 +31,11 @@ void main() {
     uint x = tile.origin_x + local.x;
     uint y = tile.origin_y + local.y;
     uint pixel_index = y * frame.width + x;
+    if (tile.aov != AOV_COLOR) {
+        vec4 value = vec4(aov_value(primary_ray(x, y, vec2(0.5)), tile.aov, pixel_index), 1.0);
+        pixels[pixel_index - tile.output_first_pixel] = value;
+        return;
+    }
     vec3 sum = vec3(0.0);
     for (uint s = 0u; s < frame.spp; ++s) {
         sum += trace(primary_ray(x, y, pixel_sample_offset(pixel_index, s, frame.spp)), pixel_index, s);

@@ -206,7 +206,7 @@ struct Surface {
     uint seed_key;
 };
 
-Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
+Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
     GpuTriangle tri = triangles[hit.index];
     GpuTriangleIndices ti = triangle_indices[tri.scene_index];
     uint i0 = ti.vertices[0];
@@ -239,7 +239,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
         surface.v = v;
         surface.offset_normal = n;
         surface.seed_key = triangle_seed(tri.scene_index);
-    } else if (tri.shading == SHADING_GOURAUD) {
+    } else if (tri.shading == SHADING_GOURAUD && !skip_gouraud) {
         uint side = front ? 0u : 1u;
         surface.has_color = true;
         surface.color = w * vertex_colors[2u * i0 + side].rgb + hit.u * vertex_colors[2u * i1 + side].rgb
@@ -252,7 +252,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p) {
     return surface;
 }
 
-Surface surface_at(Ray ray, Hit hit) {
+Surface surface_at(Ray ray, Hit hit, bool skip_gouraud) {
     vec3 p = ray.origin + hit.t * ray.direction;
     vec3 v = -ray.direction;
     vec3 n;
@@ -266,7 +266,7 @@ Surface surface_at(Ray ray, Hit hit) {
         n = plane.normal;
         material = plane.material;
     } else {
-        return triangle_surface(ray, hit, p);
+        return triangle_surface(ray, hit, p, skip_gouraud);
     }
     bool entering = dot(n, ray.direction) <= 0.0;
     n = entering ? n : -n;
@@ -316,7 +316,7 @@ void split_weights(GpuMaterial material, vec3 n, vec3 d, bool entering, out vec3
 // first), as trace() in src/shading.rs walks it.
 // The local model where `ray` hits `hit`, with the surface for the rays that follow.
 vec3 local_color(Ray ray, Hit hit, uint node_seed, out Surface s) {
-    s = surface_at(ray, hit);
+    s = surface_at(ray, hit, false);
     if (s.has_color) {
         return s.color * s.tint;
     }
@@ -379,4 +379,44 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
         }
     }
     return color;
+}
+
+// An output beside the image for the pixel-centre camera ray. Mirrors aov_value in
+// src/shading.rs.
+vec3 aov_value(Ray ray, uint aov, uint pixel) {
+    Hit hit = closest_hit(ray, INFINITY);
+    if (hit.kind == HIT_NONE) {
+        return vec3(0.0);
+    }
+    if (aov == AOV_DEPTH) {
+        return vec3(hit.t);
+    }
+    if (aov == AOV_PRIMITIVE) {
+        uint index = hit.kind == HIT_TRIANGLE ? triangles[hit.index].scene_index : hit.index;
+        return vec3(float(hit.kind), float(index), 0.0);
+    }
+    Surface s = surface_at(ray, hit, true);
+    if (aov == AOV_NORMAL) {
+        return s.n;
+    }
+    if (aov == AOV_ALBEDO) {
+        return materials[s.material].diffuse * s.tint;
+    }
+    uint seed = s.seed_key == SEED_FROM_PIXEL ? shading_seed(pixel, 0u, 0u) : s.seed_key;
+    vec3 origin = s.p + s.offset_normal * shadow_offset(s.p);
+    vec3 visible = vec3(0.0);
+    uint count = 0u;
+    for (uint i = 0u; i < frame.light_count; ++i) {
+        GpuLight light = lights[i];
+        uint samples = FEATURE_AREA_LIGHTS ? light.samples : 1u;
+        for (uint sample_index = 0u; sample_index < samples; ++sample_index) {
+            vec3 l;
+            float distance_to_light;
+            float factor;
+            light_sample(light, i, s.p, seed, sample_index, l, distance_to_light, factor);
+            visible += shadow_transmittance(Ray(origin, l), distance_to_light);
+            count += 1u;
+        }
+    }
+    return count == 0u ? vec3(1.0) : visible / float(count);
 }

@@ -126,6 +126,44 @@ struct BenchArgs {
     compare: Option<Vec<PathBuf>>,
 }
 
+/// Outputs beside the image, from the pixel-centre camera ray's first hit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Aov {
+    /// Distance along the camera ray (0 where it hits nothing).
+    Depth,
+    /// Shading normal, facing the camera.
+    Normal,
+    /// Diffuse colour times texture.
+    Albedo,
+    /// Kind (1 triangle, 2 sphere, 3 plane) and index, as floats.
+    Primitive,
+    /// Share of the light reaching the point past the shadow rays.
+    Shadow,
+}
+
+impl Aov {
+    fn name(self) -> &'static str {
+        match self {
+            Aov::Depth => "depth",
+            Aov::Normal => "normal",
+            Aov::Albedo => "albedo",
+            Aov::Primitive => "primitive",
+            Aov::Shadow => "shadow",
+        }
+    }
+
+    fn constant(self) -> u32 {
+        use specula::layout::*;
+        match self {
+            Aov::Depth => AOV_DEPTH,
+            Aov::Normal => AOV_NORMAL,
+            Aov::Albedo => AOV_ALBEDO,
+            Aov::Primitive => AOV_PRIMITIVE,
+            Aov::Shadow => AOV_SHADOW,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum BuiltinScene {
     /// The default scene `specula render` shows.
@@ -161,6 +199,9 @@ struct RenderArgs {
     /// Render tile I of N (0 <= I < N): the frame's rows split into N bands.
     #[arg(long, value_parser = parse_tile)]
     tile: Option<(u32, u32)>,
+    /// Also write these outputs, each as `<stem>.<aov>.exr` beside the image.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    aov: Vec<Aov>,
     /// Refuse a frame buffer and BVH needing more host memory than this (bytes, or with
     /// a K, M or G suffix).
     #[arg(long, value_parser = parse_size)]
@@ -354,9 +395,24 @@ fn render(args: RenderArgs) -> Result<()> {
         },
     };
     let backend_kind = if gpu.is_some() { "gpu" } else { "cpu" };
+    let mut outputs = vec![args.output.display().to_string()];
+    let aov_path = |aov: Aov| {
+        let stem = args
+            .output
+            .file_stem()
+            .map_or("out".into(), |s| s.to_string_lossy());
+        args.output
+            .with_file_name(format!("{stem}.{}.exr", aov.name()))
+    };
     let (image, stats, backend) = match gpu {
         Some(mut renderer) => {
             let (image, stats) = renderer.render(&prepared)?;
+            for &aov in &args.aov {
+                let (values, _) = renderer.render_aov(&prepared, aov.constant())?;
+                let path = aov_path(aov);
+                image_io::write_image(&path, &values, false, image_io::OutputFormat::Exr)?;
+                outputs.push(path.display().to_string());
+            }
             let name = format!("gpu ({})", renderer.context().info.name);
             (image, stats, name)
         }
@@ -365,6 +421,12 @@ fn render(args: RenderArgs) -> Result<()> {
             let progress = |done: u64| bar.set_position(done);
             let (image, stats) = specula::cpu::render(&prepared, &progress);
             bar.finish_and_clear();
+            for &aov in &args.aov {
+                let values = specula::cpu::render_aov(&prepared, aov.constant());
+                let path = aov_path(aov);
+                image_io::write_image(&path, &values, false, image_io::OutputFormat::Exr)?;
+                outputs.push(path.display().to_string());
+            }
             let threads = rayon::current_num_threads();
             (image, stats, format!("cpu ({threads} threads)"))
         }
@@ -397,7 +459,7 @@ fn render(args: RenderArgs) -> Result<()> {
             "mrays_per_second": stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6,
             "bvh_preset": prepared.bvh_preset.name(),
             "bvh_build_seconds": prepared.bvh_build_time.as_secs_f64(),
-            "outputs": [args.output.display().to_string()],
+            "outputs": outputs,
         });
         outln!("{summary}");
     }

@@ -116,6 +116,22 @@ pub const MAX_LIGHT_SAMPLES: u32 = 1024;
 /// `Surface::seed_key` when the shading point's random numbers come from the pixel.
 pub const SEED_FROM_PIXEL: u32 = u32::MAX;
 
+/// `GpuTile::aov`: the rendered colour.
+pub const AOV_COLOR: u32 = 0;
+/// `GpuTile::aov`: distance along the pixel-centre camera ray to the first hit (0 for
+/// none), in every channel.
+pub const AOV_DEPTH: u32 = 1;
+/// `GpuTile::aov`: the shading normal at the first hit, facing the camera (0 for none).
+pub const AOV_NORMAL: u32 = 2;
+/// `GpuTile::aov`: the material's diffuse colour times its texture at the first hit.
+pub const AOV_ALBEDO: u32 = 3;
+/// `GpuTile::aov`: the first hit's kind (1 triangle, 2 sphere, 3 plane, 0 none) and
+/// index (a triangle's scene-order index), as floats (exact below 2^24).
+pub const AOV_PRIMITIVE: u32 = 4;
+/// `GpuTile::aov`: the mean over the lights (and their samples) of the light reaching
+/// the first hit past the shadow rays, per channel: 1 lit, 0 in shadow.
+pub const AOV_SHADOW: u32 = 5;
+
 /// `GpuMaterial::texture` of an untextured material.
 pub const NO_TEXTURE: u32 = u32::MAX;
 /// `GpuTexture::wrap_s`/`wrap_t`: GL_REPEAT.
@@ -347,7 +363,9 @@ pub struct GpuTile {
     pub height: u32,
     /// Image pixel index of element 0 of the bound output range.
     pub output_first_pixel: u32,
-    pub _pad: [u32; 3],
+    /// What the render kernel writes: `AOV_COLOR`, or one of the other `AOV_*`.
+    pub aov: u32,
+    pub _pad: [u32; 2],
 }
 
 const _: () = {
@@ -422,5 +440,11 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("MAX_RAY_DEPTH", u(MAX_RAY_DEPTH)),
         ("MAX_SHADOW_LAYERS", u(MAX_SHADOW_LAYERS)),
         ("SEED_FROM_PIXEL", u(SEED_FROM_PIXEL)),
+        ("AOV_COLOR", u(AOV_COLOR)),
+        ("AOV_DEPTH", u(AOV_DEPTH)),
+        ("AOV_NORMAL", u(AOV_NORMAL)),
+        ("AOV_ALBEDO", u(AOV_ALBEDO)),
+        ("AOV_PRIMITIVE", u(AOV_PRIMITIVE)),
+        ("AOV_SHADOW", u(AOV_SHADOW)),
     ]
 }

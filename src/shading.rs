@@ -400,7 +400,7 @@ fn triangle_surface(
         surface.v = v;
         surface.offset_normal = n;
         surface.seed_key = triangle_seed(tri.scene_index);
-    } else if tri.shading == SHADING_GOURAUD {
+    } else if tri.shading == SHADING_GOURAUD && !vertex_colors.is_empty() {
         let side = if front { 0 } else { 1 };
         surface.color = Some(
             w * vertex_colors[i0 as usize][side]
@@ -585,4 +585,59 @@ pub fn trace(
         }
     }
     color
+}
+
+/// An output beside the image (`AOV_*` in `layout`) for the pixel-centre camera `ray` of
+/// pixel `pixel`: depth, normal, albedo, primitive or shadow at the first hit.
+pub fn aov_value(scene: &PreparedScene, ray: &Ray, aov: u32, pixel: u32) -> Vec3 {
+    let hit = traverse::closest_hit(scene, ray, f32::INFINITY);
+    if hit.kind == HIT_NONE {
+        return Vec3::ZERO;
+    }
+    if aov == AOV_DEPTH {
+        return Vec3::splat(hit.t);
+    }
+    if aov == AOV_PRIMITIVE {
+        let index = if hit.kind == crate::cpu::traverse::HIT_TRIANGLE {
+            scene.triangles[hit.index as usize].scene_index
+        } else {
+            hit.index
+        };
+        return Vec3::new(hit.kind as f32, index as f32, 0.0);
+    }
+    // Gouraud colours are not needed for any of the others.
+    let s = surface_at(scene, ray, &hit, &[]);
+    if aov == AOV_NORMAL {
+        return s.n;
+    }
+    if aov == AOV_ALBEDO {
+        return Vec3::from(scene.materials[s.material as usize].diffuse) * s.tint;
+    }
+    let seed = if s.seed_key == SEED_FROM_PIXEL {
+        shading_seed(pixel, 0, 0)
+    } else {
+        s.seed_key
+    };
+    let origin = s.p + s.offset_normal * shadow_offset(s.p);
+    let mut visible = Vec3::ZERO;
+    let mut count = 0u32;
+    for (light_index, light) in scene.lights.iter().enumerate() {
+        for sample in 0..light.samples {
+            let (l, distance, _) = light_sample(light, light_index as u32, s.p, seed, sample);
+            visible += shadow_transmittance(
+                scene,
+                Ray {
+                    origin,
+                    direction: l,
+                },
+                distance,
+            );
+            count += 1;
+        }
+    }
+    if count == 0 {
+        Vec3::ONE
+    } else {
+        visible / count as f32
+    }
 }

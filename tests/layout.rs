@@ -185,7 +185,7 @@ fn rust_and_glsl_layouts_agree() {
         ("GpuRayHit", fields!(GpuRayHit: t, kind, index)),
         (
             "TileBlock",
-            fields!(GpuTile: origin_x, origin_y, width, height, output_first_pixel),
+            fields!(GpuTile: origin_x, origin_y, width, height, output_first_pixel, aov),
         ),
     ];
     for (glsl, (size, members)) in &cases {

@@ -64,6 +64,30 @@ pub fn render_pixel(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], x: u32, 
     sum / spp as f32
 }
 
+/// Renders one of the `AOV_*` outputs of the frame (or its crop) from the pixel-centre
+/// camera rays, as the GPU kernel does.
+pub fn render_aov(scene: &PreparedScene, aov: u32) -> Image {
+    let crop = scene.crop;
+    let (width, height) = (crop.width(), crop.height());
+    let mut pixels = vec![Vec3::ZERO; width as usize * height as usize];
+    pixels
+        .par_chunks_mut(width as usize)
+        .enumerate()
+        .for_each(|(row_index, row)| {
+            let y = crop.y0 + row_index as u32;
+            for (column, pixel) in row.iter_mut().enumerate() {
+                let x = crop.x0 + column as u32;
+                let ray = primary_ray(scene, x, y, 0.5, 0.5);
+                *pixel = shading::aov_value(scene, &ray, aov, y * scene.width() + x);
+            }
+        });
+    Image {
+        width,
+        height,
+        pixels,
+    }
+}
+
 /// Renders the frame (or its crop: the image then holds only the crop's pixels, each
 /// computed exactly as in the whole frame). `progress` is told after each row.
 pub fn render(scene: &PreparedScene, progress: &(dyn Fn(u64) + Sync)) -> (Image, RenderStats) {

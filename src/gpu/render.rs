@@ -106,6 +106,15 @@ impl Renderer {
     /// Renders `scene`; the stats carry wall time (upload, dispatch and read-back) and
     /// device time from timestamp queries.
     pub fn render(&mut self, scene: &PreparedScene) -> Result<(Image, RenderStats), Error> {
+        self.render_aov(scene, AOV_COLOR)
+    }
+
+    /// Renders one of the `AOV_*` outputs of `scene` (`AOV_COLOR` is the image).
+    pub fn render_aov(
+        &mut self,
+        scene: &PreparedScene,
+        aov: u32,
+    ) -> Result<(Image, RenderStats), Error> {
         let start = Instant::now();
         self.check_limits(scene)?;
         let bands = OutputBands::new(scene, &self.context)?;
@@ -128,7 +137,7 @@ impl Renderer {
             hits: 16,
         };
         let result = self.run(&buffers, ranges, |r, cb, set| {
-            r.record_render(scene, &bands, cb, set)
+            r.record_render(scene, &bands, aov, cb, set)
         });
         let image = result.and_then(|gpu_seconds| {
             let mapped = buffers.get(TAG_READBACK).mapped()?;
@@ -599,6 +608,7 @@ impl Renderer {
         &self,
         scene: &PreparedScene,
         bands: &OutputBands,
+        aov: u32,
         cb: vk::CommandBuffer,
         set: vk::DescriptorSet,
     ) {
@@ -606,7 +616,7 @@ impl Renderer {
             return;
         };
         let device = &self.context.device;
-        if scene.has_gouraud() {
+        if scene.has_gouraud() && aov == AOV_COLOR {
             self.bind(cb, set, p.vertex, [0; 3]);
             // One dispatch per slice of vertices that fits maxComputeWorkGroupCount; the
             // push constants' origin_x is the slice's first vertex.
@@ -650,7 +660,8 @@ impl Renderer {
                         width: TILE_SIZE.min(crop.x1 - tile_x),
                         height: TILE_SIZE.min(last_row - tile_y),
                         output_first_pixel: first_row * scene.width(),
-                        _pad: [0; 3],
+                        aov,
+                        _pad: [0; 2],
                     };
                     let groups = [
                         tile.width.div_ceil(RENDER_WORKGROUP_WIDTH),

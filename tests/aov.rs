@@ -1,0 +1,175 @@
+//! Outputs beside the image: known answers on the CPU, and the GPU against the CPU —
+//! depth and primitive exactly (to float rounding for depth) except where a neighbouring
+//! pixel sees another primitive, the others within 1/255 on the same pixels.
+
+use std::path::Path;
+
+use glam::Vec3;
+use specula::cpu::traverse::{HIT_PLANE, HIT_SPHERE, closest_hit};
+use specula::layout::{AOV_ALBEDO, AOV_DEPTH, AOV_NORMAL, AOV_PRIMITIVE, AOV_SHADOW};
+use specula::{RenderOptions, prepare};
+
+fn scene() -> specula::Scene {
+    specula::scene::toml::parse(
+        r#"
+        [camera]
+        projection = "orthographic"
+        half_height = 2.0
+        eye = [0.0, 5.0, 0.0]
+        target = [0.0, 0.0, 0.0]
+        up = [0.0, 0.0, -1.0]
+        width = 64
+        height = 64
+        [[material]]
+        name = "red"
+        diffuse = [0.9, 0.1, 0.1]
+        [[plane]]
+        normal = [0.0, 1.0, 0.0]
+        [[sphere]]
+        center = [0.0, 1.0, 0.0]
+        radius = 1.0
+        material = "red"
+        [[light]]
+        position = [0.0, 1.0, 0.0, 0.0]
+        "#,
+        Path::new("aov.toml"),
+        Path::new("."),
+    )
+    .unwrap()
+}
+
+#[test]
+fn known_answers_from_above() {
+    // Looking straight down from y = 5: the plane is 5 away, the sphere's top 3 away.
+    let prepared = prepare(&scene(), &RenderOptions::default()).unwrap();
+    let at = |aov: u32, x: u32, y: u32| specula::cpu::render_aov(&prepared, aov).pixel(x, y);
+    let centre = (32, 32);
+    // The pixel centre is 1/32 of a unit off the sphere's axis.
+    assert!((at(AOV_DEPTH, centre.0, centre.1).x - 3.0).abs() < 1e-3);
+    assert!((at(AOV_DEPTH, 1, 1).x - 5.0).abs() < 1e-5);
+    assert!((at(AOV_NORMAL, centre.0, centre.1) - Vec3::Y).length() < 0.05);
+    assert_eq!(at(AOV_NORMAL, 1, 1), Vec3::Y);
+    assert_eq!(
+        at(AOV_PRIMITIVE, centre.0, centre.1),
+        Vec3::new(HIT_SPHERE as f32, 0.0, 0.0)
+    );
+    assert_eq!(
+        at(AOV_PRIMITIVE, 1, 1),
+        Vec3::new(HIT_PLANE as f32, 0.0, 0.0)
+    );
+    assert_eq!(at(AOV_ALBEDO, centre.0, centre.1), Vec3::new(0.9, 0.1, 0.1));
+    assert_eq!(at(AOV_ALBEDO, 1, 1), Vec3::splat(0.8));
+    // The light shines straight down: all that is seen from above is lit.
+    assert_eq!(at(AOV_SHADOW, centre.0, centre.1), Vec3::ONE);
+    assert_eq!(at(AOV_SHADOW, 1, 1), Vec3::ONE);
+    // With the light low in the +x direction, the plane beside the sphere on -x is dark.
+    let mut low = scene();
+    low.lights[0].kind = specula::scene::LightKind::Directional {
+        direction: Vec3::new(1.0, 0.3, 0.0).normalize(),
+    };
+    let prepared = prepare(&low, &RenderOptions::default()).unwrap();
+    let ray = specula::cpu::primary_ray(&prepared, 12, 32, 0.5, 0.5);
+    assert_eq!(closest_hit(&prepared, &ray, f32::INFINITY).kind, HIT_PLANE);
+    assert_eq!(
+        specula::cpu::render_aov(&prepared, AOV_SHADOW).pixel(12, 32),
+        Vec3::ZERO
+    );
+}
+
+#[test]
+fn gpu_aovs_match_the_cpu() {
+    let mut gpu = match specula::gpu::Renderer::new(&specula::gpu::ContextOptions {
+        validation: true,
+        ..Default::default()
+    }) {
+        Ok(r) => r,
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("\n*** SKIPPED: no Vulkan device, GPU AOV test not run: {e} ***\n");
+            return;
+        }
+        Err(e) => panic!("CI needs a Vulkan device (lavapipe): {e}"),
+    };
+    let default = specula::scene::builtin::default_scene().unwrap();
+    let options = RenderOptions {
+        width: Some(160),
+        height: Some(90),
+        ..RenderOptions::default()
+    };
+    let prepared = prepare(&default, &options).unwrap();
+    let primitive = specula::cpu::render_aov(&prepared, AOV_PRIMITIVE);
+    let (w, h) = (prepared.width() as i64, prepared.height() as i64);
+    let interior = |i: usize| {
+        let (x, y) = (i as i64 % w, i as i64 / w);
+        (-1..=1).all(|dy| {
+            (-1..=1).all(|dx| {
+                let (nx, ny) = ((x + dx).clamp(0, w - 1), (y + dy).clamp(0, h - 1));
+                primitive.pixels[(ny * w + nx) as usize] == primitive.pixels[i]
+            })
+        })
+    };
+    for (aov, tolerance) in [
+        (AOV_DEPTH, 1e-4),
+        (AOV_PRIMITIVE, 0.0),
+        (AOV_NORMAL, 1.0 / 255.0),
+        (AOV_ALBEDO, 1.0 / 255.0),
+    ] {
+        let cpu = specula::cpu::render_aov(&prepared, aov);
+        let (on_gpu, _) = gpu.render_aov(&prepared, aov).unwrap();
+        let mut edge_differences = 0;
+        for (i, (g, c)) in on_gpu.pixels.iter().zip(&cpu.pixels).enumerate() {
+            let scale = if aov == AOV_DEPTH { c.x.max(1.0) } else { 1.0 };
+            if (*g - *c).abs().max_element() > tolerance * scale {
+                assert!(!interior(i), "AOV {aov}, pixel {i}: GPU {g}, CPU {c}");
+                edge_differences += 1;
+            }
+        }
+        assert!(
+            edge_differences as f64 <= 0.001 * cpu.pixels.len() as f64,
+            "AOV {aov}"
+        );
+    }
+    // Shadow visibility may flip along shadow edges: the same bar as the image.
+    let cpu = specula::cpu::render_aov(&prepared, AOV_SHADOW);
+    let (on_gpu, _) = gpu.render_aov(&prepared, AOV_SHADOW).unwrap();
+    let c = specula::compare::compare(&on_gpu, &cpu, false, &[2, 8]);
+    assert!(
+        c.fraction_over(2) <= 0.001 && c.fraction_over(8) <= 0.0001,
+        "{c:?}"
+    );
+    assert!(specula::gpu::take_validation_messages().is_empty());
+}
+
+#[test]
+fn the_cli_writes_each_aov_beside_the_image() {
+    let dir = std::env::temp_dir().join(format!("specula-aov-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_specula"))
+        .args([
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "32",
+            "--height",
+            "18",
+        ])
+        .args([
+            "--aov",
+            "depth,normal,albedo,primitive,shadow",
+            "-o",
+            "frame.png",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for aov in ["depth", "normal", "albedo", "primitive", "shadow"] {
+        let (w, h, _) =
+            specula::image_io::read_rgb_f32(&dir.join(format!("frame.{aov}.exr"))).unwrap();
+        assert_eq!((w, h), (32, 18), "{aov}");
+    }
+}
