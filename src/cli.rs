@@ -379,12 +379,12 @@ fn render(args: RenderArgs) -> Result<()> {
         Backend::Gpu => Some(gpu::Renderer::new(&ContextOptions {
             device: args.device.clone(),
             validation: false,
-            storage_buffer_limit: None,
+            ..ContextOptions::default()
         })?),
         Backend::Auto => match gpu::Renderer::new(&ContextOptions {
             device: args.device.clone(),
             validation: false,
-            storage_buffer_limit: None,
+            ..ContextOptions::default()
         }) {
             Ok(r) => Some(r),
             Err(e) if args.device.is_none() => {

@@ -8,11 +8,15 @@ use specula::gpu::{ContextOptions, Renderer};
 use specula::{RenderOptions, prepare};
 
 fn renderer(limit: Option<u64>) -> Option<Renderer> {
-    match Renderer::new(&ContextOptions {
-        device: None,
+    renderer_with(ContextOptions {
         validation: true,
         storage_buffer_limit: limit,
-    }) {
+        ..ContextOptions::default()
+    })
+}
+
+fn renderer_with(options: ContextOptions) -> Option<Renderer> {
+    match Renderer::new(&options) {
         Ok(r) => Some(r),
         Err(e) if std::env::var_os("CI").is_none() => {
             eprintln!("\n*** SKIPPED: no Vulkan device, GPU limit test not run: {e} ***\n");
@@ -33,6 +37,21 @@ fn a_buffer_over_the_limit_is_refused_with_the_numbers() {
     assert!(message.contains("too large"), "{message}");
     assert!(message.contains("maxStorageBufferRange"), "{message}");
     assert!(message.contains("BVH nodes buffer needs"), "{message}");
+}
+
+#[test]
+fn a_scene_over_the_device_memory_is_refused_before_upload() {
+    let Some(mut renderer) = renderer_with(ContextOptions {
+        device_memory_limit: Some(1 << 20),
+        ..ContextOptions::default()
+    }) else {
+        return;
+    };
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
+    let message = renderer.render(&prepared).unwrap_err().to_string();
+    assert!(message.contains("of device-local memory"), "{message}");
+    assert!(message.contains("1.0 MiB"), "{message}");
 }
 
 #[test]

@@ -42,7 +42,7 @@ fn with_renderer(f: impl FnOnce(&mut Renderer)) {
         Renderer::new(&ContextOptions {
             device: None,
             validation: true,
-            storage_buffer_limit: None,
+            ..ContextOptions::default()
         })
         .map_err(|e| e.to_string())
     });

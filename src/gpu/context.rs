@@ -53,6 +53,8 @@ pub struct ContextOptions {
     /// Treat the device's `maxStorageBufferRange` as at most this many bytes: renders as a
     /// smaller device would, to check that a scene fits one (and to test the limits).
     pub storage_buffer_limit: Option<u64>,
+    /// Treat the device as having at most this many bytes of device-local memory.
+    pub device_memory_limit: Option<u64>,
 }
 
 /// What `specula devices` shows of a device.
@@ -342,6 +344,9 @@ impl Context {
             }
         };
         let (mut info, physical_device, queue_family, timestamps) = candidates.swap_remove(chosen);
+        if let Some(limit) = options.device_memory_limit {
+            info.device_local_bytes = info.device_local_bytes.min(limit);
+        }
         if let Some(limit) = options.storage_buffer_limit {
             info.max_storage_buffer_range = info
                 .max_storage_buffer_range

@@ -236,6 +236,16 @@ impl Renderer {
     }
 
     fn check_limits(&self, scene: &PreparedScene) -> Result<(), Error> {
+        let needed = Renderer::device_bytes(scene);
+        let available = self.context.info.device_local_bytes;
+        if available > 0 && needed > available {
+            return Err(Error::Gpu(format!(
+                "the scene is too large for {}: its buffers need {}, the device has {} of device-local memory; use --backend cpu",
+                self.context.info.name,
+                human_bytes(needed),
+                human_bytes(available)
+            )));
+        }
         let limit = self.context.info.max_storage_buffer_range as u64;
         let mut arrays: Vec<(&str, u64)> = storage_arrays(scene)
             .iter()
