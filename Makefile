@@ -1,4 +1,4 @@
-# The two commands of the README's quick start, and what they are made of.
+# Shortcuts for the README's quick start.
 
 .PHONY: deps render test
 
@@ -9,12 +9,6 @@ deps:
 render: deps
 	cargo run --quiet -- render -o default.png
 
-# Every check: formatting, clippy, the test suite (GPU tests run on lavapipe under the
-# Khronos validation layer), the docs without warnings, and a build of the benches.
-test: deps
-	cargo fmt --check
-	cargo clippy --all-targets -- -D warnings
-	cargo test
-	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
-	cargo bench --no-run
-
+# Every check, as CI runs them.
+test:
+	.ci/run
