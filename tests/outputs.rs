@@ -40,9 +40,13 @@ fn bright_scene() -> PathBuf {
 }
 
 fn specula(args: &[&str]) -> std::process::Output {
+    specula_in(&dir(), args)
+}
+
+fn specula_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_specula"))
         .args(args)
-        .current_dir(dir())
+        .current_dir(dir)
         .output()
         .unwrap()
 }
@@ -125,15 +129,18 @@ fn json_is_the_only_thing_on_stdout() {
 
 #[test]
 fn a_failed_render_leaves_the_previous_file_alone() {
-    std::fs::write(dir().join("keep.png"), b"previous").unwrap();
-    let out = specula(&["render", "missing.toml", "-o", "keep.png"]);
+    // A folder of its own: the other tests' renders write temporary files as they go.
+    let dir = dir().join("failed");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("keep.png"), b"previous").unwrap();
+    let out = specula_in(&dir, &["render", "missing.toml", "-o", "keep.png"]);
     assert!(!out.status.success());
-    assert_eq!(std::fs::read(dir().join("keep.png")).unwrap(), b"previous");
-    let out = specula(&["render", "-o", "picture.jpg"]);
+    assert_eq!(std::fs::read(dir.join("keep.png")).unwrap(), b"previous");
+    let out = specula_in(&dir, &["render", "-o", "picture.jpg"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown image format"));
     // No temporary files are left behind.
-    let leftovers: Vec<_> = std::fs::read_dir(dir())
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok())
         .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
