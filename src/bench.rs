@@ -20,7 +20,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::cpu::traverse::{self, HIT_NONE, HIT_PLANE, HIT_SPHERE, Ray};
+use crate::cpu::traverse::{self, HIT_NONE, Ray};
 use crate::error::Error;
 use crate::gpu::Renderer;
 use crate::layout::{GpuRay, GpuRayHit, TRACE_ANY, TRACE_CLOSEST};
@@ -143,7 +143,15 @@ pub fn shadow_rays(scene: &PreparedScene, rays: &[GpuRay], hits: &[GpuRayHit]) -
                 direction: Vec3::from(r.direction),
             };
             let p = ray.origin + h.t * ray.direction;
-            let n = geometric_normal(scene, &ray, h);
+            // The renderer's own surface: its geometric normal on the camera's side.
+            let hit = traverse::Hit {
+                t: h.t,
+                kind: h.kind,
+                index: h.index,
+                u: 0.0,
+                v: 0.0,
+            };
+            let n = shading::surface_at(scene, &ray, &hit, &[]).offset_normal;
             let origin = p + n * shading::shadow_offset(p);
             scene.lights.iter().map(move |light| {
                 let (l, distance, _) = shading::light_geometry(light, p);
@@ -191,24 +199,6 @@ fn gpu_ray(ray: &Ray, t_max: f32) -> GpuRay {
         direction: ray.direction.into(),
         _pad: 0,
     }
-}
-
-/// The surface's geometric normal at a hit, turned toward the side the ray came from.
-fn geometric_normal(scene: &PreparedScene, ray: &Ray, hit: &GpuRayHit) -> Vec3 {
-    let p = ray.origin + hit.t * ray.direction;
-    let n = match hit.kind {
-        HIT_SPHERE => {
-            let s = &scene.spheres[hit.index as usize];
-            (p - Vec3::from(s.center)) / s.radius
-        }
-        HIT_PLANE => Vec3::from(scene.planes[hit.index as usize].normal),
-        _ => {
-            let [a, b, c] =
-                crate::prepared::triangle_positions(&scene.triangles[hit.index as usize]);
-            (b - a).cross(c - a).normalize_or_zero()
-        }
-    };
-    if n.dot(ray.direction) > 0.0 { -n } else { n }
 }
 
 /// The CPU backend on a list of rays: closest hit or any hit, in parallel.
@@ -290,6 +280,8 @@ pub struct BenchScene<'a> {
     pub primary: Vec<GpuRay>,
     pub shadow: Vec<GpuRay>,
     pub random: Vec<GpuRay>,
+    /// Share of the primary rays that hit something (the render workload's hit rate).
+    pub primary_hit_rate: f64,
 }
 
 impl<'a> BenchScene<'a> {
@@ -304,12 +296,15 @@ impl<'a> BenchScene<'a> {
         let hits = cpu_trace(scene, &primary, TRACE_CLOSEST);
         let shadow = shadow_rays(scene, &primary, &hits);
         let random = random_rays(bounds, random_rays_count);
+        let primary_hit_rate =
+            hits.iter().filter(|h| h.kind != HIT_NONE).count() as f64 / hits.len().max(1) as f64;
         BenchScene {
             name,
             scene,
             primary,
             shadow,
             random,
+            primary_hit_rate,
         }
     }
 
@@ -395,8 +390,7 @@ pub fn run_row(
         }
     }
     let hit_rate = if workload == Workload::Render {
-        let hits = cpu_trace(scene, &bench.primary, TRACE_CLOSEST);
-        hits.iter().filter(|h| h.kind != HIT_NONE).count() as f64 / hits.len().max(1) as f64
+        bench.primary_hit_rate
     } else {
         hit_count as f64 / rays.len().max(1) as f64
     };

@@ -3,8 +3,6 @@
 
 use std::time::Duration;
 
-use glam::Vec3;
-
 use crate::bvh::{self, BvhPreset};
 use crate::error::Error;
 use crate::layout::*;
@@ -496,9 +494,4 @@ fn gpu_light(light: &crate::scene::Light) -> GpuLight {
         }
     }
     g
-}
-
-/// Positions of a triangle in BVH order, as `Vec3`s.
-pub fn triangle_positions(t: &GpuTriangle) -> [Vec3; 3] {
-    [Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2)]
 }
