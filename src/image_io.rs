@@ -101,22 +101,10 @@ pub fn write_image(
         |e: image::ImageError| Error::scene(path, format!("cannot encode image: {e}"));
     let mut encoded = Vec::new();
     match format {
-        OutputFormat::Png8 => return write_png(path, image, srgb),
-        OutputFormat::Png16 => {
-            let levels: Vec<u16> = image
-                .pixels
-                .iter()
-                .flat_map(|p| p.to_array())
-                .map(|c| quantize16(c, srgb))
-                .collect();
-            image::codecs::png::PngEncoder::new(&mut encoded)
-                .write_image(
-                    bytemuck::cast_slice(&levels),
-                    image.width,
-                    image.height,
-                    image::ExtendedColorType::Rgb16,
-                )
-                .map_err(encode_error)?;
+        OutputFormat::Png8 | OutputFormat::Png16 => {
+            let depth = if format == OutputFormat::Png16 { 16 } else { 8 };
+            let samples = png_samples(image, srgb, depth);
+            return write_png_samples(path, image.width, image.height, depth, &samples, None);
         }
         OutputFormat::Exr => {
             let floats: Vec<f32> = image.pixels.iter().flat_map(|p| p.to_array()).collect();
@@ -157,17 +145,62 @@ pub fn quantize16(linear: f32, srgb: bool) -> u16 {
 /// Writes `image` as an 8-bit PNG. The file appears under `path` only once complete:
 /// it is written beside it under a temporary name and renamed.
 pub fn write_png(path: &Path, image: &Image, srgb: bool) -> Result<(), Error> {
-    let rgb = image.to_rgb8(srgb);
-    let mut encoded = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut encoded)
-        .write_image(
-            &rgb,
-            image.width,
-            image.height,
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| Error::scene(path, format!("cannot encode PNG: {e}")))?;
-    write_atomically(path, &encoded)
+    write_png_samples(
+        path,
+        image.width,
+        image.height,
+        8,
+        &image.to_rgb8(srgb),
+        None,
+    )
+}
+
+/// The samples of `image` as a PNG of `bit_depth` (8 or 16) stores them: levels as
+/// [`quantize`] and [`quantize16`] make them, 16-bit ones big-endian.
+pub fn png_samples(image: &Image, srgb: bool, bit_depth: u8) -> Vec<u8> {
+    if bit_depth == 16 {
+        image
+            .pixels
+            .iter()
+            .flat_map(|p| p.to_array())
+            .flat_map(|c| quantize16(c, srgb).to_be_bytes())
+            .collect()
+    } else {
+        image.to_rgb8(srgb)
+    }
+}
+
+/// Encodes RGB `samples` (as [`png_samples`] lays them out) as a PNG of `bit_depth`, with
+/// an optional `tEXt` chunk `(keyword, text)`, and writes it atomically. Every PNG the
+/// renderer writes goes through here.
+pub fn write_png_samples(
+    path: &Path,
+    width: u32,
+    height: u32,
+    bit_depth: u8,
+    samples: &[u8],
+    text: Option<(&str, String)>,
+) -> Result<(), Error> {
+    let fail = |e: png::EncodingError| Error::scene(path, format!("cannot encode PNG: {e}"));
+    let mut bytes = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut bytes, width, height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(if bit_depth == 16 {
+            png::BitDepth::Sixteen
+        } else {
+            png::BitDepth::Eight
+        });
+        if let Some((keyword, text)) = text {
+            encoder
+                .add_text_chunk(keyword.to_string(), text)
+                .map_err(fail)?;
+        }
+        let mut writer = encoder.write_header().map_err(fail)?;
+        writer.write_image_data(samples).map_err(fail)?;
+        writer.finish().map_err(fail)?;
+    }
+    write_atomically(path, &bytes)
 }
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
@@ -219,9 +252,5 @@ pub fn read_rgb_f32(path: &Path) -> Result<(u32, u32, Vec<f32>), Error> {
 
 /// Writes 8-bit RGB bytes as a PNG, atomically.
 pub fn write_rgb8_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), Error> {
-    let mut encoded = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut encoded)
-        .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
-        .map_err(|e| Error::scene(path, format!("cannot encode PNG: {e}")))?;
-    write_atomically(path, &encoded)
+    write_png_samples(path, width, height, 8, rgb, None)
 }

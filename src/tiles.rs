@@ -9,7 +9,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
-use crate::image_io::{Image, quantize16, write_atomically};
+use crate::image_io::{Image, png_samples, write_png_samples};
 use crate::prepared::{Crop, PreparedScene};
 
 /// The `tEXt` keyword of the metadata.
@@ -65,54 +65,16 @@ pub fn scene_hash(scene: &PreparedScene) -> String {
 
 /// Writes `image` as an 8- or 16-bit PNG with `info` in its metadata, atomically.
 pub fn write_png(path: &Path, image: &Image, info: &TileInfo) -> Result<(), Error> {
-    let samples: Vec<u8> = match info.bit_depth {
-        16 => image
-            .pixels
-            .iter()
-            .flat_map(|p| p.to_array())
-            .flat_map(|c| quantize16(c, info.srgb).to_be_bytes())
-            .collect(),
-        _ => image.to_rgb8(info.srgb),
-    };
+    let samples = png_samples(image, info.srgb, info.bit_depth);
     let text = serde_json::to_string(info).map_err(|e| Error::Parameter(e.to_string()))?;
-    encode_png(
+    write_png_samples(
         path,
         image.width,
         image.height,
         info.bit_depth,
         &samples,
-        text,
+        Some((TEXT_KEYWORD, text)),
     )
-}
-
-fn encode_png(
-    path: &Path,
-    width: u32,
-    height: u32,
-    bit_depth: u8,
-    samples: &[u8],
-    text: String,
-) -> Result<(), Error> {
-    let fail = |e: String| Error::scene(path, format!("cannot encode PNG: {e}"));
-    let mut bytes = Vec::new();
-    {
-        let mut encoder = png::Encoder::new(&mut bytes, width, height);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(if bit_depth == 16 {
-            png::BitDepth::Sixteen
-        } else {
-            png::BitDepth::Eight
-        });
-        encoder
-            .add_text_chunk(TEXT_KEYWORD.to_string(), text)
-            .map_err(|e| fail(e.to_string()))?;
-        let mut writer = encoder.write_header().map_err(|e| fail(e.to_string()))?;
-        writer
-            .write_image_data(samples)
-            .map_err(|e| fail(e.to_string()))?;
-        writer.finish().map_err(|e| fail(e.to_string()))?;
-    }
-    write_atomically(path, &bytes)
 }
 
 /// A PNG written by the renderer: its metadata and its raw samples (big-endian for 16
@@ -213,12 +175,12 @@ pub fn merge(pieces: &[(&Path, Piece)], output: &Path) -> Result<(), Error> {
         ..frame.clone()
     };
     let text = serde_json::to_string(&info).map_err(|e| Error::Parameter(e.to_string()))?;
-    encode_png(
+    write_png_samples(
         output,
         frame.frame_width,
         frame.frame_height,
         frame.bit_depth,
         &merged,
-        text,
+        Some((TEXT_KEYWORD, text)),
     )
 }
