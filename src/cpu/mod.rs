@@ -64,22 +64,26 @@ pub fn render_pixel(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], x: u32, 
     sum / spp as f32
 }
 
-/// Renders one of the `AOV_*` outputs of the frame (or its crop) from the pixel-centre
-/// camera rays, as the GPU kernel does.
-pub fn render_aov(scene: &PreparedScene, aov: u32) -> Image {
+/// The crop of the frame, each pixel `(x, y)` (in whole-frame coordinates) computed by
+/// `pixel`, rows in parallel; `progress` is told after each row.
+fn render_crop(
+    scene: &PreparedScene,
+    progress: &(dyn Fn(u64) + Sync),
+    pixel: impl Fn(u32, u32) -> Vec3 + Sync,
+) -> Image {
     let crop = scene.crop;
     let (width, height) = (crop.width(), crop.height());
     let mut pixels = vec![Vec3::ZERO; width as usize * height as usize];
+    let rows_done = AtomicU64::new(0);
     pixels
         .par_chunks_mut(width as usize)
         .enumerate()
         .for_each(|(row_index, row)| {
             let y = crop.y0 + row_index as u32;
-            for (column, pixel) in row.iter_mut().enumerate() {
-                let x = crop.x0 + column as u32;
-                let ray = primary_ray(scene, x, y, 0.5, 0.5);
-                *pixel = shading::aov_value(scene, &ray, aov, y * scene.width() + x);
+            for (column, value) in row.iter_mut().enumerate() {
+                *value = pixel(crop.x0 + column as u32, y);
             }
+            progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
         });
     Image {
         width,
@@ -88,36 +92,27 @@ pub fn render_aov(scene: &PreparedScene, aov: u32) -> Image {
     }
 }
 
+/// Renders one of the `AOV_*` outputs of the frame (or its crop) from the pixel-centre
+/// camera rays, as the GPU kernel does.
+pub fn render_aov(scene: &PreparedScene, aov: u32) -> Image {
+    render_crop(scene, &|_| {}, |x, y| {
+        let ray = primary_ray(scene, x, y, 0.5, 0.5);
+        shading::aov_value(scene, &ray, aov, y * scene.width() + x)
+    })
+}
+
 /// Renders the frame (or its crop: the image then holds only the crop's pixels, each
 /// computed exactly as in the whole frame). `progress` is told after each row.
 pub fn render(scene: &PreparedScene, progress: &(dyn Fn(u64) + Sync)) -> (Image, RenderStats) {
     let start = Instant::now();
-    let crop = scene.crop;
-    let (width, height) = (crop.width(), crop.height());
     let vertex_colors = vertex_pass(scene);
-    let mut pixels = vec![Vec3::ZERO; width as usize * height as usize];
-    let rows_done = AtomicU64::new(0);
-    pixels
-        .par_chunks_mut(width as usize)
-        .enumerate()
-        .for_each(|(row_index, row)| {
-            let y = crop.y0 + row_index as u32;
-            for (column, pixel) in row.iter_mut().enumerate() {
-                *pixel = render_pixel(scene, &vertex_colors, crop.x0 + column as u32, y);
-            }
-            progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
-        });
+    let image = render_crop(scene, progress, |x, y| {
+        render_pixel(scene, &vertex_colors, x, y)
+    });
     let stats = RenderStats {
         seconds: start.elapsed().as_secs_f64(),
         gpu_seconds: None,
-        primary_rays: width as u64 * height as u64 * scene.frame.spp as u64,
+        primary_rays: image.width as u64 * image.height as u64 * scene.frame.spp as u64,
     };
-    (
-        Image {
-            width,
-            height,
-            pixels,
-        },
-        stats,
-    )
+    (image, stats)
 }
