@@ -2,6 +2,8 @@
 //! depth and primitive exactly (to float rounding for depth) except where a neighbouring
 //! pixel sees another primitive, the others within 1/255 on the same pixels.
 
+mod common;
+
 use std::path::Path;
 
 use glam::Vec3;
@@ -78,16 +80,12 @@ fn known_answers_from_above() {
 
 #[test]
 fn gpu_aovs_match_the_cpu() {
-    let mut gpu = match specula::gpu::Renderer::new(&specula::gpu::ContextOptions {
+    let options = specula::gpu::ContextOptions {
         validation: true,
         ..Default::default()
-    }) {
-        Ok(r) => r,
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("\n*** SKIPPED: no Vulkan device, GPU AOV test not run: {e} ***\n");
-            return;
-        }
-        Err(e) => panic!("CI needs a Vulkan device (lavapipe): {e}"),
+    };
+    let Some(mut gpu) = common::gpu_renderer(&options, "the GPU AOV test") else {
+        return;
     };
     let default = specula::scene::builtin::default_scene().unwrap();
     let options = RenderOptions {

@@ -1,6 +1,8 @@
 //! The GPU backend at the edges of a device: buffers over `maxStorageBufferRange`, an
 //! image bound in bands, and no device at all.
 
+mod common;
+
 use std::process::Command;
 
 use specula::compare::compare;
@@ -16,14 +18,7 @@ fn renderer(limit: Option<u64>) -> Option<Renderer> {
 }
 
 fn renderer_with(options: ContextOptions) -> Option<Renderer> {
-    match Renderer::new(&options) {
-        Ok(r) => Some(r),
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("\n*** SKIPPED: no Vulkan device, GPU limit test not run: {e} ***\n");
-            None
-        }
-        Err(e) => panic!("CI needs a Vulkan device (lavapipe): {e}"),
-    }
+    common::gpu_renderer(&options, "the GPU limit tests")
 }
 
 #[test]

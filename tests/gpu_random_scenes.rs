@@ -5,9 +5,11 @@
 //! failure names a case that can be rerun. Each case specialises new pipelines (its own
 //! BVH depth and features), which dominates the time: two dozen cases.
 
+mod common;
+
 use glam::Vec3;
 use specula::compare::compare;
-use specula::gpu::{ContextOptions, Renderer, take_validation_messages};
+use specula::gpu::{ContextOptions, take_validation_messages};
 use specula::scene::{
     AreaShape, Light, LightKind, Material, Mesh, Plane, Projection, Scene, Sphere, Spot,
 };
@@ -166,17 +168,12 @@ fn random_scene(seed: u64) -> Scene {
 
 #[test]
 fn random_scenes_agree_between_backends() {
-    let renderer = Renderer::new(&ContextOptions {
+    let options = ContextOptions {
         validation: true,
         ..ContextOptions::default()
-    });
-    let mut renderer = match renderer {
-        Ok(r) => r,
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("\n*** SKIPPED: no Vulkan device, random-scene GPU test not run: {e} ***\n");
-            return;
-        }
-        Err(e) => panic!("CI needs a Vulkan device (lavapipe): {e}"),
+    };
+    let Some(mut renderer) = common::gpu_renderer(&options, "the random-scene GPU test") else {
+        return;
     };
     for case in 0..24 {
         let scene = random_scene(case);

@@ -3,6 +3,8 @@
 //! CPU backend; the few rays allowed to differ are those that graze an edge, where the
 //! two may round a barycentric test differently: at most 0.01% of rays.
 
+mod common;
+
 use std::path::Path;
 
 use specula::bench::{BenchScene, cpu_trace};
@@ -11,17 +13,11 @@ use specula::layout::{TRACE_ANY, TRACE_CLOSEST};
 use specula::{RenderOptions, Scene, prepare};
 
 fn renderer() -> Option<Renderer> {
-    match Renderer::new(&ContextOptions {
+    let options = ContextOptions {
         validation: true,
         ..ContextOptions::default()
-    }) {
-        Ok(r) => Some(r),
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("\n*** SKIPPED: no Vulkan device, GPU trace test not run: {e} ***\n");
-            None
-        }
-        Err(e) => panic!("CI needs a Vulkan device (lavapipe): {e}"),
-    }
+    };
+    common::gpu_renderer(&options, "the GPU trace test")
 }
 
 fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {

@@ -18,6 +18,8 @@
 //! validation message fails the test. Without a Vulkan device the tests say loudly that
 //! they skipped; under CI (`CI` set) a missing device is a failure.
 
+mod common;
+
 use std::path::Path;
 use std::sync::Mutex;
 
@@ -31,7 +33,7 @@ use specula::{PreparedScene, RenderOptions, prepare, shading};
 
 /// One renderer for the whole file: pipelines are reused, and the validation layer's
 /// start-up cost is paid once.
-static RENDERER: Mutex<Option<Result<Renderer, String>>> = Mutex::new(None);
+static RENDERER: Mutex<Option<Option<Renderer>>> = Mutex::new(None);
 
 const WIDTH: u32 = 160;
 const HEIGHT: u32 = 120;
@@ -39,29 +41,20 @@ const HEIGHT: u32 = 120;
 fn with_renderer(f: impl FnOnce(&mut Renderer)) {
     let mut guard = RENDERER.lock().unwrap_or_else(|e| e.into_inner());
     let slot = guard.get_or_insert_with(|| {
-        Renderer::new(&ContextOptions {
-            device: None,
+        let options = ContextOptions {
             validation: true,
             ..ContextOptions::default()
-        })
-        .map_err(|e| e.to_string())
+        };
+        common::gpu_renderer(&options, "the GPU-vs-CPU tests")
     });
-    match slot {
-        Ok(renderer) => {
-            if std::env::var_os("CI").is_some() {
-                assert!(
-                    renderer.context().validation,
-                    "CI must run the GPU tests under VK_LAYER_KHRONOS_validation (vulkan-validationlayers)"
-                );
-            }
-            f(renderer)
+    if let Some(renderer) = slot {
+        if std::env::var_os("CI").is_some() {
+            assert!(
+                renderer.context().validation,
+                "CI must run the GPU tests under VK_LAYER_KHRONOS_validation (vulkan-validationlayers)"
+            );
         }
-        Err(e) => {
-            if std::env::var_os("CI").is_some() {
-                panic!("CI needs a Vulkan device (lavapipe) for the GPU tests: {e}");
-            }
-            eprintln!("\n*** SKIPPED: no Vulkan device, GPU-vs-CPU test not run: {e} ***\n");
-        }
+        f(renderer)
     }
 }
 
