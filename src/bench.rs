@@ -4,7 +4,8 @@
 //! - `primary`: one closest-hit ray per pixel through the pixel centre from the scene
 //!   camera; no shading.
 //! - `shadow`: for every primary hit, one any-hit ray to each light (from the hit point
-//!   lifted off the surface as the renderer does, up to the light's distance).
+//!   lifted off the surface as the renderer does, up to the light's distance), grouped
+//!   by light.
 //! - `random`: `rays` rays (2^20 by default) with origins uniform in the scene's bounding
 //!   box and directions uniform on the sphere, from a fixed seed; closest hit.
 //! - `render`: the whole frame as `specula render` makes it, shading included; its ray
@@ -20,6 +21,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::cpu::packet;
 use crate::cpu::traverse::{self, HIT_NONE, Ray};
 use crate::error::Error;
 use crate::gpu::Renderer;
@@ -132,18 +134,21 @@ pub fn primary_rays(scene: &PreparedScene) -> Vec<GpuRay> {
         .collect()
 }
 
-/// For every closest hit of `rays`, one shadow ray to each light.
+/// For every closest hit of `rays`, one shadow ray to each light: all the rays to the
+/// first light in the order of the hits, then all the rays to the second, and so on.
 pub fn shadow_rays(scene: &PreparedScene, rays: &[GpuRay], hits: &[GpuRayHit]) -> Vec<GpuRay> {
-    rays.par_iter()
+    // Each hit point lifted off the renderer's own surface: its geometric normal on the
+    // camera's side.
+    let points: Vec<(Vec3, Vec3)> = rays
+        .par_iter()
         .zip(hits)
         .filter(|(_, h)| h.kind != HIT_NONE)
-        .flat_map_iter(|(r, h)| {
+        .map(|(r, h)| {
             let ray = Ray {
                 origin: Vec3::from(r.origin),
                 direction: Vec3::from(r.direction),
             };
             let p = ray.origin + h.t * ray.direction;
-            // The renderer's own surface: its geometric normal on the camera's side.
             let hit = traverse::Hit {
                 t: h.t,
                 kind: h.kind,
@@ -152,8 +157,14 @@ pub fn shadow_rays(scene: &PreparedScene, rays: &[GpuRay], hits: &[GpuRayHit]) -
                 v: 0.0,
             };
             let n = shading::surface_at(scene, &ray, &hit, &[]).offset_normal;
-            let origin = p + n * shading::shadow_offset(p);
-            scene.lights.iter().map(move |light| {
+            (p, p + n * shading::shadow_offset(p))
+        })
+        .collect();
+    scene
+        .lights
+        .par_iter()
+        .flat_map(|light| {
+            points.par_iter().map(move |&(p, origin)| {
                 let (l, distance, _) = shading::light_geometry(light, p);
                 GpuRay {
                     origin: origin.into(),
@@ -201,31 +212,44 @@ fn gpu_ray(ray: &Ray, t_max: f32) -> GpuRay {
     }
 }
 
-/// The CPU backend on a list of rays: closest hit or any hit, in parallel.
+/// The CPU backend on a list of rays: closest hit or any hit, in packets of consecutive
+/// rays, in parallel.
 pub fn cpu_trace(scene: &PreparedScene, rays: &[GpuRay], mode: u32) -> Vec<GpuRayHit> {
-    rays.par_iter()
-        .map(|r| {
-            let ray = Ray {
-                origin: Vec3::from(r.origin),
-                direction: Vec3::from(r.direction),
-            };
+    let mut hits = vec![GpuRayHit::default(); rays.len()];
+    hits.par_chunks_mut(packet::LANES)
+        .zip(rays.par_chunks(packet::LANES))
+        .for_each(|(out, rays)| {
+            let mut t_max = [0.0; packet::LANES];
+            let mut packet_rays = [Ray {
+                origin: Vec3::ZERO,
+                direction: Vec3::X,
+            }; packet::LANES];
+            for (i, r) in rays.iter().enumerate() {
+                t_max[i] = r.t_max;
+                packet_rays[i] = Ray {
+                    origin: Vec3::from(r.origin),
+                    direction: Vec3::from(r.direction),
+                };
+            }
+            let (rays, t_max) = (&packet_rays[..rays.len()], &t_max[..rays.len()]);
             if mode == TRACE_ANY {
-                let blocked = traverse::any_hit(scene, &ray, r.t_max);
-                GpuRayHit {
-                    kind: blocked as u32,
-                    ..GpuRayHit::default()
+                let blocked = packet::any_hit(scene, rays, t_max);
+                for (i, out) in out.iter_mut().enumerate() {
+                    out.kind = (blocked >> i) & 1;
                 }
             } else {
-                let hit = traverse::closest_hit(scene, &ray, r.t_max);
-                GpuRayHit {
-                    t: hit.t,
-                    kind: hit.kind,
-                    index: hit.index,
-                    _pad: 0,
+                let found = packet::closest_hit(scene, rays, t_max);
+                for (out, hit) in out.iter_mut().zip(found) {
+                    *out = GpuRayHit {
+                        t: hit.t,
+                        kind: hit.kind,
+                        index: hit.index,
+                        _pad: 0,
+                    };
                 }
             }
-        })
-        .collect()
+        });
+    hits
 }
 
 /// Peak resident set since the last [`reset_peak_rss`], from `/proc/self/status`.

@@ -514,6 +514,19 @@ pub fn trace(
     pixel: u32,
     sample: u32,
 ) -> Vec3 {
+    let first_hit = traverse::closest_hit(scene, &camera_ray, f32::INFINITY);
+    trace_from(scene, camera_ray, first_hit, vertex_colors, pixel, sample)
+}
+
+/// [`trace`] with the camera ray's closest hit already found (by a packet of camera rays).
+pub fn trace_from(
+    scene: &PreparedScene,
+    camera_ray: Ray,
+    first_hit: Hit,
+    vertex_colors: &[[Vec3; 2]],
+    pixel: u32,
+    sample: u32,
+) -> Vec3 {
     let mut stack = [PendingRay {
         ray: camera_ray,
         weight: Vec3::ONE,
@@ -528,7 +541,11 @@ pub fn trace(
         let node_seed = shading_seed(pixel, sample, node);
         node += 1;
         let ray = pending.ray;
-        let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
+        let hit = if node == 1 {
+            first_hit
+        } else {
+            traverse::closest_hit(scene, &ray, f32::INFINITY)
+        };
         if hit.kind == HIT_NONE {
             color += pending.weight * Vec3::from(scene.frame.background);
             continue;

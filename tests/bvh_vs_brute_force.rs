@@ -4,12 +4,14 @@
 //! keeping the smallest `t`. The BVH must find the same triangle at the same `t`
 //! (bit-identical: both run the same test on the same vertices; a tie between two
 //! triangles at exactly the same `t` may pick either), and `traverse_any` must say "hit"
-//! exactly when the loop finds a `t` in `(0, t_max)`.
+//! exactly when the loop finds a `t` in `(0, t_max)`. The packet traversals are held to
+//! the same oracle, lane by lane, on packets of random and of coherent rays.
 
 use std::path::Path;
 
 use glam::Vec3;
 use specula::bvh::BvhPreset;
+use specula::cpu::packet::{self, LANES, RayPacket};
 use specula::cpu::traverse::{
     HIT_NONE, HIT_TRIANGLE, Hit, Ray, intersect_triangle, traverse_any, traverse_closest,
 };
@@ -199,7 +201,33 @@ fn check_ray(prepared: &PreparedScene, scene: &[GpuTriangle], query: &Query, tal
     let expected = brute_closest(scene, ray, t_max);
     let mut hit = Hit::none(t_max);
     traverse_closest(&prepared.nodes, &prepared.triangles, ray, &mut hit);
-    match expected {
+    check_closest(prepared, scene, query, &hit, &what, tally);
+
+    // Any hit, for the same t_max and for a limit just before or after the closest t.
+    let limits = [t_max, expected.map_or(t_max, |(t, _)| t * fraction)];
+    for limit in limits {
+        let expected_any = brute_closest(scene, ray, limit).is_some();
+        let any = traverse_any(&prepared.nodes, &prepared.triangles, ray, limit);
+        assert_eq!(any, expected_any, "{what}: any hit before {limit}");
+        if any {
+            tally.any_true += 1;
+        } else {
+            tally.any_false += 1;
+        }
+    }
+}
+
+/// Checks a closest hit found by some traversal against the brute force.
+fn check_closest(
+    prepared: &PreparedScene,
+    scene: &[GpuTriangle],
+    query: &Query,
+    hit: &Hit,
+    what: &str,
+    tally: &mut Tally,
+) {
+    let (ray, t_max) = (&query.ray, query.t_max);
+    match brute_closest(scene, ray, t_max) {
         None => {
             assert_eq!(
                 hit.kind, HIT_NONE,
@@ -231,19 +259,93 @@ fn check_ray(prepared: &PreparedScene, scene: &[GpuTriangle], query: &Query, tal
             tally.hits += 1;
         }
     }
+}
 
-    // Any hit, for the same t_max and for a limit just before or after the closest t.
-    let limits = [t_max, expected.map_or(t_max, |(t, _)| t * fraction)];
-    for limit in limits {
-        let expected_any = brute_closest(scene, ray, limit).is_some();
-        let any = traverse_any(&prepared.nodes, &prepared.triangles, ray, limit);
-        assert_eq!(any, expected_any, "{what}: any hit before {limit}");
-        if any {
-            tally.any_true += 1;
-        } else {
-            tally.any_false += 1;
+/// The packet traversals on `queries` (at most [`LANES`]), lane by lane against the brute
+/// force: closest hit, and any hit before each lane's `t_max` and before its second limit.
+fn check_packet(
+    prepared: &PreparedScene,
+    scene: &[GpuTriangle],
+    queries: &[Query],
+    tally: &mut Tally,
+) {
+    let rays: Vec<Ray> = queries.iter().map(|q| q.ray).collect();
+    let packet = RayPacket::new(&rays);
+    let mut hits: [Hit; LANES] =
+        std::array::from_fn(|i| Hit::none(queries.get(i).map_or(f32::INFINITY, |q| q.t_max)));
+    packet::traverse_closest(&prepared.nodes, &prepared.triangles, &packet, &mut hits);
+    for (lane, query) in queries.iter().enumerate() {
+        let what = format!(
+            "preset {:?}, packet of {}, lane {lane}, ray {:?}, t_max {}",
+            prepared.bvh_preset,
+            queries.len(),
+            query.ray,
+            query.t_max
+        );
+        check_closest(prepared, scene, query, &hits[lane], &what, tally);
+    }
+    let second: Vec<f32> = queries
+        .iter()
+        .map(|q| brute_closest(scene, &q.ray, q.t_max).map_or(q.t_max, |(t, _)| t * q.fraction))
+        .collect();
+    for limits in [queries.iter().map(|q| q.t_max).collect(), second] {
+        // Lanes without a ray get a limit that would let them hit anything.
+        let mut t_max = [f32::INFINITY; LANES];
+        t_max[..limits.len()].copy_from_slice(&limits);
+        let blocked = packet::traverse_any(&prepared.nodes, &prepared.triangles, &packet, t_max);
+        assert_eq!(
+            blocked >> queries.len(),
+            0,
+            "lanes without a ray are never blocked"
+        );
+        for (lane, query) in queries.iter().enumerate() {
+            let expected = brute_closest(scene, &query.ray, limits[lane]).is_some();
+            assert_eq!(
+                blocked >> lane & 1 == 1,
+                expected,
+                "packet lane {lane}, ray {:?}: any hit before {}",
+                query.ray,
+                limits[lane]
+            );
+            if expected {
+                tally.any_true += 1;
+            } else {
+                tally.any_false += 1;
+            }
         }
     }
+}
+
+/// Coherent packets: from a random eye, 8 rays through a small square of a view of a
+/// random triangle, as camera rays are.
+fn coherent_queries(rng: &mut Lcg, triangles: &[[Vec3; 3]], lo: Vec3, hi: Vec3) -> Vec<Query> {
+    let center = 0.5 * (lo + hi);
+    let extent = (hi - lo).max_element();
+    let eye = center + rng.direction() * extent * rng.range(0.3, 1.5);
+    let [a, b, c] = triangles[rng.next_u32() as usize % triangles.len()];
+    let target = (a + b + c) / 3.0;
+    let forward = (target - eye).normalize();
+    let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+    let up = right.cross(forward);
+    let spacing = rng.range(1e-4, 2e-2);
+    let t_max = if rng.unit() < 0.25 {
+        rng.range(0.0, extent)
+    } else {
+        f32::INFINITY
+    };
+    (0..LANES)
+        .map(|i| {
+            let (x, y) = ((i % 4) as f32 - 1.5, (i / 4) as f32 - 0.5);
+            Query {
+                ray: Ray {
+                    origin: eye,
+                    direction: (forward + spacing * (x * right + y * up)).normalize(),
+                },
+                t_max,
+                fraction: rng.range(0.0, 2.0),
+            }
+        })
+        .collect()
 }
 
 /// Rays of every kind: from outside the bounds toward random triangles, from inside the
@@ -338,6 +440,19 @@ fn every_preset_matches_brute_force_on_random_triangles() {
         for query in &queries {
             check_ray(&prepared, &brute, query, &mut tally);
         }
+        // Packets of 1 to 8 of the same random rays, then coherent packets.
+        let mut rest = &queries[..];
+        let mut size = 0;
+        while !rest.is_empty() {
+            size = size % LANES + 1;
+            let (packet, tail) = rest.split_at(size.min(rest.len()));
+            check_packet(&prepared, &brute, packet, &mut tally);
+            rest = tail;
+        }
+        for _ in 0..200 {
+            let packet = coherent_queries(&mut rng, &triangles, bounds.min, bounds.max);
+            check_packet(&prepared, &brute, &packet, &mut tally);
+        }
         // The ray mix exercised both outcomes of both queries.
         assert!(
             tally.hits > 1000
@@ -383,8 +498,16 @@ fn flight_helmet_matches_brute_force() {
         .collect();
     let bounds = scene.bounds();
     let mut tally = Tally::default();
-    for query in queries(&mut rng, &triangles, bounds.min, bounds.max, 500) {
-        check_ray(&prepared, &brute, &query, &mut tally);
+    let random = queries(&mut rng, &triangles, bounds.min, bounds.max, 500);
+    for query in &random {
+        check_ray(&prepared, &brute, query, &mut tally);
+    }
+    for packet in random.chunks(LANES) {
+        check_packet(&prepared, &brute, packet, &mut tally);
+    }
+    for _ in 0..60 {
+        let packet = coherent_queries(&mut rng, &triangles, bounds.min, bounds.max);
+        check_packet(&prepared, &brute, &packet, &mut tally);
     }
     assert!(tally.hits > 150 && tally.misses > 50, "{tally:?}");
 }

@@ -1,6 +1,7 @@
 //! The CPU reference renderer: the same arrays, rays and shading as the GPU kernel
 //! (`shaders/render.comp`), run over image rows with rayon.
 
+pub mod packet;
 pub mod traverse;
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -51,25 +52,53 @@ pub fn vertex_pass(scene: &PreparedScene) -> Vec<[Vec3; 2]> {
         .collect()
 }
 
-/// The colour of pixel `(x, y)`: the mean over its samples.
-pub fn render_pixel(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], x: u32, y: u32) -> Vec3 {
+/// The colours of the pixels `x0..x0 + out.len()` of row `y`, each the mean over its
+/// samples. The camera rays of neighbouring pixels are traced together in packets.
+pub fn render_span(
+    scene: &PreparedScene,
+    vertex_colors: &[[Vec3; 2]],
+    x0: u32,
+    y: u32,
+    out: &mut [Vec3],
+) {
     let spp = scene.frame.spp;
-    let pixel_index = y * scene.frame.width + x;
-    let mut sum = Vec3::ZERO;
-    for sample in 0..spp {
-        let (sx, sy) = pixel_sample_offset(pixel_index, sample, spp);
-        let ray = primary_ray(scene, x, y, sx, sy);
-        sum += shading::trace(scene, ray, vertex_colors, pixel_index, sample);
+    for (k, span) in out.chunks_mut(packet::LANES).enumerate() {
+        let x_first = x0 + (k * packet::LANES) as u32;
+        span.fill(Vec3::ZERO);
+        for sample in 0..spp {
+            let mut rays = [primary_ray(scene, x_first, y, 0.5, 0.5); packet::LANES];
+            let mut pixel_indices = [0; packet::LANES];
+            for (i, x) in (x_first..).take(span.len()).enumerate() {
+                let pixel_index = y * scene.frame.width + x;
+                let (sx, sy) = pixel_sample_offset(pixel_index, sample, spp);
+                rays[i] = primary_ray(scene, x, y, sx, sy);
+                pixel_indices[i] = pixel_index;
+            }
+            let rays = &rays[..span.len()];
+            let hits = packet::closest_hit(scene, rays, &[f32::INFINITY; packet::LANES]);
+            for (i, value) in span.iter_mut().enumerate() {
+                *value += shading::trace_from(
+                    scene,
+                    rays[i],
+                    hits[i],
+                    vertex_colors,
+                    pixel_indices[i],
+                    sample,
+                );
+            }
+        }
+        for value in span {
+            *value /= spp as f32;
+        }
     }
-    sum / spp as f32
 }
 
-/// The crop of the frame, each pixel `(x, y)` (in whole-frame coordinates) computed by
-/// `pixel`, rows in parallel; `progress` is told after each row.
+/// The crop of the frame, each row `y` (in whole-frame coordinates) computed by
+/// `row(x0, y, pixels)`, rows in parallel; `progress` is told after each row.
 fn render_crop(
     scene: &PreparedScene,
     progress: &(dyn Fn(u64) + Sync),
-    pixel: impl Fn(u32, u32) -> Vec3 + Sync,
+    row: impl Fn(u32, u32, &mut [Vec3]) + Sync,
 ) -> Image {
     let crop = scene.crop;
     let (width, height) = (crop.width(), crop.height());
@@ -78,11 +107,8 @@ fn render_crop(
     pixels
         .par_chunks_mut(width as usize)
         .enumerate()
-        .for_each(|(row_index, row)| {
-            let y = crop.y0 + row_index as u32;
-            for (column, value) in row.iter_mut().enumerate() {
-                *value = pixel(crop.x0 + column as u32, y);
-            }
+        .for_each(|(row_index, pixels)| {
+            row(crop.x0, crop.y0 + row_index as u32, pixels);
             progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
         });
     Image {
@@ -95,9 +121,11 @@ fn render_crop(
 /// Renders one of the `AOV_*` outputs of the frame (or its crop) from the pixel-centre
 /// camera rays, as the GPU kernel does.
 pub fn render_aov(scene: &PreparedScene, aov: u32) -> Image {
-    render_crop(scene, &|_| {}, |x, y| {
-        let ray = primary_ray(scene, x, y, 0.5, 0.5);
-        shading::aov_value(scene, &ray, aov, y * scene.width() + x)
+    render_crop(scene, &|_| {}, |x0, y, row| {
+        for (x, value) in (x0..).zip(row) {
+            let ray = primary_ray(scene, x, y, 0.5, 0.5);
+            *value = shading::aov_value(scene, &ray, aov, y * scene.width() + x);
+        }
     })
 }
 
@@ -106,8 +134,8 @@ pub fn render_aov(scene: &PreparedScene, aov: u32) -> Image {
 pub fn render(scene: &PreparedScene, progress: &(dyn Fn(u64) + Sync)) -> (Image, RenderStats) {
     let start = Instant::now();
     let vertex_colors = vertex_pass(scene);
-    let image = render_crop(scene, progress, |x, y| {
-        render_pixel(scene, &vertex_colors, x, y)
+    let image = render_crop(scene, progress, |x0, y, row| {
+        render_span(scene, &vertex_colors, x0, y, row)
     });
     let stats = RenderStats {
         seconds: start.elapsed().as_secs_f64(),

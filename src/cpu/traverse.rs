@@ -129,6 +129,13 @@ pub fn intersect_plane(ray: &Ray, plane: &GpuPlane, t_max: f32) -> Option<f32> {
 
 /// The closest hit along `ray` before `t_max`: planes, then spheres, then the BVH.
 pub fn closest_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
+    let mut hit = closest_analytic(scene, ray, t_max);
+    traverse_closest(&scene.nodes, &scene.triangles, ray, &mut hit);
+    hit
+}
+
+/// The closest plane or sphere along `ray` before `t_max`.
+pub fn closest_analytic(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
     let mut hit = Hit::none(t_max);
     for (i, plane) in scene.planes.iter().enumerate() {
         if let Some(t) = intersect_plane(ray, plane, hit.t) {
@@ -152,12 +159,16 @@ pub fn closest_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
             };
         }
     }
-    traverse_closest(&scene.nodes, &scene.triangles, ray, &mut hit);
     hit
 }
 
 /// Whether anything blocks `ray` before `t_max`.
 pub fn any_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
+    any_analytic(scene, ray, t_max) || traverse_any(&scene.nodes, &scene.triangles, ray, t_max)
+}
+
+/// Whether a plane or a sphere blocks `ray` before `t_max`.
+pub fn any_analytic(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
     scene
         .planes
         .iter()
@@ -166,7 +177,6 @@ pub fn any_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
             .spheres
             .iter()
             .any(|s| intersect_sphere(ray, s, t_max).is_some())
-        || traverse_any(&scene.nodes, &scene.triangles, ray, t_max)
 }
 
 /// Closest-hit BVH traversal: visit the nearer child first, push the farther one.

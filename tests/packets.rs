@@ -1,0 +1,133 @@
+//! Packets of rays against the same rays one at a time, on whole scenes with planes,
+//! spheres and meshes: camera rays and shadow rays (coherent packets) and random rays
+//! (scattered packets, traced lane by lane).
+//!
+//! Oracle: `traverse::closest_hit` and `traverse::any_hit`, which
+//! `tests/bvh_vs_brute_force.rs` holds to a loop over every triangle. Each lane must
+//! report the same hit at the same `t`, bit for bit; where two triangles are hit at exactly
+//! the same `t`, either may be reported.
+
+use std::path::Path;
+
+use glam::Vec3;
+use specula::bench::{primary_rays, random_rays, shadow_rays};
+use specula::cpu::packet::{self, LANES};
+use specula::cpu::traverse::{self, HIT_NONE, HIT_TRIANGLE, Hit, Ray};
+use specula::layout::GpuRay;
+use specula::{PreparedScene, RenderOptions, Scene};
+
+fn prepared(scene: &Scene) -> PreparedScene {
+    specula::prepare(
+        scene,
+        &RenderOptions {
+            width: Some(96),
+            height: Some(64),
+            ..RenderOptions::default()
+        },
+    )
+    .expect("prepare")
+}
+
+fn ray_of(r: &GpuRay) -> Ray {
+    Ray {
+        origin: Vec3::from(r.origin),
+        direction: Vec3::from(r.direction),
+    }
+}
+
+fn same_hit(scene: &PreparedScene, ray: &Ray, packet: &Hit, single: &Hit) -> bool {
+    if packet == single {
+        return true;
+    }
+    // A tie between two triangles at exactly the same distance.
+    packet.kind == HIT_TRIANGLE
+        && single.kind == HIT_TRIANGLE
+        && packet.t == single.t
+        && traverse::intersect_triangle(ray, &scene.triangles[packet.index as usize], f32::MAX)
+            .is_some_and(|(t, _, _)| t == packet.t)
+}
+
+/// Closest and any hit of `rays` in packets of 1 to 8, against one at a time. Returns how
+/// many rays hit something and how many shadow queries were blocked.
+fn check(scene: &PreparedScene, rays: &[GpuRay], what: &str) -> (usize, usize) {
+    let (mut hits, mut blocked) = (0, 0);
+    let mut rest = rays;
+    let mut size = LANES - 1;
+    while !rest.is_empty() {
+        size = size % LANES + 1;
+        let (chunk, tail) = rest.split_at(size.min(rest.len()));
+        rest = tail;
+        let lanes: Vec<Ray> = chunk.iter().map(ray_of).collect();
+        let t_max: Vec<f32> = chunk.iter().map(|r| r.t_max).collect();
+        let found = packet::closest_hit(scene, &lanes, &t_max);
+        let any = packet::any_hit(scene, &lanes, &t_max);
+        assert_eq!(
+            any >> chunk.len(),
+            0,
+            "{what}: a lane without a ray is blocked"
+        );
+        for (lane, ray) in lanes.iter().enumerate() {
+            let single = traverse::closest_hit(scene, ray, t_max[lane]);
+            assert!(
+                same_hit(scene, ray, &found[lane], &single),
+                "{what}: lane {lane} of {}, {ray:?}: packet {:?}, single {single:?}",
+                chunk.len(),
+                found[lane]
+            );
+            let single_any = traverse::any_hit(scene, ray, t_max[lane]);
+            assert_eq!(
+                any >> lane & 1 == 1,
+                single_any,
+                "{what}: lane {lane} of {}, {ray:?}: any hit before {}",
+                chunk.len(),
+                t_max[lane]
+            );
+            hits += (single.kind != HIT_NONE) as usize;
+            blocked += single_any as usize;
+        }
+    }
+    (hits, blocked)
+}
+
+fn check_scene(scene: &Scene, name: &str) {
+    let prepared = prepared(scene);
+    let primary = primary_rays(&prepared);
+    let single: Vec<_> = primary
+        .iter()
+        .map(|r| {
+            let hit = traverse::closest_hit(&prepared, &ray_of(r), r.t_max);
+            specula::layout::GpuRayHit {
+                t: hit.t,
+                kind: hit.kind,
+                index: hit.index,
+                _pad: 0,
+            }
+        })
+        .collect();
+    let shadow = shadow_rays(&prepared, &primary, &single);
+    let bounds = scene.bounds();
+    let random = random_rays((bounds.min, bounds.max), 2000);
+
+    let (hits, _) = check(&prepared, &primary, &format!("{name} camera rays"));
+    assert!(hits > primary.len() / 20, "{name}: {hits} camera rays hit");
+    let (_, blocked) = check(&prepared, &shadow, &format!("{name} shadow rays"));
+    assert!(
+        blocked > 0 && blocked < shadow.len(),
+        "{name}: {blocked} of {} shadow rays blocked",
+        shadow.len()
+    );
+    let (hits, _) = check(&prepared, &random, &format!("{name} random rays"));
+    assert!(hits > 100, "{name}: {hits} random rays hit");
+}
+
+#[test]
+fn default_scene_packets_match_single_rays() {
+    let scene = specula::scene::builtin::default_scene().expect("default scene");
+    check_scene(&scene, "default");
+}
+
+#[test]
+fn flight_helmet_packets_match_single_rays() {
+    let scene = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).expect("load");
+    check_scene(&scene, "FlightHelmet");
+}
