@@ -14,8 +14,10 @@ use crate::layout::{GpuBvhNode, MAX_BVH_DEPTH};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum BvhPreset {
     Fastest,
-    VeryFast,
+    /// The default: a million triangles in under half a second on two cores, with
+    /// traversal within about 10% of `Fast`.
     #[default]
+    VeryFast,
     Fast,
     Medium,
     Slow,
