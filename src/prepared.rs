@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use crate::bvh::{self, BvhPreset};
+use crate::cpu::bvh8::Bvh8;
 use crate::error::Error;
 use crate::layout::*;
 use crate::scene::{AreaShape, LightKind, Projection, Scene, ShadingMode, SpecularModel, Wrap};
@@ -71,6 +72,8 @@ pub struct RenderOptions {
 pub struct PreparedScene {
     pub frame: GpuFrame,
     pub nodes: Vec<GpuBvhNode>,
+    /// `nodes` collapsed to eight children a node, for single rays on the CPU.
+    pub bvh8: Option<Bvh8>,
     /// In BVH leaf order: a leaf's `first` indexes this array.
     pub triangles: Vec<GpuTriangle>,
     /// In scene order (`GpuTriangle::scene_index`).
@@ -237,6 +240,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
                 as u32,
             ..frame(scene, width, height, spp, &flat.nodes, vertices.len())
         },
+        bvh8: Bvh8::collapse(&flat.nodes),
         nodes: flat.nodes,
         triangles,
         triangle_indices,

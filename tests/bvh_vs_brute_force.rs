@@ -5,12 +5,14 @@
 //! (bit-identical: both run the same test on the same vertices; a tie between two
 //! triangles at exactly the same `t` may pick either), and `traverse_any` must say "hit"
 //! exactly when the loop finds a `t` in `(0, t_max)`. The packet traversals are held to
-//! the same oracle, lane by lane, on packets of random and of coherent rays.
+//! the same oracle, lane by lane, on packets of random and of coherent rays, and so is
+//! the eight-wide BVH collapsed from the binary one.
 
 use std::path::Path;
 
 use glam::Vec3;
 use specula::bvh::BvhPreset;
+use specula::cpu::bvh8;
 use specula::cpu::packet::{self, LANES, RayPacket};
 use specula::cpu::traverse::{
     HIT_NONE, HIT_TRIANGLE, Hit, Ray, intersect_triangle, traverse_any, traverse_closest,
@@ -175,6 +177,16 @@ fn check_structure(prepared: &PreparedScene, scene: &[GpuTriangle]) {
     if let Some(i) = covered.iter().position(|&c| !c) {
         panic!("triangle {i} is in no leaf");
     }
+    // The eight-wide tree has exactly the binary tree's leaves.
+    let mut binary: Vec<(u32, u32)> = nodes
+        .iter()
+        .filter(|n| n.count > 0)
+        .map(|n| (n.first, n.count))
+        .collect();
+    let mut wide: Vec<(u32, u32)> = prepared.bvh8.as_ref().expect("BVH8").leaves().collect();
+    binary.sort_unstable();
+    wide.sort_unstable();
+    assert_eq!(wide, binary, "the BVH8's leaves");
 }
 
 #[derive(Default, Debug)]
@@ -202,6 +214,17 @@ fn check_ray(prepared: &PreparedScene, scene: &[GpuTriangle], query: &Query, tal
     let mut hit = Hit::none(t_max);
     traverse_closest(&prepared.nodes, &prepared.triangles, ray, &mut hit);
     check_closest(prepared, scene, query, &hit, &what, tally);
+    let wide = prepared.bvh8.as_ref().expect("an eight-wide BVH");
+    let mut wide_hit = Hit::none(t_max);
+    bvh8::traverse_closest(wide, &prepared.triangles, ray, &mut wide_hit);
+    check_closest(
+        prepared,
+        scene,
+        query,
+        &wide_hit,
+        &format!("{what}, BVH8"),
+        tally,
+    );
 
     // Any hit, for the same t_max and for a limit just before or after the closest t.
     let limits = [t_max, expected.map_or(t_max, |(t, _)| t * fraction)];
@@ -209,6 +232,11 @@ fn check_ray(prepared: &PreparedScene, scene: &[GpuTriangle], query: &Query, tal
         let expected_any = brute_closest(scene, ray, limit).is_some();
         let any = traverse_any(&prepared.nodes, &prepared.triangles, ray, limit);
         assert_eq!(any, expected_any, "{what}: any hit before {limit}");
+        let wide_any = bvh8::traverse_any(wide, &prepared.triangles, ray, limit);
+        assert_eq!(
+            wide_any, expected_any,
+            "{what}: BVH8 any hit before {limit}"
+        );
         if any {
             tally.any_true += 1;
         } else {

@@ -346,7 +346,7 @@ pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; 
         traverse_closest(&scene.nodes, &scene.triangles, &packet, &mut hits);
     } else {
         for (ray, hit) in rays.iter().zip(&mut hits) {
-            traverse::traverse_closest(&scene.nodes, &scene.triangles, ray, hit);
+            traverse::closest_triangle(scene, ray, hit);
         }
     }
     hits
@@ -374,9 +374,7 @@ pub fn any_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> u32 {
         blocked | traverse_any(&scene.nodes, &scene.triangles, &packet, limits)
     } else {
         for (i, ray) in rays.iter().enumerate() {
-            if blocked >> i & 1 == 0
-                && traverse::traverse_any(&scene.nodes, &scene.triangles, ray, limits[i])
-            {
+            if blocked >> i & 1 == 0 && traverse::any_triangle(scene, ray, limits[i]) {
                 blocked |= 1 << i;
             }
         }

@@ -3,6 +3,7 @@
 
 use glam::Vec3;
 
+use super::bvh8;
 use crate::layout::{GpuBvhNode, GpuPlane, GpuSphere, GpuTriangle, MAX_BVH_DEPTH};
 use crate::prepared::PreparedScene;
 
@@ -47,7 +48,7 @@ impl Hit {
 
 /// Reciprocal direction for the slab test; a zero component becomes a huge finite value
 /// of the same sign, so that `0 × ∞` never makes a NaN.
-fn safe_inverse(d: Vec3) -> Vec3 {
+pub(crate) fn safe_inverse(d: Vec3) -> Vec3 {
     let fix = |c: f32| {
         if c.abs() < 1e-20 {
             if c.is_sign_negative() { -1e20 } else { 1e20 }
@@ -130,8 +131,17 @@ pub fn intersect_plane(ray: &Ray, plane: &GpuPlane, t_max: f32) -> Option<f32> {
 /// The closest hit along `ray` before `t_max`: planes, then spheres, then the BVH.
 pub fn closest_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
     let mut hit = closest_analytic(scene, ray, t_max);
-    traverse_closest(&scene.nodes, &scene.triangles, ray, &mut hit);
+    closest_triangle(scene, ray, &mut hit);
     hit
+}
+
+/// Replaces `hit` by the nearest triangle hit before `hit.t`, if any: through the wide
+/// BVH where the scene has one.
+pub fn closest_triangle(scene: &PreparedScene, ray: &Ray, hit: &mut Hit) {
+    match &scene.bvh8 {
+        Some(wide) => bvh8::traverse_closest(wide, &scene.triangles, ray, hit),
+        None => traverse_closest(&scene.nodes, &scene.triangles, ray, hit),
+    }
 }
 
 /// The closest plane or sphere along `ray` before `t_max`.
@@ -164,7 +174,16 @@ pub fn closest_analytic(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
 
 /// Whether anything blocks `ray` before `t_max`.
 pub fn any_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
-    any_analytic(scene, ray, t_max) || traverse_any(&scene.nodes, &scene.triangles, ray, t_max)
+    any_analytic(scene, ray, t_max) || any_triangle(scene, ray, t_max)
+}
+
+/// Whether a triangle blocks `ray` before `t_max`: through the wide BVH where the scene
+/// has one.
+pub fn any_triangle(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
+    match &scene.bvh8 {
+        Some(wide) => bvh8::traverse_any(wide, &scene.triangles, ray, t_max),
+        None => traverse_any(&scene.nodes, &scene.triangles, ray, t_max),
+    }
 }
 
 /// Whether a plane or a sphere blocks `ray` before `t_max`.

@@ -1,0 +1,249 @@
+//! An eight-wide BVH for single rays on the CPU: the binary BVH's nodes collapsed so that
+//! each node holds up to eight children, whose boxes one ray tests together in the eight
+//! lanes of an `f32x8`. A ray then visits about a third of the levels, and the box tests
+//! of a level cost one SIMD sequence instead of four scalar ones. Incoherent rays
+//! (reflections, refractions, the bench's random rays) gain most.
+//!
+//! The leaves are the binary BVH's leaves, so both trees hold the same triangles in the
+//! same slots, and the per-lane arithmetic is the scalar slab test's: a ray finds the same
+//! closest hit in either tree (where two triangles are hit at exactly the same `t`, either
+//! may be reported).
+
+use glam::Vec3;
+use wide::f32x8;
+
+use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_triangle, safe_inverse};
+use crate::layout::{GpuBvhNode, GpuTriangle};
+
+/// Children per node.
+const WIDTH: usize = 8;
+
+/// Entries the traversal stack holds; a tree that could need more is not built.
+const STACK_SIZE: usize = 128;
+
+/// One node: the children's boxes component by component, and what each child is.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+pub struct Node8 {
+    min: [[f32; WIDTH]; 3],
+    max: [[f32; WIDTH]; 3],
+    /// Inner child: its node index. Leaf child: its first triangle slot.
+    first: [u32; WIDTH],
+    /// 0 for an inner child, else the leaf's triangle count.
+    count: [u32; WIDTH],
+    /// Bit `i` is set when child slot `i` is used.
+    used: u32,
+}
+
+/// The collapsed tree; `nodes[0]` is the root.
+#[derive(Clone, Debug, Default)]
+pub struct Bvh8 {
+    pub nodes: Vec<Node8>,
+}
+
+impl Bvh8 {
+    /// Collapses the binary tree `nodes`: each node takes its binary node's two children
+    /// and keeps opening the inner child with the largest surface area until it has
+    /// eight. `None` when the tree is empty, a single leaf, or so deep that the traversal
+    /// stack could overflow (the binary traversal serves then).
+    pub fn collapse(nodes: &[GpuBvhNode]) -> Option<Bvh8> {
+        if nodes.is_empty() || nodes[0].count > 0 {
+            return None;
+        }
+        let area = |c: u32| {
+            let n = &nodes[c as usize];
+            let d = Vec3::from(n.aabb_max) - Vec3::from(n.aabb_min);
+            d.x * d.y + d.y * d.z + d.z * d.x
+        };
+        let mut wide = vec![empty_node()];
+        let mut deepest = 0;
+        // (binary inner node, the wide node it becomes, that node's depth)
+        let mut queue = vec![(0u32, 0usize, 1usize)];
+        while let Some((binary, slot, depth)) = queue.pop() {
+            deepest = deepest.max(depth);
+            let root = &nodes[binary as usize];
+            let mut children = vec![root.first, root.first + 1];
+            while children.len() < WIDTH {
+                let widest = (0..children.len())
+                    .filter(|&i| nodes[children[i] as usize].count == 0)
+                    .max_by(|&a, &b| area(children[a]).total_cmp(&area(children[b])));
+                let Some(i) = widest else { break };
+                let first = nodes[children[i] as usize].first;
+                children[i] = first;
+                children.push(first + 1);
+            }
+            let mut node = empty_node();
+            for (i, &c) in children.iter().enumerate() {
+                let child = &nodes[c as usize];
+                for axis in 0..3 {
+                    node.min[axis][i] = child.aabb_min[axis];
+                    node.max[axis][i] = child.aabb_max[axis];
+                }
+                node.used |= 1 << i;
+                if child.count > 0 {
+                    node.first[i] = child.first;
+                    node.count[i] = child.count;
+                } else {
+                    node.first[i] = wide.len() as u32;
+                    queue.push((c, wide.len(), depth + 1));
+                    wide.push(empty_node());
+                }
+            }
+            wide[slot] = node;
+        }
+        // Each level pushes at most eight entries.
+        (WIDTH * deepest < STACK_SIZE).then_some(Bvh8 { nodes: wide })
+    }
+}
+
+impl Bvh8 {
+    /// `(first slot, triangle count)` of every leaf, in node order.
+    pub fn leaves(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.nodes.iter().flat_map(|node| {
+            (0..WIDTH)
+                .filter(|&i| node.used >> i & 1 == 1 && node.count[i] > 0)
+                .map(|i| (node.first[i], node.count[i]))
+        })
+    }
+}
+
+fn empty_node() -> Node8 {
+    Node8 {
+        min: [[0.0; WIDTH]; 3],
+        max: [[0.0; WIDTH]; 3],
+        first: [0; WIDTH],
+        count: [0; WIDTH],
+        used: 0,
+    }
+}
+
+/// A ray broadcast to every lane.
+struct WideRay {
+    origin: [f32x8; 3],
+    inv_direction: [f32x8; 3],
+}
+
+impl WideRay {
+    fn new(ray: &Ray) -> WideRay {
+        let inv = safe_inverse(ray.direction);
+        WideRay {
+            origin: ray.origin.to_array().map(f32x8::splat),
+            inv_direction: inv.to_array().map(f32x8::splat),
+        }
+    }
+
+    /// The slab test of the ray against the node's eight boxes, lane by lane as
+    /// `traverse::intersect_aabb` does it: each child's entry distance, and the bits of
+    /// the used children the ray enters before `t_max`.
+    #[inline(always)]
+    fn intersect(&self, node: &Node8, t_max: f32) -> (f32x8, u32) {
+        let slab = |axis: usize| {
+            let t0 = (f32x8::new(node.min[axis]) - self.origin[axis]) * self.inv_direction[axis];
+            let t1 = (f32x8::new(node.max[axis]) - self.origin[axis]) * self.inv_direction[axis];
+            (t0.fast_min(t1), t0.fast_max(t1))
+        };
+        let (near_x, far_x) = slab(0);
+        let (near_y, far_y) = slab(1);
+        let (near_z, far_z) = slab(2);
+        let t_near = near_x
+            .fast_max(near_y)
+            .fast_max(near_z)
+            .fast_max(f32x8::ZERO);
+        let t_far = far_x
+            .fast_min(far_y)
+            .fast_min(far_z)
+            .fast_min(f32x8::splat(t_max));
+        (t_near, t_near.simd_le(t_far).to_bitmask() & node.used)
+    }
+}
+
+/// Closest-hit traversal: the entered children are visited nearest first.
+pub fn traverse_closest(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, hit: &mut Hit) {
+    let wide = WideRay::new(ray);
+    // (inner node, 0, entry distance) or (first triangle, count, entry distance)
+    let mut stack = [(0u32, 0u32, 0.0f32); STACK_SIZE];
+    let mut stack_size = 0;
+    // The root is an inner node (collapse builds no other).
+    let mut current = (0u32, 0u32, 0.0f32);
+    loop {
+        let (first, count, _) = current;
+        if count > 0 {
+            for i in first..first + count {
+                if let Some((t, u, v)) = intersect_triangle(ray, &triangles[i as usize], hit.t) {
+                    *hit = Hit {
+                        t,
+                        kind: HIT_TRIANGLE,
+                        index: i,
+                        u,
+                        v,
+                    };
+                }
+            }
+        } else {
+            let node = &bvh.nodes[first as usize];
+            let (t_near, mut entered) = wide.intersect(node, hit.t);
+            if entered != 0 {
+                let t_near = t_near.to_array();
+                // Push the entered children farthest first, then take the nearest.
+                let mut order = [(0u32, 0u32, 0.0f32); WIDTH];
+                let mut n = 0;
+                while entered != 0 {
+                    let i = entered.trailing_zeros() as usize;
+                    entered &= entered - 1;
+                    let entry = (node.first[i], node.count[i], t_near[i]);
+                    // Insertion into `order`, sorted by decreasing distance.
+                    let mut j = n;
+                    while j > 0 && order[j - 1].2 < entry.2 {
+                        order[j] = order[j - 1];
+                        j -= 1;
+                    }
+                    order[j] = entry;
+                    n += 1;
+                }
+                stack[stack_size..stack_size + n - 1].copy_from_slice(&order[..n - 1]);
+                stack_size += n - 1;
+                current = order[n - 1];
+                continue;
+            }
+        }
+        // The next entry that may still hold a nearer hit.
+        loop {
+            if stack_size == 0 {
+                return;
+            }
+            stack_size -= 1;
+            if stack[stack_size].2 <= hit.t {
+                current = stack[stack_size];
+                break;
+            }
+        }
+    }
+}
+
+/// Any-hit traversal: stops at the first triangle in `(0, t_max)`.
+pub fn traverse_any(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, t_max: f32) -> bool {
+    let wide = WideRay::new(ray);
+    let mut stack = [(0u32, 0u32); STACK_SIZE];
+    let mut stack_size = 1;
+    while stack_size > 0 {
+        stack_size -= 1;
+        let (first, count) = stack[stack_size];
+        if count > 0 {
+            for i in first..first + count {
+                if intersect_triangle(ray, &triangles[i as usize], t_max).is_some() {
+                    return true;
+                }
+            }
+        } else {
+            let node = &bvh.nodes[first as usize];
+            let (_, mut entered) = wide.intersect(node, t_max);
+            while entered != 0 {
+                let i = entered.trailing_zeros() as usize;
+                entered &= entered - 1;
+                stack[stack_size] = (node.first[i], node.count[i]);
+                stack_size += 1;
+            }
+        }
+    }
+    false
+}
