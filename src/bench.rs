@@ -2,7 +2,7 @@
 //! tracer can reproduce them, run on both backends with exactly the same rays.
 //!
 //! - `primary`: one closest-hit ray per pixel through the pixel centre from the scene
-//!   camera; no shading.
+//!   camera, listed in 4 × 2 pixel blocks; no shading.
 //! - `shadow`: for every primary hit, one any-hit ray to each light (from the hit point
 //!   lifted off the surface as the renderer does, up to the light's distance), grouped
 //!   by light.
@@ -122,16 +122,36 @@ pub fn default_scenes() -> Vec<PathBuf> {
     scenes
 }
 
-/// Camera rays through the pixel centres.
+/// Width and height of the pixel blocks the camera rays are listed in.
+pub const PRIMARY_BLOCK: (u32, u32) = (4, 2);
+
+/// Camera rays through the pixel centres, listed block by block: 4 × 2 pixel blocks in
+/// rows of blocks, each block's pixels in rows (blocks are cut short at the right and
+/// bottom edges). Eight consecutive rays then cover a compact patch of the image.
 pub fn primary_rays(scene: &PreparedScene) -> Vec<GpuRay> {
-    let (w, h) = (scene.width(), scene.height());
-    (0..w * h)
+    primary_pixels(scene.width(), scene.height())
         .into_par_iter()
-        .map(|i| {
-            let ray = crate::cpu::primary_ray(scene, i % w, i / w, 0.5, 0.5);
+        .map(|(x, y)| {
+            let ray = crate::cpu::primary_ray(scene, x, y, 0.5, 0.5);
             gpu_ray(&ray, f32::INFINITY)
         })
         .collect()
+}
+
+/// The pixels of a `width × height` frame in the order of [`primary_rays`].
+pub fn primary_pixels(width: u32, height: u32) -> Vec<(u32, u32)> {
+    let (bw, bh) = PRIMARY_BLOCK;
+    let mut pixels = Vec::with_capacity(width as usize * height as usize);
+    for by in (0..height).step_by(bh as usize) {
+        for bx in (0..width).step_by(bw as usize) {
+            for y in by..(by + bh).min(height) {
+                for x in bx..(bx + bw).min(width) {
+                    pixels.push((x, y));
+                }
+            }
+        }
+    }
+    pixels
 }
 
 /// For every closest hit of `rays`, one shadow ray to each light: all the rays to the

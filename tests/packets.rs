@@ -131,3 +131,37 @@ fn flight_helmet_packets_match_single_rays() {
     let scene = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).expect("load");
     check_scene(&scene, "FlightHelmet");
 }
+
+#[test]
+fn primary_blocks_list_every_pixel_once() {
+    for (width, height) in [(1, 1), (4, 2), (7, 5), (96, 64), (13, 1), (1, 9)] {
+        let pixels = specula::bench::primary_pixels(width, height);
+        let mut seen = vec![false; (width * height) as usize];
+        for &(x, y) in &pixels {
+            assert!(
+                x < width && y < height,
+                "{width}x{height}: pixel ({x}, {y})"
+            );
+            let i = (y * width + x) as usize;
+            assert!(!seen[i], "{width}x{height}: pixel ({x}, {y}) twice");
+            seen[i] = true;
+        }
+        assert_eq!(pixels.len(), seen.len(), "{width}x{height}");
+        // Within a full block, consecutive pixels stay within the 4 x 2 block.
+        if width >= 4 && height >= 2 {
+            assert_eq!(
+                &pixels[..8],
+                &[
+                    (0, 0),
+                    (1, 0),
+                    (2, 0),
+                    (3, 0),
+                    (0, 1),
+                    (1, 1),
+                    (2, 1),
+                    (3, 1)
+                ]
+            );
+        }
+    }
+}

@@ -331,13 +331,14 @@ fn coherent(rays: &[Ray]) -> bool {
 /// the closest hit of `rays[i]` before `t_max[i]` is `hits[i]`. Coherent rays walk the BVH
 /// as a packet, others one by one.
 pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; LANES] {
-    let mut hits: [Hit; LANES] = std::array::from_fn(|i| {
-        let t = t_max.get(i).copied().unwrap_or(f32::INFINITY);
-        match rays.get(i) {
-            Some(ray) => traverse::closest_analytic(scene, ray, t),
-            None => Hit::none(t),
+    let mut hits = [Hit::none(f32::INFINITY); LANES];
+    let analytic = !scene.planes.is_empty() || !scene.spheres.is_empty();
+    for (i, ray) in rays.iter().enumerate() {
+        hits[i].t = t_max[i];
+        if analytic {
+            hits[i] = traverse::closest_analytic(scene, ray, t_max[i]);
         }
-    });
+    }
     if scene.nodes.is_empty() {
         return hits;
     }
