@@ -172,7 +172,9 @@ enum BuiltinScene {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum Backend {
-    /// The GPU when a Vulkan device is present, otherwise the CPU (with a warning).
+    /// A hardware GPU when one is present, otherwise the CPU backend (with a warning when
+    /// there is no Vulkan device at all). A Vulkan device that runs on the processor
+    /// (lavapipe) is only used when asked for with --backend gpu or --device.
     Auto,
     /// The Vulkan compute backend; fails when no device is present.
     Gpu,
@@ -386,6 +388,8 @@ fn render(args: RenderArgs) -> Result<()> {
             validation: false,
             ..ContextOptions::default()
         }) {
+            // On the processor, the CPU backend is faster than a Vulkan implementation.
+            Ok(r) if r.context().info.is_cpu() && args.device.is_none() => None,
             Ok(r) => Some(r),
             Err(e) if args.device.is_none() => {
                 eprintln!("warning: rendering on the CPU: {e}");

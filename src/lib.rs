@@ -36,7 +36,8 @@ pub use scene::Scene;
 /// Which renderer [`render`] uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Backend {
-    /// The GPU when a Vulkan device can be used, else the CPU.
+    /// A hardware Vulkan device when one can be used, else the CPU backend (which is
+    /// faster than a Vulkan implementation running on the same processor).
     #[default]
     Auto,
     /// The Vulkan compute backend on the preferred device; an error without one.
@@ -56,7 +57,9 @@ pub fn render(
     let gpu = match backend {
         Backend::Cpu => None,
         Backend::Gpu => Some(gpu::Renderer::new(&Default::default())?),
-        Backend::Auto => gpu::Renderer::new(&Default::default()).ok(),
+        Backend::Auto => gpu::Renderer::new(&Default::default())
+            .ok()
+            .filter(|r| !r.context().info.is_cpu()),
     };
     match gpu {
         Some(mut renderer) => renderer.render(&prepared),

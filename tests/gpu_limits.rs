@@ -135,3 +135,47 @@ fn without_a_device_gpu_fails_in_one_line_and_auto_falls_back() {
     assert!(stderr.contains("warning: rendering on the CPU"), "{stderr}");
     assert!(stderr.contains("cpu"), "{stderr}");
 }
+
+/// `auto` renders on a hardware GPU when there is one and on the CPU backend when the
+/// only Vulkan devices run on the processor; `--backend gpu` still uses such a device.
+#[test]
+fn auto_prefers_a_hardware_gpu_and_otherwise_the_cpu_backend() {
+    let Some(renderer) = renderer(None) else {
+        return;
+    };
+    let preferred_is_cpu = renderer.context().info.is_cpu();
+    drop(renderer);
+    let dir = std::env::temp_dir().join(format!("specula-auto-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |backend: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_specula"))
+            .args([
+                "render",
+                "--width",
+                "32",
+                "--height",
+                "24",
+                "--backend",
+                backend,
+            ])
+            .args(["-o", &format!("{backend}.png")])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{backend}: {stderr}");
+        assert!(!stderr.contains("warning"), "{backend}: {stderr}");
+        stderr
+    };
+    let auto = run("auto");
+    let expected = if preferred_is_cpu {
+        ", cpu ("
+    } else {
+        ", gpu ("
+    };
+    assert!(
+        auto.contains(expected),
+        "auto, expected {expected:?}: {auto}"
+    );
+    assert!(run("gpu").contains(", gpu ("), "--backend gpu");
+}

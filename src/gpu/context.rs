@@ -77,6 +77,14 @@ pub struct DeviceInfo {
     rank: u32,
 }
 
+impl DeviceInfo {
+    /// Whether the device is a Vulkan implementation on the host's processor (lavapipe).
+    /// The CPU backend outruns it on the same cores, so `auto` does not pick it.
+    pub fn is_cpu(&self) -> bool {
+        self.device_type == "CPU"
+    }
+}
+
 /// The instance and its debug messenger, destroyed when dropped: the last thing a
 /// [`Context`] drops, and what a failed creation unwinds to.
 struct InstanceOwner {
