@@ -143,12 +143,18 @@ fn lane_mask(bits: u32) -> f32x8 {
     bytemuck::cast((i32x8::splat(bits as i32) & bit).simd_eq(bit))
 }
 
-/// The smallest lane (no lane is NaN).
+/// The smallest lane (no lane is NaN), by pairs: three dependent steps, not seven.
 #[inline(always)]
 fn min_lane(v: f32x8) -> f32 {
-    v.to_array()
-        .into_iter()
-        .fold(f32::INFINITY, |a, b| if b < a { b } else { a })
+    let a = v.to_array();
+    let min = |x: f32, y: f32| if y < x { y } else { x };
+    let quad = [
+        min(a[0], a[4]),
+        min(a[1], a[5]),
+        min(a[2], a[6]),
+        min(a[3], a[7]),
+    ];
+    min(min(quad[0], quad[2]), min(quad[1], quad[3]))
 }
 
 /// Closest-hit traversal of the packet; `hits[i]` holds lane `i`'s closest hit so far
@@ -200,32 +206,38 @@ pub fn traverse_closest(
                 }
             }
         } else {
-            let child = |index: u32| {
-                let (t_near, lanes) =
-                    packet.intersect_aabb(&nodes[index as usize], t, current_lanes);
-                let pending = Pending {
-                    node: index,
-                    lanes: lanes.to_bitmask(),
-                    t_near: min_lane(lanes.select(t_near, f32x8::splat(f32::INFINITY))),
-                };
-                (pending, lanes)
-            };
-            let (left, left_lanes) = child(node.first);
-            let (right, right_lanes) = child(node.first + 1);
-            if left.lanes != 0 || right.lanes != 0 {
+            let (left, right) = (node.first, node.first + 1);
+            let (near_left, lanes_left) =
+                packet.intersect_aabb(&nodes[left as usize], t, current_lanes);
+            let (near_right, lanes_right) =
+                packet.intersect_aabb(&nodes[right as usize], t, current_lanes);
+            let (bits_left, bits_right) = (lanes_left.to_bitmask(), lanes_right.to_bitmask());
+            if bits_left != 0 || bits_right != 0 {
                 descended = true;
-                if left.lanes == 0 {
-                    (current, current_lanes) = (right, right_lanes);
-                } else if right.lanes == 0 {
-                    (current, current_lanes) = (left, left_lanes);
-                } else if left.t_near <= right.t_near {
-                    stack[stack_size] = right;
-                    stack_size += 1;
-                    (current, current_lanes) = (left, left_lanes);
+                let pending = |node, bits, t_near| Pending {
+                    node,
+                    lanes: bits,
+                    t_near,
+                };
+                if bits_left == 0 {
+                    (current, current_lanes) = (pending(right, bits_right, 0.0), lanes_right);
+                } else if bits_right == 0 {
+                    (current, current_lanes) = (pending(left, bits_left, 0.0), lanes_left);
                 } else {
-                    stack[stack_size] = left;
+                    // Both: the nearer entry first, the other waits with its entry distance.
+                    let t_left =
+                        min_lane(lanes_left.select(near_left, f32x8::splat(f32::INFINITY)));
+                    let t_right =
+                        min_lane(lanes_right.select(near_right, f32x8::splat(f32::INFINITY)));
+                    if t_left <= t_right {
+                        stack[stack_size] = pending(right, bits_right, t_right);
+                        (current, current_lanes) = (pending(left, bits_left, t_left), lanes_left);
+                    } else {
+                        stack[stack_size] = pending(left, bits_left, t_left);
+                        (current, current_lanes) =
+                            (pending(right, bits_right, t_right), lanes_right);
+                    }
                     stack_size += 1;
-                    (current, current_lanes) = (right, right_lanes);
                 }
             }
         }
