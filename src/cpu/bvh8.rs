@@ -12,7 +12,7 @@
 use glam::Vec3;
 use wide::f32x8;
 
-use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_triangle, safe_inverse};
+use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, intersect_triangle, safe_inverse};
 use crate::layout::{GpuBvhNode, GpuTriangle};
 
 /// Children per node.
@@ -39,6 +39,9 @@ pub struct Node8 {
 #[derive(Clone, Debug, Default)]
 pub struct Bvh8 {
     pub nodes: Vec<Node8>,
+    /// The binary root: its box is tested first, so that a ray that misses the whole tree
+    /// costs one slab test.
+    root: GpuBvhNode,
 }
 
 impl Bvh8 {
@@ -92,7 +95,10 @@ impl Bvh8 {
             wide[slot] = node;
         }
         // Each level pushes at most eight entries.
-        (WIDTH * deepest < STACK_SIZE).then_some(Bvh8 { nodes: wide })
+        (WIDTH * deepest < STACK_SIZE).then_some(Bvh8 {
+            nodes: wide,
+            root: nodes[0],
+        })
     }
 }
 
@@ -159,6 +165,10 @@ impl WideRay {
 
 /// Closest-hit traversal: the entered children are visited nearest first.
 pub fn traverse_closest(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, hit: &mut Hit) {
+    let inv_dir = safe_inverse(ray.direction);
+    if intersect_aabb(ray.origin, inv_dir, &bvh.root, hit.t) == f32::INFINITY {
+        return;
+    }
     let wide = WideRay::new(ray);
     // (inner node, 0, entry distance) or (first triangle, count, entry distance)
     let mut stack = [(0u32, 0u32, 0.0f32); STACK_SIZE];
@@ -222,6 +232,10 @@ pub fn traverse_closest(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, hit: &
 
 /// Any-hit traversal: stops at the first triangle in `(0, t_max)`.
 pub fn traverse_any(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, t_max: f32) -> bool {
+    let inv_dir = safe_inverse(ray.direction);
+    if intersect_aabb(ray.origin, inv_dir, &bvh.root, t_max) == f32::INFINITY {
+        return false;
+    }
     let wide = WideRay::new(ray);
     let mut stack = [(0u32, 0u32); STACK_SIZE];
     let mut stack_size = 1;

@@ -61,7 +61,7 @@ pub(crate) fn safe_inverse(d: Vec3) -> Vec3 {
 
 /// Entry distance of the ray into the node's box, or `f32::INFINITY` on a miss or when the
 /// box starts at or beyond `t_max`.
-fn intersect_aabb(origin: Vec3, inv_dir: Vec3, node: &GpuBvhNode, t_max: f32) -> f32 {
+pub(crate) fn intersect_aabb(origin: Vec3, inv_dir: Vec3, node: &GpuBvhNode, t_max: f32) -> f32 {
     let t0 = (Vec3::from(node.aabb_min) - origin) * inv_dir;
     let t1 = (Vec3::from(node.aabb_max) - origin) * inv_dir;
     let t_near = t0.min(t1).max_element().max(0.0);
