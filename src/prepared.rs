@@ -90,6 +90,7 @@ pub struct PreparedScene {
     pub texels: Vec<[f32; 4]>,
     /// Traversal stack entries the BVH needs.
     pub bvh_depth: u32,
+    /// Wall time of the BVH build, its flattening and its eight-wide collapse.
     pub bvh_build_time: Duration,
     pub bvh_preset: BvhPreset,
     /// The part of the frame to render; the whole frame unless a crop was asked for.
@@ -213,6 +214,9 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
     }
 
     let flat = bvh::build(&positions, options.bvh_preset)?;
+    let collapse_start = std::time::Instant::now();
+    let bvh8 = Bvh8::collapse(&flat.nodes);
+    let bvh_build_time = flat.build_time + collapse_start.elapsed();
     let triangles = flat
         .primitive_order
         .iter()
@@ -240,7 +244,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
                 as u32,
             ..frame(scene, width, height, spp, &flat.nodes, vertices.len())
         },
-        bvh8: Bvh8::collapse(&flat.nodes),
+        bvh8,
         nodes: flat.nodes,
         triangles,
         triangle_indices,
@@ -291,7 +295,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
             .flat_map(|t| t.texels.iter().map(|c| [c.x, c.y, c.z, 1.0]))
             .collect(),
         bvh_depth: flat.depth,
-        bvh_build_time: flat.build_time,
+        bvh_build_time,
         bvh_preset: options.bvh_preset,
         crop,
     };

@@ -419,9 +419,10 @@ fn queries(rng: &mut Lcg, triangles: &[[Vec3; 3]], lo: Vec3, hi: Vec3, count: us
                     direction: (out + 0.3 * rng.direction()).normalize(),
                 }
             }
-            // Along an axis from inside: two direction components are exactly zero.
+            // Along an axis from inside: two direction components are exactly zero, of
+            // either sign.
             _ => {
-                let mut direction = Vec3::ZERO;
+                let mut direction = Vec3::splat(if rng.unit() < 0.5 { 0.0 } else { -0.0 });
                 direction[rng.next_u32() as usize % 3] = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
                 Ray {
                     origin: lo + (hi - lo) * Vec3::new(rng.unit(), rng.unit(), rng.unit()),

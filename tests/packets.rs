@@ -2,10 +2,12 @@
 //! spheres and meshes: camera rays and shadow rays (coherent packets) and random rays
 //! (scattered packets, traced lane by lane).
 //!
-//! Oracle: `traverse::closest_hit` and `traverse::any_hit`, which
-//! `tests/bvh_vs_brute_force.rs` holds to a loop over every triangle. Each lane must
-//! report the same hit at the same `t`, bit for bit; where two triangles are hit at exactly
-//! the same `t`, either may be reported.
+//! Oracle: the planes and spheres, then the scalar traversal of the binary BVH (the
+//! GPU's algorithm), which `tests/bvh_vs_brute_force.rs` holds to a loop over every
+//! triangle. Each lane must report the same hit at the same `t`, bit for bit; where two
+//! triangles are hit at exactly the same `t`, either may be reported. Scattered packets
+//! go through the eight-wide tree, so they check it against the binary one on whole
+//! scenes.
 
 use std::path::Path;
 
@@ -47,6 +49,18 @@ fn same_hit(scene: &PreparedScene, ray: &Ray, packet: &Hit, single: &Hit) -> boo
             .is_some_and(|(t, _, _)| t == packet.t)
 }
 
+/// The oracle's closest hit: planes and spheres, then the binary BVH one ray at a time.
+fn binary_closest(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
+    let mut hit = traverse::closest_analytic(scene, ray, t_max);
+    traverse::traverse_closest(&scene.nodes, &scene.triangles, ray, &mut hit);
+    hit
+}
+
+fn binary_any(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
+    traverse::any_analytic(scene, ray, t_max)
+        || traverse::traverse_any(&scene.nodes, &scene.triangles, ray, t_max)
+}
+
 /// Closest and any hit of `rays` in packets of 1 to 8, against one at a time. Returns how
 /// many rays hit something and how many shadow queries were blocked.
 fn check(scene: &PreparedScene, rays: &[GpuRay], what: &str) -> (usize, usize) {
@@ -67,14 +81,14 @@ fn check(scene: &PreparedScene, rays: &[GpuRay], what: &str) -> (usize, usize) {
             "{what}: a lane without a ray is blocked"
         );
         for (lane, ray) in lanes.iter().enumerate() {
-            let single = traverse::closest_hit(scene, ray, t_max[lane]);
+            let single = binary_closest(scene, ray, t_max[lane]);
             assert!(
                 same_hit(scene, ray, &found[lane], &single),
                 "{what}: lane {lane} of {}, {ray:?}: packet {:?}, single {single:?}",
                 chunk.len(),
                 found[lane]
             );
-            let single_any = traverse::any_hit(scene, ray, t_max[lane]);
+            let single_any = binary_any(scene, ray, t_max[lane]);
             assert_eq!(
                 any >> lane & 1 == 1,
                 single_any,
@@ -95,7 +109,7 @@ fn check_scene(scene: &Scene, name: &str) {
     let single: Vec<_> = primary
         .iter()
         .map(|r| {
-            let hit = traverse::closest_hit(&prepared, &ray_of(r), r.t_max);
+            let hit = binary_closest(&prepared, &ray_of(r), r.t_max);
             specula::layout::GpuRayHit {
                 t: hit.t,
                 kind: hit.kind,

@@ -130,3 +130,38 @@ fn pieces_that_do_not_belong_together_are_refused() {
         );
     }
 }
+
+/// Where two coplanar faces overlap, which one a pixel shows depends on rounding and on
+/// the order the BVH is walked in; crops that start off the CPU's packet grid must still
+/// reproduce the whole frame.
+#[test]
+fn crops_of_coplanar_faces_equal_the_whole_frame_on_the_cpu() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/zfight.toml");
+    ok(&[
+        "render",
+        scene,
+        "--backend",
+        "cpu",
+        "-o",
+        "zfight-whole.png",
+    ]);
+    let crops = ["0,0,37,110", "37,0,101,60", "101,0,200,60", "37,60,200,110"];
+    let mut args = vec!["merge".to_string()];
+    for (i, crop) in crops.iter().enumerate() {
+        let piece = format!("zfight-crop{i}.png");
+        ok(&[
+            "render",
+            scene,
+            "--backend",
+            "cpu",
+            "--crop",
+            crop,
+            "-o",
+            &piece,
+        ]);
+        args.push(piece);
+    }
+    args.extend(["-o".into(), "zfight-merged.png".into()]);
+    ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(pixels("zfight-merged.png") == pixels("zfight-whole.png"));
+}

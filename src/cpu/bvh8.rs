@@ -6,8 +6,8 @@
 //!
 //! The leaves are the binary BVH's leaves, so both trees hold the same triangles in the
 //! same slots, and the per-lane arithmetic is the scalar slab test's: a ray finds the same
-//! closest hit in either tree (where two triangles are hit at exactly the same `t`, either
-//! may be reported).
+//! closest hit in either tree (where two triangles are hit within rounding of each other,
+//! either may be reported).
 
 use glam::Vec3;
 use wide::f32x8;
@@ -36,9 +36,9 @@ pub struct Node8 {
 }
 
 /// The collapsed tree; `nodes[0]` is the root.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Bvh8 {
-    pub nodes: Vec<Node8>,
+    nodes: Vec<Node8>,
     /// The binary root: its box is tested first, so that a ray that misses the whole tree
     /// costs one slab test.
     root: GpuBvhNode,
@@ -94,8 +94,8 @@ impl Bvh8 {
             }
             wide[slot] = node;
         }
-        // Each level pushes at most eight entries.
-        (WIDTH * deepest < STACK_SIZE).then_some(Bvh8 {
+        // Each level adds at most seven entries to the stack (eight pushed, one popped).
+        ((WIDTH - 1) * deepest < STACK_SIZE).then_some(Bvh8 {
             nodes: wide,
             root: nodes[0],
         })

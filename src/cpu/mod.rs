@@ -54,7 +54,10 @@ pub fn vertex_pass(scene: &PreparedScene) -> Vec<[Vec3; 2]> {
 }
 
 /// The colours of the pixels `x0..x0 + out.len()` of row `y`, each the mean over its
-/// samples. The camera rays of neighbouring pixels are traced together in packets.
+/// samples. The camera rays of neighbouring pixels are traced together in packets of
+/// eight pixels aligned to the frame, not to the span: a pixel shares its packet with the
+/// same neighbours in a crop as in the whole frame, so tiles match the whole render bit
+/// for bit even where two surfaces are hit at the same distance.
 pub fn render_span(
     scene: &PreparedScene,
     vertex_colors: &[[Vec3; 2]],
@@ -62,35 +65,33 @@ pub fn render_span(
     y: u32,
     out: &mut [Vec3],
 ) {
+    const LANES: u32 = packet::LANES as u32;
     let spp = scene.frame.spp;
-    for (k, span) in out.chunks_mut(packet::LANES).enumerate() {
-        let x_first = x0 + (k * packet::LANES) as u32;
-        span.fill(Vec3::ZERO);
+    let x_end = x0 + out.len() as u32;
+    out.fill(Vec3::ZERO);
+    for x_first in (x0 / LANES * LANES..x_end).step_by(packet::LANES) {
+        let lanes = LANES.min(scene.frame.width - x_first) as usize;
         for sample in 0..spp {
             let mut rays = [primary_ray(scene, x_first, y, 0.5, 0.5); packet::LANES];
-            let mut pixel_indices = [0; packet::LANES];
-            for (i, x) in (x_first..).take(span.len()).enumerate() {
-                let pixel_index = y * scene.frame.width + x;
-                let (sx, sy) = pixel_sample_offset(pixel_index, sample, spp);
-                rays[i] = primary_ray(scene, x, y, sx, sy);
-                pixel_indices[i] = pixel_index;
+            for (i, ray) in rays.iter_mut().enumerate().take(lanes) {
+                let x = x_first + i as u32;
+                let (sx, sy) = pixel_sample_offset(y * scene.frame.width + x, sample, spp);
+                *ray = primary_ray(scene, x, y, sx, sy);
             }
-            let rays = &rays[..span.len()];
+            let rays = &rays[..lanes];
             let hits = packet::closest_hit(scene, rays, &[f32::INFINITY; packet::LANES]);
-            for (i, value) in span.iter_mut().enumerate() {
-                *value += shading::trace_from(
-                    scene,
-                    rays[i],
-                    hits[i],
-                    vertex_colors,
-                    pixel_indices[i],
-                    sample,
-                );
+            for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+                let x = x_first + i as u32;
+                if (x0..x_end).contains(&x) {
+                    let pixel_index = y * scene.frame.width + x;
+                    out[(x - x0) as usize] +=
+                        shading::trace_from(scene, *ray, hit, vertex_colors, pixel_index, sample);
+                }
             }
         }
-        for value in span {
-            *value /= spp as f32;
-        }
+    }
+    for value in out {
+        *value /= spp as f32;
     }
 }
 

@@ -4,10 +4,13 @@
 //! (camera rays, shadow rays towards one light) share the node loads, the branches and the
 //! box and triangle arithmetic.
 //!
-//! Every lane computes exactly what [`traverse`](super::traverse) computes for its ray, in
-//! the same order of floating-point operations, and a lane only tests the triangles of
-//! boxes it entered itself. The closest hit of a lane is therefore the single-ray closest
-//! hit; where two triangles are hit at exactly the same distance, either may be reported.
+//! Every lane does the arithmetic [`traverse`](super::traverse) does for its ray, in the
+//! same order of floating-point operations, and a lane only tests the triangles of boxes
+//! it entered itself, so a lane finds the single-ray closest hit. Only the order in which
+//! boxes are visited differs, which matters where two triangles are hit within rounding
+//! of each other (exact ties, coplanar overlapping faces): then either may be reported,
+//! as with any BVH. The renderer forms a pixel's packet the same way whatever the crop,
+//! so the image does not depend on how the frame was cut into tiles.
 
 use glam::Vec3;
 use wide::{f32x8, i32x8};
@@ -344,6 +347,9 @@ fn coherent(rays: &[Ray]) -> bool {
 /// as a packet, others one by one.
 pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; LANES] {
     let mut hits = [Hit::none(f32::INFINITY); LANES];
+    if rays.is_empty() {
+        return hits;
+    }
     let analytic = !scene.planes.is_empty() || !scene.spheres.is_empty();
     for (i, ray) in rays.iter().enumerate() {
         hits[i].t = t_max[i];

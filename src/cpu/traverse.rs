@@ -1,5 +1,8 @@
 //! Ray queries over the prepared arrays: closest hit and any hit against planes, spheres
-//! and the BVH's triangles. Mirrors `shaders/traverse.glsl` function by function.
+//! and the BVH's triangles. `traverse_closest` and `traverse_any` mirror
+//! `shaders/traverse.glsl` function by function; `closest_hit` and `any_hit` take the
+//! triangles through the eight-wide tree (`bvh8`) where the scene has one, which finds
+//! the same hits faster.
 
 use glam::Vec3;
 
