@@ -1,12 +1,16 @@
 //! Traversal throughput on a medium mesh (FlightHelmet, 94k triangles) with the
 //! benchmark harness's rays: CPU closest-hit (primary, random) and any-hit (shadow) on
-//! all threads, and the GPU trace kernel (primary) when a Vulkan device is present.
-//! `cargo bench --bench traversal`.
+//! all threads as the renderer traces them, each CPU traversal one ray at a time on one
+//! thread (the binary tree's scalar walk, the eight-wide tree) to show what packets and
+//! the wide tree buy, and the GPU trace kernel (primary) when a Vulkan device is
+//! present. `cargo bench --bench traversal`.
 
 use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec3;
 use specula::bench::{BenchScene, cpu_trace};
+use specula::cpu::traverse::{self, Hit, Ray};
 use specula::gpu::{ContextOptions, Renderer};
 use specula::layout::{TRACE_ANY, TRACE_CLOSEST};
 use specula::{RenderOptions, Scene, prepare};
@@ -37,6 +41,34 @@ fn traversal(c: &mut Criterion) {
         group.bench_function(name, |bench| {
             bench.iter(|| cpu_trace(&prepared, list, mode))
         });
+    }
+    // One thread, one ray at a time, on every so many of the same rays.
+    let one_by_one = |list: &[specula::layout::GpuRay], wide: bool| {
+        let mut hits = 0u32;
+        for r in list.iter().step_by((list.len() >> 16).max(1)) {
+            let ray = Ray {
+                origin: Vec3::from(r.origin),
+                direction: Vec3::from(r.direction),
+            };
+            let mut hit = Hit::none(r.t_max);
+            if wide {
+                traverse::closest_triangle(&prepared, &ray, &mut hit);
+            } else {
+                traverse::traverse_closest(&prepared.nodes, &prepared.triangles, &ray, &mut hit);
+            }
+            hits += (hit.kind != 0) as u32;
+        }
+        hits
+    };
+    for (name, list) in [("primary", &rays.primary), ("random", &rays.random)] {
+        let sampled = list.iter().step_by((list.len() >> 16).max(1)).count();
+        group.throughput(Throughput::Elements(sampled as u64));
+        for (tree, wide) in [("binary", false), ("eight-wide", true)] {
+            group.bench_function(
+                format!("cpu {name}, one thread, single rays, {tree}"),
+                |b| b.iter(|| one_by_one(list, wide)),
+            );
+        }
     }
     match Renderer::new(&ContextOptions::default()) {
         Ok(mut gpu) => {
