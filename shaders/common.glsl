@@ -20,7 +20,6 @@ struct GpuTriangle {
 
 struct GpuTriangleIndices {
     uint vertices[3];
-    uint _pad;
 };
 
 struct GpuVertex {

@@ -172,12 +172,12 @@ pub struct GpuTriangle {
     pub shading: u32,
 }
 
-/// The three vertex indices of a triangle, in scene order, 16 bytes.
+/// The three vertex indices of a triangle, in scene order, 12 bytes (std430 packs a
+/// struct of one `uint[3]` without padding).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuTriangleIndices {
     pub vertices: [u32; 3],
-    pub _pad: u32,
 }
 
 /// One mesh vertex in world space, 32 bytes.
@@ -371,7 +371,7 @@ pub struct GpuTile {
 const _: () = {
     assert!(size_of::<GpuBvhNode>() == 32);
     assert!(size_of::<GpuTriangle>() == 48);
-    assert!(size_of::<GpuTriangleIndices>() == 16);
+    assert!(size_of::<GpuTriangleIndices>() == 12);
     assert!(size_of::<GpuVertex>() == 32);
     assert!(size_of::<GpuMaterial>() == 96);
     assert!(size_of::<GpuLight>() == 144);

@@ -199,7 +199,6 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         for tri in &mesh.indices {
             triangle_indices.push(GpuTriangleIndices {
                 vertices: tri.map(|i| base + i),
-                _pad: 0,
             });
             positions.push(tri.map(|i| mesh.positions[i as usize]));
             tri_material_shading.push((mesh.material, shading_constant(shading)));
