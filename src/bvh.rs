@@ -3,9 +3,11 @@
 
 use std::time::{Duration, Instant};
 
-use obvhs::BvhBuildParams;
-use obvhs::bvh2::builder::build_bvh2_from_tris;
+use bytemuck::TransparentWrapper;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::builder::{build_bvh2, build_bvh2_from_tris};
 use obvhs::triangle::Triangle;
+use obvhs::{Boundable, BvhBuildParams};
 
 use crate::error::Error;
 use crate::layout::{GpuBvhNode, MAX_BVH_DEPTH};
@@ -57,6 +59,18 @@ impl BvhPreset {
     }
 }
 
+/// A triangle's positions seen as the primitive obvhs boxes.
+#[derive(bytemuck::TransparentWrapper)]
+#[repr(transparent)]
+struct TriangleBox([glam::Vec3; 3]);
+
+impl Boundable for TriangleBox {
+    fn aabb(&self) -> Aabb {
+        let [a, b, c] = self.0;
+        Aabb::new(a.min(b).min(c).into(), a.max(b).max(c).into())
+    }
+}
+
 /// A flattened BVH over a triangle list.
 #[derive(Clone, Debug, Default)]
 pub struct FlatBvh {
@@ -77,15 +91,26 @@ pub fn build(triangles: &[[glam::Vec3; 3]], preset: BvhPreset) -> Result<FlatBvh
     if triangles.is_empty() {
         return Ok(FlatBvh::default());
     }
-    let tris: Vec<Triangle> = triangles
-        .iter()
-        .map(|t| Triangle {
-            v0: t[0].into(),
-            v1: t[1].into(),
-            v2: t[2].into(),
-        })
-        .collect();
-    let bvh = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
+    let params = preset.params();
+    let bvh = if params.pre_split {
+        // Spatial splits clip the triangles themselves.
+        let tris: Vec<Triangle> = triangles
+            .iter()
+            .map(|t| Triangle {
+                v0: t[0].into(),
+                v1: t[1].into(),
+                v2: t[2].into(),
+            })
+            .collect();
+        build_bvh2_from_tris(&tris, params, &mut Duration::default())
+    } else {
+        // Only the boxes matter: build from the positions in place, without a copy.
+        build_bvh2(
+            TriangleBox::wrap_slice(triangles),
+            params,
+            &mut Duration::default(),
+        )
+    };
 
     let nodes: Vec<GpuBvhNode> = bvh
         .nodes
