@@ -4,7 +4,7 @@
 //! (camera rays, shadow rays towards one light) share the node loads, the branches and the
 //! box and triangle arithmetic.
 //!
-//! Every lane does the arithmetic [`traverse`](super::traverse) does for its ray, in the
+//! Every lane does the arithmetic [`traverse`] does for its ray, in the
 //! same order of floating-point operations, and a lane only tests the triangles of boxes
 //! it entered itself, so a lane finds the single-ray closest hit. Only the order in which
 //! boxes are visited differs, which matters where two triangles are hit within rounding
@@ -92,9 +92,8 @@ impl RayPacket {
         (t_near, t_near.simd_le(t_far) & active)
     }
 
-    /// Möller–Trumbore on every lane, as [`traverse::intersect_triangle`]
-    /// (super::traverse::intersect_triangle) does it: `(t, u, v)` and the mask of the lanes
-    /// that hit the triangle at `0 < t < t_max`.
+    /// Möller–Trumbore on every lane, as [`traverse::intersect_triangle`] does it:
+    /// `(t, u, v)` and the mask of the lanes that hit the triangle at `0 < t < t_max`.
     #[inline(always)]
     fn intersect_triangle(&self, tri: &GpuTriangle, t_max: f32x8) -> (f32x8, f32x8, f32x8, f32x8) {
         let v0 = Vec3::from(tri.v0);
@@ -342,7 +341,7 @@ fn coherent(rays: &[Ray]) -> bool {
     rays.iter().all(|r| octant(r.direction) == first)
 }
 
-/// [`traverse::closest_hit`](super::traverse::closest_hit) for up to [`LANES`] rays at once:
+/// [`traverse::closest_hit`] for up to [`LANES`] rays at once:
 /// the closest hit of `rays[i]` before `t_max[i]` is `hits[i]`. Coherent rays walk the BVH
 /// as a packet, others one by one.
 pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; LANES] {
@@ -371,7 +370,7 @@ pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; 
     hits
 }
 
-/// [`traverse::any_hit`](super::traverse::any_hit) for up to [`LANES`] rays at once: bit
+/// [`traverse::any_hit`] for up to [`LANES`] rays at once: bit
 /// `i` is set when something blocks `rays[i]` before `t_max[i]`. Coherent rays walk the
 /// BVH as a packet, others one by one.
 pub fn any_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> u32 {
