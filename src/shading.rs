@@ -527,6 +527,11 @@ pub fn trace_from(
     pixel: u32,
     sample: u32,
 ) -> Vec3 {
+    if first_hit.kind == HIT_NONE {
+        // What the walk below adds for a camera ray that hits nothing (its weight is
+        // one), without setting up its stack.
+        return Vec3::ZERO + Vec3::ONE * Vec3::from(scene.frame.background);
+    }
     let mut stack = [PendingRay {
         ray: camera_ray,
         weight: Vec3::ONE,
