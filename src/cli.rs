@@ -644,6 +644,18 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         prepared.bvh_build_time.as_secs_f64(),
         prepare_time.as_secs_f64()
     );
+    let bvh_bytes = size_of_val(prepared.nodes.as_slice()) as u64;
+    let triangle_bytes = size_of_val(prepared.triangles.as_slice()) as u64;
+    let buffer_bytes = gpu::Renderer::scene_buffer_bytes(&prepared);
+    let per_triangle = |bytes: u64| bytes as f64 / prepared.triangles.len().max(1) as f64;
+    outln!(
+        "device:     BVH {} + triangles {} ({:.0} B a triangle); all scene buffers {} ({:.0} B a triangle)",
+        gpu::render::human_bytes(bvh_bytes),
+        gpu::render::human_bytes(triangle_bytes),
+        per_triangle(bvh_bytes + triangle_bytes),
+        gpu::render::human_bytes(buffer_bytes),
+        per_triangle(buffer_bytes)
+    );
     Ok(())
 }
 

@@ -523,3 +523,27 @@ shading = "flat"
     assert_eq!(scene.materials.len(), 2);
     assert_eq!(scene.meshes[0].material, 1);
 }
+
+/// `specula info` reports the device bytes a triangle takes: 32-byte BVH nodes and
+/// 48-byte triangles, counted from the prepared scene.
+#[test]
+fn info_reports_the_bytes_a_triangle_takes() {
+    let path = "tests/data/FlightHelmet/FlightHelmet.gltf";
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_specula"))
+        .args(["info", path])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("device:"))
+        .unwrap_or_else(|| panic!("no device line in {stdout}"));
+    let prepared = specula::prepare(&load(path), &RenderOptions::default()).unwrap();
+    let expected = (32 * prepared.nodes.len() + 48 * prepared.triangles.len()) as f64
+        / prepared.triangles.len() as f64;
+    assert!(
+        line.contains(&format!("({expected:.0} B a triangle)")),
+        "expected {expected:.0} B a triangle: {line}"
+    );
+}

@@ -214,14 +214,19 @@ impl Renderer {
 
     /// Bytes of device memory a render of the scene allocates.
     pub fn device_bytes(scene: &PreparedScene) -> u64 {
-        let storage: u64 = storage_arrays(scene)
-            .iter()
-            .map(|(_, b)| b.len().max(16) as u64)
-            .sum();
-        storage
+        Renderer::scene_buffer_bytes(scene)
             + size_of::<GpuFrame>() as u64
             + vertex_colors_bytes(scene)
             + scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES
+    }
+
+    /// Bytes of the scene's storage buffers on the device (BVH, triangles, vertices,
+    /// materials, lights, textures...), without the frame buffers.
+    pub fn scene_buffer_bytes(scene: &PreparedScene) -> u64 {
+        storage_arrays(scene)
+            .iter()
+            .map(|(_, b)| b.len().max(16) as u64)
+            .sum()
     }
 
     fn ensure_pipelines(&mut self, scene: &PreparedScene) -> Result<(), Error> {
