@@ -376,27 +376,20 @@ fn render(args: RenderArgs) -> Result<()> {
         scene.render.srgb
     };
 
+    let context_options = ContextOptions {
+        device: args.device.clone(),
+        validation: false,
+        ..ContextOptions::default()
+    };
     let gpu = match args.backend {
         Backend::Cpu => None,
-        Backend::Gpu => Some(gpu::Renderer::new(&ContextOptions {
-            device: args.device.clone(),
-            validation: false,
-            ..ContextOptions::default()
-        })?),
-        Backend::Auto => match gpu::Renderer::new(&ContextOptions {
-            device: args.device.clone(),
-            validation: false,
-            ..ContextOptions::default()
-        }) {
-            // On the processor, the CPU backend is faster than a Vulkan implementation.
-            Ok(r) if r.context().info.is_cpu() && args.device.is_none() => None,
-            Ok(r) => Some(r),
-            Err(e) if args.device.is_none() => {
-                eprintln!("warning: rendering on the CPU: {e}");
-                None
-            }
-            Err(e) => return Err(e.into()),
-        },
+        // A device named on the command line is used whatever its kind.
+        Backend::Gpu => Some(gpu::Renderer::new(&context_options)?),
+        Backend::Auto if args.device.is_some() => Some(gpu::Renderer::new(&context_options)?),
+        Backend::Auto => gpu::Renderer::for_auto(&context_options).unwrap_or_else(|e| {
+            eprintln!("warning: rendering on the CPU: {e}");
+            None
+        }),
     };
     let backend_kind = if gpu.is_some() { "gpu" } else { "cpu" };
     let mut outputs = vec![args.output.display().to_string()];

@@ -57,9 +57,7 @@ pub fn render(
     let gpu = match backend {
         Backend::Cpu => None,
         Backend::Gpu => Some(gpu::Renderer::new(&Default::default())?),
-        Backend::Auto => gpu::Renderer::new(&Default::default())
-            .ok()
-            .filter(|r| !r.context().info.is_cpu()),
+        Backend::Auto => gpu::Renderer::for_auto(&Default::default()).ok().flatten(),
     };
     match gpu {
         Some(mut renderer) => renderer.render(&prepared),

@@ -12,6 +12,7 @@
 use glam::Vec3;
 use wide::f32x8;
 
+use super::packet::slab_test;
 use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, intersect_triangle, safe_inverse};
 use crate::layout::{GpuBvhNode, GpuTriangle};
 
@@ -100,9 +101,7 @@ impl Bvh8 {
             root: nodes[0],
         })
     }
-}
 
-impl Bvh8 {
     /// `(first slot, triangle count)` of every leaf, in node order.
     pub fn leaves(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
         self.nodes.iter().flat_map(|node| {
@@ -143,23 +142,13 @@ impl WideRay {
     /// the used children the ray enters before `t_max`.
     #[inline(always)]
     fn intersect(&self, node: &Node8, t_max: f32) -> (f32x8, u32) {
-        let slab = |axis: usize| {
-            let t0 = (f32x8::new(node.min[axis]) - self.origin[axis]) * self.inv_direction[axis];
-            let t1 = (f32x8::new(node.max[axis]) - self.origin[axis]) * self.inv_direction[axis];
-            (t0.fast_min(t1), t0.fast_max(t1))
-        };
-        let (near_x, far_x) = slab(0);
-        let (near_y, far_y) = slab(1);
-        let (near_z, far_z) = slab(2);
-        let t_near = near_x
-            .fast_max(near_y)
-            .fast_max(near_z)
-            .fast_max(f32x8::ZERO);
-        let t_far = far_x
-            .fast_min(far_y)
-            .fast_min(far_z)
-            .fast_min(f32x8::splat(t_max));
-        (t_near, t_near.simd_le(t_far).to_bitmask() & node.used)
+        let (t_near, entered) = slab_test(
+            (&self.origin, &self.inv_direction),
+            node.min.map(f32x8::new),
+            node.max.map(f32x8::new),
+            f32x8::splat(t_max),
+        );
+        (t_near, entered.to_bitmask() & node.used)
     }
 }
 

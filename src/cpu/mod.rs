@@ -72,7 +72,11 @@ pub fn render_span(
     for x_first in (x0 / LANES * LANES..x_end).step_by(packet::LANES) {
         let lanes = LANES.min(scene.frame.width - x_first) as usize;
         for sample in 0..spp {
-            let mut rays = [primary_ray(scene, x_first, y, 0.5, 0.5); packet::LANES];
+            // Lanes past `lanes` are never read.
+            let mut rays = [Ray {
+                origin: Vec3::ZERO,
+                direction: Vec3::X,
+            }; packet::LANES];
             for (i, ray) in rays.iter_mut().enumerate().take(lanes) {
                 let x = x_first + i as u32;
                 let (sx, sy) = pixel_sample_offset(y * scene.frame.width + x, sample, spp);

@@ -74,22 +74,13 @@ impl RayPacket {
     /// enter it before their `t_max`.
     #[inline(always)]
     fn intersect_aabb(&self, node: &GpuBvhNode, t_max: f32x8, active: f32x8) -> (f32x8, f32x8) {
-        let slab = |axis: usize| {
-            let t0 =
-                (f32x8::splat(node.aabb_min[axis]) - self.origin[axis]) * self.inv_direction[axis];
-            let t1 =
-                (f32x8::splat(node.aabb_max[axis]) - self.origin[axis]) * self.inv_direction[axis];
-            (t0.fast_min(t1), t0.fast_max(t1))
-        };
-        let (near_x, far_x) = slab(0);
-        let (near_y, far_y) = slab(1);
-        let (near_z, far_z) = slab(2);
-        let t_near = near_x
-            .fast_max(near_y)
-            .fast_max(near_z)
-            .fast_max(f32x8::ZERO);
-        let t_far = far_x.fast_min(far_y).fast_min(far_z).fast_min(t_max);
-        (t_near, t_near.simd_le(t_far) & active)
+        let (t_near, entered) = slab_test(
+            (&self.origin, &self.inv_direction),
+            node.aabb_min.map(f32x8::splat),
+            node.aabb_max.map(f32x8::splat),
+            t_max,
+        );
+        (t_near, entered & active)
     }
 
     /// Möller–Trumbore on every lane, as [`traverse::intersect_triangle`] does it:
@@ -126,6 +117,32 @@ impl RayPacket {
             & t.simd_lt(t_max);
         (t, u, v, hit)
     }
+}
+
+/// The slab test of `traverse::intersect_aabb` in eight lanes at once: eight rays against
+/// one box (the packets) or one ray against eight boxes (the eight-wide tree). Returns each
+/// lane's entry distance and the mask of the lanes that enter their box before `t_max`.
+#[inline(always)]
+pub(super) fn slab_test(
+    (origin, inv_direction): (&[f32x8; 3], &[f32x8; 3]),
+    lo: [f32x8; 3],
+    hi: [f32x8; 3],
+    t_max: f32x8,
+) -> (f32x8, f32x8) {
+    let slab = |axis: usize| {
+        let t0 = (lo[axis] - origin[axis]) * inv_direction[axis];
+        let t1 = (hi[axis] - origin[axis]) * inv_direction[axis];
+        (t0.fast_min(t1), t0.fast_max(t1))
+    };
+    let (near_x, far_x) = slab(0);
+    let (near_y, far_y) = slab(1);
+    let (near_z, far_z) = slab(2);
+    let t_near = near_x
+        .fast_max(near_y)
+        .fast_max(near_z)
+        .fast_max(f32x8::ZERO);
+    let t_far = far_x.fast_min(far_y).fast_min(far_z).fast_min(t_max);
+    (t_near, t_near.simd_le(t_far))
 }
 
 /// A node waiting on the traversal stack: the lanes that entered it (one bit each) and

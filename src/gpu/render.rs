@@ -99,6 +99,14 @@ impl Renderer {
         })
     }
 
+    /// The renderer `auto` uses: one on the preferred device when that device is hardware,
+    /// `None` when it runs on the processor (lavapipe), where the CPU backend is faster on
+    /// the same cores. An error when no device can be used.
+    pub fn for_auto(options: &ContextOptions) -> Result<Option<Renderer>, Error> {
+        let renderer = Renderer::new(options)?;
+        Ok((!renderer.context().info.is_cpu()).then_some(renderer))
+    }
+
     pub fn context(&self) -> &Context {
         &self.context
     }
