@@ -555,22 +555,8 @@ pub fn trace_from(
             color += pending.weight * Vec3::from(scene.frame.background);
             continue;
         }
-        let s = surface_at(scene, &ray, &hit, vertex_colors);
+        let (local, s) = local_color(scene, &ray, &hit, vertex_colors, node_seed);
         let material = &scene.materials[s.material as usize];
-        let local = match s.color {
-            Some(c) => c * s.tint,
-            None => {
-                let mut textured = *material;
-                textured.ambient = (Vec3::from(material.ambient) * s.tint).into();
-                textured.diffuse = (Vec3::from(material.diffuse) * s.tint).into();
-                let seed = if s.seed_key == SEED_FROM_PIXEL {
-                    node_seed
-                } else {
-                    s.seed_key
-                };
-                illuminate(scene, s.p, s.n, s.v, s.offset_normal, &textured, seed)
-            }
-        };
         color += pending.weight * local;
         if pending.depth >= scene.frame.max_depth {
             continue;

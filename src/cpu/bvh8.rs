@@ -129,8 +129,8 @@ struct WideRay {
 }
 
 impl WideRay {
-    fn new(ray: &Ray) -> WideRay {
-        let inv = safe_inverse(ray.direction);
+    /// The ray with its `safe_inverse` direction.
+    fn new(ray: &Ray, inv: Vec3) -> WideRay {
         WideRay {
             origin: ray.origin.to_array().map(f32x8::splat),
             inv_direction: inv.to_array().map(f32x8::splat),
@@ -158,7 +158,7 @@ pub fn traverse_closest(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, hit: &
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, hit.t) == f32::INFINITY {
         return;
     }
-    let wide = WideRay::new(ray);
+    let wide = WideRay::new(ray, inv_dir);
     // (inner node, 0, entry distance) or (first triangle, count, entry distance)
     let mut stack = [(0u32, 0u32, 0.0f32); STACK_SIZE];
     let mut stack_size = 0;
@@ -225,7 +225,7 @@ pub fn traverse_any(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, t_max: f32
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, t_max) == f32::INFINITY {
         return false;
     }
-    let wide = WideRay::new(ray);
+    let wide = WideRay::new(ray, inv_dir);
     let mut stack = [(0u32, 0u32); STACK_SIZE];
     let mut stack_size = 1;
     while stack_size > 0 {
