@@ -44,7 +44,13 @@ fn scene() -> specula::Scene {
 fn known_answers_from_above() {
     // Looking straight down from y = 5: the plane is 5 away, the sphere's top 3 away.
     let prepared = prepare(&scene(), &RenderOptions::default()).unwrap();
-    let at = |aov: u32, x: u32, y: u32| specula::cpu::render_aov(&prepared, aov).pixel(x, y);
+    let images: Vec<_> = [AOV_DEPTH, AOV_NORMAL, AOV_PRIMITIVE, AOV_ALBEDO, AOV_SHADOW]
+        .map(|aov| (aov, specula::cpu::render_aov(&prepared, aov)))
+        .into();
+    let at = |aov: u32, x: u32, y: u32| {
+        let (_, image) = images.iter().find(|(a, _)| *a == aov).expect("rendered");
+        image.pixel(x, y)
+    };
     let centre = (32, 32);
     // The pixel centre is 1/32 of a unit off the sphere's axis.
     assert!((at(AOV_DEPTH, centre.0, centre.1).x - 3.0).abs() < 1e-3);
@@ -111,7 +117,13 @@ fn gpu_aovs_match_the_cpu() {
         (AOV_NORMAL, 1.0 / 255.0),
         (AOV_ALBEDO, 1.0 / 255.0),
     ] {
-        let cpu = specula::cpu::render_aov(&prepared, aov);
+        let rendered;
+        let cpu = if aov == AOV_PRIMITIVE {
+            &primitive
+        } else {
+            rendered = specula::cpu::render_aov(&prepared, aov);
+            &rendered
+        };
         let (on_gpu, _) = gpu.render_aov(&prepared, aov).unwrap();
         let mut edge_differences = 0;
         for (i, (g, c)) in on_gpu.pixels.iter().zip(&cpu.pixels).enumerate() {

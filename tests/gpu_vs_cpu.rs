@@ -60,8 +60,13 @@ fn with_renderer(f: impl FnOnce(&mut Renderer)) {
 
 /// What the CPU sees at a pixel centre: every primitive of the pixel's ray tree
 /// (camera, reflected and refracted rays, to `max_depth`), and which lights reach each hit.
-fn signature(scene: &PreparedScene, x: u32, y: u32) -> Vec<(u32, u32, u64)> {
-    let vertex_colors = specula::cpu::vertex_pass(scene);
+/// `vertex_colors` is the scene's Gouraud pass.
+fn signature(
+    scene: &PreparedScene,
+    vertex_colors: &[[Vec3; 2]],
+    x: u32,
+    y: u32,
+) -> Vec<(u32, u32, u64)> {
     let mut out = Vec::new();
     let mut pending = vec![(specula::cpu::primary_ray(scene, x, y, 0.5, 0.5), 0u32)];
     let pixel = y * scene.width() + x;
@@ -74,7 +79,7 @@ fn signature(scene: &PreparedScene, x: u32, y: u32) -> Vec<(u32, u32, u64)> {
             out.push((HIT_NONE, 0, 0));
             continue;
         }
-        let s = shading::surface_at(scene, &ray, &hit, &vertex_colors);
+        let s = shading::surface_at(scene, &ray, &hit, vertex_colors);
         let p = s.hit_point;
         let origin = p + s.offset_normal * shading::shadow_offset(p);
         // Every shadow ray of every light sample, folded into one word.
@@ -126,10 +131,10 @@ fn signature(scene: &PreparedScene, x: u32, y: u32) -> Vec<(u32, u32, u64)> {
 }
 
 /// Whether pixel `index` is on a silhouette or shadow edge as the CPU sees it.
-fn is_edge(scene: &PreparedScene, index: usize) -> bool {
+fn is_edge(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], index: usize) -> bool {
     let (w, h) = (scene.width() as i64, scene.height() as i64);
     let (x, y) = (index as i64 % w, index as i64 / w);
-    let centre = signature(scene, x as u32, y as u32);
+    let centre = signature(scene, vertex_colors, x as u32, y as u32);
     // Gouraud colours come from vertices: a shadow edge there moves with the vertices.
     if centre[0].0 == traverse::HIT_TRIANGLE {
         let tri = &scene.triangles[centre[0].1 as usize];
@@ -147,7 +152,7 @@ fn is_edge(scene: &PreparedScene, index: usize) -> bool {
             if nx < 0 || ny < 0 || nx >= w || ny >= h {
                 continue;
             }
-            if signature(scene, nx as u32, ny as u32) != centre {
+            if signature(scene, vertex_colors, nx as u32, ny as u32) != centre {
                 return true;
             }
         }
@@ -178,11 +183,12 @@ fn check(name: &str, scene: &Scene, options: RenderOptions) {
         let c = compare(&gpu, &cpu, srgb, &[2, 8]);
         let over_2 = c.fraction_over(2);
         let over_8 = c.fraction_over(8);
+        let vertex_colors = specula::cpu::vertex_pass(&prepared);
         let stray: Vec<usize> = c
             .pixels_over(2)
             .iter()
             .copied()
-            .filter(|&i| !is_edge(&prepared, i))
+            .filter(|&i| !is_edge(&prepared, &vertex_colors, i))
             .collect();
         let report = format!(
             "{name}: max difference {}/255, {:.4}% over 2/255, {:.4}% over 8/255, RMSE {:.4}, {} off-edge pixels over 2/255 (first: {:?})",

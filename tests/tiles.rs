@@ -104,7 +104,6 @@ fn pieces_that_do_not_belong_together_are_refused() {
         ok(&[&["render", "-o", name][..], &size[..], extra].concat());
     };
     render(&["--tile", "0/2"], "a0.png");
-    render(&["--tile", "1/2"], "a1.png");
     render(&["--tile", "1/2", "--shading", "flat"], "b1.png");
     render(&["--crop", "0,10,64,40"], "overlap.png");
     let merge = |pieces: &[&str]| {

@@ -7,21 +7,25 @@ use glam::Vec3;
 use specula::compare::compare;
 use specula::layout::GpuMaterial;
 use specula::scene::Scene;
-use specula::{Image, RenderOptions, prepare, shading};
+use specula::{Image, PreparedScene, RenderOptions, prepare, shading};
 
 fn parse(text: &str) -> Scene {
     specula::scene::toml::parse(text, Path::new("whitted.toml"), Path::new("."))
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn render(scene: &Scene, options: RenderOptions) -> Image {
+/// `scene` prepared at 160 × 120 with `options`.
+fn prepared(scene: &Scene, options: RenderOptions) -> PreparedScene {
     let options = RenderOptions {
         width: Some(160),
         height: Some(120),
         ..options
     };
-    let prepared = prepare(scene, &options).unwrap();
-    specula::cpu::render(&prepared, &|_| {}).0
+    prepare(scene, &options).unwrap()
+}
+
+fn render(scene: &Scene, options: RenderOptions) -> Image {
+    specula::cpu::render(&prepared(scene, options), &|_| {}).0
 }
 
 const OBJECTS: &str = r#"
@@ -115,21 +119,13 @@ fn a_perfect_mirror_doubles_the_scene() {
         max_depth: Some(1),
         ..RenderOptions::default()
     };
-    let image_a = render(&a, options);
+    let prepared = prepared(&a, options);
+    let image_a = specula::cpu::render(&prepared, &|_| {}).0;
     let image_b = render(&b, options);
-    let prepared = prepare(
-        &a,
-        &RenderOptions {
-            width: Some(160),
-            height: Some(120),
-            ..options
-        },
-    )
-    .unwrap();
     let mut compared = 0;
     let mut mirrored_sphere_pixels = 0;
-    for y in 0..120 {
-        for x in 0..160 {
+    for y in 0..prepared.height() {
+        for x in 0..prepared.width() {
             let ray = specula::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
             let hit = specula::cpu::traverse::closest_hit(&prepared, &ray, f32::INFINITY);
             if hit.kind != specula::cpu::traverse::HIT_PLANE {
