@@ -50,6 +50,50 @@ fn a_scene_over_the_device_memory_is_refused_before_upload() {
 }
 
 #[test]
+fn a_tile_counts_only_its_own_output_rows() {
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    let options = |crop| RenderOptions {
+        width: Some(1024),
+        height: Some(1024),
+        crop,
+        ..RenderOptions::default()
+    };
+    let whole = prepare(&scene, &options(None)).unwrap();
+    let tile = specula::prepared::Crop::tile(0, 8, 1024, 1024).unwrap();
+    let tile = prepare(&scene, &options(Some(tile))).unwrap();
+    // 896 rows of 1024 pixels of four floats fewer.
+    assert_eq!(
+        Renderer::device_bytes(&whole) - Renderer::device_bytes(&tile),
+        896 * 1024 * 16
+    );
+}
+
+#[test]
+fn a_tile_renders_where_its_whole_frame_would_not_fit() {
+    // The frame's output alone needs 16 MiB; an eighth of it fits in 8 MiB with the scene.
+    let Some(mut renderer) = renderer_with(ContextOptions {
+        device_memory_limit: Some(8 << 20),
+        ..ContextOptions::default()
+    }) else {
+        return;
+    };
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    let options = |crop| RenderOptions {
+        width: Some(1024),
+        height: Some(1024),
+        crop,
+        ..RenderOptions::default()
+    };
+    let whole = prepare(&scene, &options(None)).unwrap();
+    let message = renderer.render(&whole).unwrap_err().to_string();
+    assert!(message.contains("of device-local memory"), "{message}");
+    let tile = specula::prepared::Crop::tile(3, 8, 1024, 1024).unwrap();
+    let tile = prepare(&scene, &options(Some(tile))).unwrap();
+    let (image, _) = renderer.render(&tile).expect("the tile fits");
+    assert_eq!((image.width, image.height), (1024, 128));
+}
+
+#[test]
 fn an_image_bound_in_bands_equals_the_cpu_image() {
     // 64 KiB holds 25 rows of 160 pixels: bands of 16 rows, eight of them.
     let Some(mut renderer) = renderer(Some(64 * 1024)) else {

@@ -220,12 +220,13 @@ impl Renderer {
         ))
     }
 
-    /// Bytes of device memory a render of the scene allocates.
+    /// Bytes of device memory a render of the scene allocates: the scene's buffers and
+    /// the output rows of its crop (a tile needs only its own rows).
     pub fn device_bytes(scene: &PreparedScene) -> u64 {
         Renderer::scene_buffer_bytes(scene)
             + size_of::<GpuFrame>() as u64
             + vertex_colors_bytes(scene)
-            + scene.width() as u64 * scene.height() as u64 * PIXEL_BYTES
+            + scene.width() as u64 * scene.crop.height() as u64 * PIXEL_BYTES
     }
 
     /// Bytes of the scene's storage buffers on the device (BVH, triangles, vertices,
