@@ -403,9 +403,15 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     let (image, stats, backend) = match gpu {
         Some(mut renderer) => {
-            let (image, stats) = renderer.render(&prepared)?;
-            for &aov in &args.aov {
-                let (values, _) = renderer.render_aov(&prepared, aov.constant())?;
+            // The image and every AOV from one upload of the scene.
+            let outputs_wanted: Vec<u32> = std::iter::once(specula::layout::AOV_COLOR)
+                .chain(args.aov.iter().map(|aov| aov.constant()))
+                .collect();
+            let mut rendered = renderer
+                .render_aovs(&prepared, &outputs_wanted)?
+                .into_iter();
+            let (image, stats) = rendered.next().expect("the image is rendered first");
+            for (&aov, (values, _)) in args.aov.iter().zip(rendered) {
                 let path = aov_path(aov);
                 image_io::write_image(&path, &values, false, image_io::OutputFormat::Exr)?;
                 outputs.push(path.display().to_string());

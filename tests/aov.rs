@@ -111,12 +111,26 @@ fn gpu_aovs_match_the_cpu() {
             })
         })
     };
-    for (aov, tolerance) in [
+    // Every output from one upload of the scene, the last one also on its own.
+    let aovs = [AOV_DEPTH, AOV_PRIMITIVE, AOV_NORMAL, AOV_ALBEDO, AOV_SHADOW];
+    let mut on_gpu: Vec<_> = gpu
+        .render_aovs(&prepared, &aovs)
+        .unwrap()
+        .into_iter()
+        .map(|(image, _)| image)
+        .collect();
+    assert_eq!(on_gpu.len(), aovs.len());
+    let (alone, _) = gpu.render_aov(&prepared, AOV_SHADOW).unwrap();
+    assert_eq!(alone.pixels, on_gpu[4].pixels);
+    for ((aov, tolerance), on_gpu) in [
         (AOV_DEPTH, 1e-4),
         (AOV_PRIMITIVE, 0.0),
         (AOV_NORMAL, 1.0 / 255.0),
         (AOV_ALBEDO, 1.0 / 255.0),
-    ] {
+    ]
+    .into_iter()
+    .zip(&on_gpu)
+    {
         let rendered;
         let cpu = if aov == AOV_PRIMITIVE {
             &primitive
@@ -124,7 +138,6 @@ fn gpu_aovs_match_the_cpu() {
             rendered = specula::cpu::render_aov(&prepared, aov);
             &rendered
         };
-        let (on_gpu, _) = gpu.render_aov(&prepared, aov).unwrap();
         let mut edge_differences = 0;
         for (i, (g, c)) in on_gpu.pixels.iter().zip(&cpu.pixels).enumerate() {
             let scale = if aov == AOV_DEPTH { c.x.max(1.0) } else { 1.0 };
@@ -140,7 +153,7 @@ fn gpu_aovs_match_the_cpu() {
     }
     // Shadow visibility may flip along shadow edges: the same bar as the image.
     let cpu = specula::cpu::render_aov(&prepared, AOV_SHADOW);
-    let (on_gpu, _) = gpu.render_aov(&prepared, AOV_SHADOW).unwrap();
+    let on_gpu = on_gpu.pop().unwrap();
     let c = specula::compare::compare(&on_gpu, &cpu, false, &[2, 8]);
     assert!(
         c.fraction_over(2) <= 0.001 && c.fraction_over(8) <= 0.0001,

@@ -123,13 +123,23 @@ impl Renderer {
         scene: &PreparedScene,
         aov: u32,
     ) -> Result<(Image, RenderStats), Error> {
+        let mut images = self.render_aovs(scene, &[aov])?;
+        Ok(images.remove(0))
+    }
+
+    /// Renders several `AOV_*` outputs of `scene` in order, uploading the scene once. The
+    /// first output's wall time includes the upload.
+    pub fn render_aovs(
+        &mut self,
+        scene: &PreparedScene,
+        aovs: &[u32],
+    ) -> Result<Vec<(Image, RenderStats)>, Error> {
         let start = Instant::now();
         self.check_limits(scene)?;
         let bands = OutputBands::new(scene, &self.context)?;
         self.ensure_pipelines(scene)?;
         // The crop's rows are rendered and read back whole; the columns are cut out here.
-        let crop = scene.crop;
-        let image_bytes = scene.width() as u64 * crop.height() as u64 * PIXEL_BYTES;
+        let image_bytes = scene.width() as u64 * scene.crop.height() as u64 * PIXEL_BYTES;
         let buffers = self.upload(
             scene,
             &RunBuffers {
@@ -139,31 +149,51 @@ impl Renderer {
                 readback_bytes: image_bytes,
             },
         )?;
+        let mut since = start;
+        let images = aovs
+            .iter()
+            .map(|&aov| {
+                let image = self.render_uploaded(scene, &bands, &buffers, aov, since);
+                since = Instant::now();
+                image
+            })
+            .collect();
+        self.destroy_scene_buffers(buffers);
+        images
+    }
+
+    /// One output of a scene already uploaded in `buffers`; the wall time counts from
+    /// `start`.
+    fn render_uploaded(
+        &self,
+        scene: &PreparedScene,
+        bands: &OutputBands,
+        buffers: &SceneBuffers,
+        aov: u32,
+        start: Instant,
+    ) -> Result<(Image, RenderStats), Error> {
+        let crop = scene.crop;
+        let image_bytes = scene.width() as u64 * crop.height() as u64 * PIXEL_BYTES;
         let ranges = DynamicRanges {
             output: bands.band_bytes,
             rays: 16,
             hits: 16,
         };
-        let result = self.run(&buffers, ranges, |r, cb, set| {
-            r.record_render(scene, &bands, aov, cb, set)
-        });
-        let image = result.and_then(|gpu_seconds| {
-            let mapped = buffers.get(TAG_READBACK).mapped()?;
-            let floats: &[[f32; 4]] = bytemuck::cast_slice(&mapped[..image_bytes as usize]);
-            let pixels = floats
-                .chunks_exact(scene.width() as usize)
-                .flat_map(|row| &row[crop.x0 as usize..crop.x1 as usize])
-                .map(|p| Vec3::new(p[0], p[1], p[2]))
-                .collect();
-            let image = Image {
-                width: crop.width(),
-                height: crop.height(),
-                pixels,
-            };
-            Ok((image, gpu_seconds))
-        });
-        self.destroy_scene_buffers(buffers);
-        let (image, gpu_seconds) = image?;
+        let gpu_seconds = self.run(buffers, ranges, |r, cb, set| {
+            r.record_render(scene, bands, aov, cb, set)
+        })?;
+        let mapped = buffers.get(TAG_READBACK).mapped()?;
+        let floats: &[[f32; 4]] = bytemuck::cast_slice(&mapped[..image_bytes as usize]);
+        let pixels = floats
+            .chunks_exact(scene.width() as usize)
+            .flat_map(|row| &row[crop.x0 as usize..crop.x1 as usize])
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect();
+        let image = Image {
+            width: crop.width(),
+            height: crop.height(),
+            pixels,
+        };
         let stats = RenderStats {
             seconds: start.elapsed().as_secs_f64(),
             gpu_seconds,
