@@ -5,11 +5,12 @@ use std::path::{Path, PathBuf};
 /// Everything that can go wrong between a scene file and an image.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    /// A file could not be read or written. The I/O error is part of the message, not a
+    /// source of it, so that a chain printed with `{:#}` names it once.
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A scene file is malformed or describes something impossible.
     #[error("{}: {message}", path.display())]
@@ -30,10 +31,10 @@ impl Error {
         }
     }
 
-    pub fn io(path: &Path, source: std::io::Error) -> Error {
+    pub fn io(path: &Path, error: std::io::Error) -> Error {
         Error::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         }
     }
 }

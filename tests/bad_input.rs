@@ -69,6 +69,14 @@ fn assert_fails(dir: &TempDir, args: &[&str], expected: &[&str]) {
             "{what}: {message:?} lacks {needle:?}"
         );
     }
+    // Each part of the message once: a cause printed twice reads as two errors.
+    let parts: Vec<&str> = message.split(": ").collect();
+    for (i, part) in parts.iter().enumerate() {
+        assert!(
+            !parts[i + 1..].contains(part),
+            "{what}: {part:?} twice in {message:?}"
+        );
+    }
     assert!(
         !dir.0.join(OUTPUT).exists(),
         "{what}: wrote {OUTPUT} despite the error"
