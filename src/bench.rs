@@ -299,7 +299,11 @@ pub fn cpu_description() -> String {
                 .map(|m| m.trim().to_string())
         })
         .unwrap_or_else(|| "unknown CPU".into());
-    format!("{model}, {} threads", rayon::current_num_threads())
+    format!(
+        "{model}, {} threads, {}",
+        rayon::current_num_threads(),
+        crate::cpu::simd::name(crate::cpu::simd::level())
+    )
 }
 
 /// Median, min and max of `times`.

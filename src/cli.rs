@@ -431,7 +431,8 @@ fn render(args: RenderArgs) -> Result<()> {
                 outputs.push(path.display().to_string());
             }
             let threads = rayon::current_num_threads();
-            (image, stats, format!("cpu ({threads} threads)"))
+            let simd = specula::cpu::simd::name(specula::cpu::simd::level());
+            (image, stats, format!("cpu ({threads} threads, {simd})"))
         }
     };
     match format {

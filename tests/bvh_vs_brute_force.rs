@@ -6,14 +6,17 @@
 //! triangles at exactly the same `t` may pick either), and `traverse_any` must say "hit"
 //! exactly when the loop finds a `t` in `(0, t_max)`. The packet traversals are held to
 //! the same oracle, lane by lane, on packets of random and of coherent rays, and so is
-//! the eight-wide BVH collapsed from the binary one.
+//! the eight-wide BVH collapsed from the binary one. The SIMD traversals run on the best
+//! instruction set the processor has; on the others (the SSE2 baseline where AVX2 is
+//! there) they must find the same hits bit for bit.
 
 use std::path::Path;
 
 use glam::Vec3;
 use specula::bvh::BvhPreset;
 use specula::cpu::bvh8;
-use specula::cpu::packet::{self, LANES, RayPacket};
+use specula::cpu::packet::{self, LANES};
+use specula::cpu::simd::{Level, levels};
 use specula::cpu::traverse::{
     HIT_NONE, HIT_TRIANGLE, Hit, Ray, intersect_triangle, traverse_any, traverse_closest,
 };
@@ -215,8 +218,15 @@ fn check_ray(prepared: &PreparedScene, scene: &[GpuTriangle], query: &Query, tal
     traverse_closest(&prepared.nodes, &prepared.triangles, ray, &mut hit);
     check_closest(prepared, scene, query, &hit, &what, tally);
     let wide = prepared.bvh8.as_ref().expect("an eight-wide BVH");
-    let mut wide_hit = Hit::none(t_max);
-    bvh8::traverse_closest(wide, &prepared.triangles, ray, &mut wide_hit);
+    let wide_closest = |level: Level| {
+        let mut hit = Hit::none(t_max);
+        bvh8::traverse_closest(level, wide, &prepared.triangles, ray, &mut hit);
+        hit
+    };
+    let wide_hit = wide_closest(levels()[0]);
+    for &level in &levels()[1..] {
+        assert_eq!(wide_closest(level), wide_hit, "{what}, BVH8 on {level:?}");
+    }
     check_closest(
         prepared,
         scene,
@@ -232,11 +242,13 @@ fn check_ray(prepared: &PreparedScene, scene: &[GpuTriangle], query: &Query, tal
         let expected_any = brute_closest(scene, ray, limit).is_some();
         let any = traverse_any(&prepared.nodes, &prepared.triangles, ray, limit);
         assert_eq!(any, expected_any, "{what}: any hit before {limit}");
-        let wide_any = bvh8::traverse_any(wide, &prepared.triangles, ray, limit);
-        assert_eq!(
-            wide_any, expected_any,
-            "{what}: BVH8 any hit before {limit}"
-        );
+        for level in levels() {
+            let wide_any = bvh8::traverse_any(level, wide, &prepared.triangles, ray, limit);
+            assert_eq!(
+                wide_any, expected_any,
+                "{what}: BVH8 on {level:?}, any hit before {limit}"
+            );
+        }
         if any {
             tally.any_true += 1;
         } else {
@@ -298,10 +310,22 @@ fn check_packet(
     tally: &mut Tally,
 ) {
     let rays: Vec<Ray> = queries.iter().map(|q| q.ray).collect();
-    let packet = RayPacket::new(&rays);
-    let mut hits: [Hit; LANES] =
-        std::array::from_fn(|i| Hit::none(queries.get(i).map_or(f32::INFINITY, |q| q.t_max)));
-    packet::traverse_closest(&prepared.nodes, &prepared.triangles, &packet, &mut hits);
+    let closest = |level| {
+        let mut hits: [Hit; LANES] =
+            std::array::from_fn(|i| Hit::none(queries.get(i).map_or(f32::INFINITY, |q| q.t_max)));
+        packet::traverse_closest(
+            level,
+            &prepared.nodes,
+            &prepared.triangles,
+            &rays,
+            &mut hits,
+        );
+        hits
+    };
+    let hits = closest(levels()[0]);
+    for &level in &levels()[1..] {
+        assert_eq!(closest(level), hits, "packet of {:?} on {level:?}", rays);
+    }
     for (lane, query) in queries.iter().enumerate() {
         let what = format!(
             "preset {:?}, packet of {}, lane {lane}, ray {:?}, t_max {}",
@@ -320,7 +344,12 @@ fn check_packet(
         // Lanes without a ray get a limit that would let them hit anything.
         let mut t_max = [f32::INFINITY; LANES];
         t_max[..limits.len()].copy_from_slice(&limits);
-        let blocked = packet::traverse_any(&prepared.nodes, &prepared.triangles, &packet, t_max);
+        let any =
+            |level| packet::traverse_any(level, &prepared.nodes, &prepared.triangles, &rays, t_max);
+        let blocked = any(levels()[0]);
+        for &level in &levels()[1..] {
+            assert_eq!(any(level), blocked, "packet of {rays:?} on {level:?}");
+        }
         assert_eq!(
             blocked >> queries.len(),
             0,

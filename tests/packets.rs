@@ -7,13 +7,14 @@
 //! triangle. Each lane must report the same hit at the same `t`, bit for bit; where two
 //! triangles are hit at exactly the same `t`, either may be reported. Scattered packets
 //! go through the eight-wide tree, so they check it against the binary one on whole
-//! scenes.
+//! scenes. Every SIMD level the processor runs must give the same hits bit for bit.
 
 use std::path::Path;
 
 use glam::Vec3;
 use specula::bench::{primary_rays, random_rays, shadow_rays};
 use specula::cpu::packet::{self, LANES};
+use specula::cpu::simd::levels;
 use specula::cpu::traverse::{self, HIT_NONE, HIT_TRIANGLE, Hit, Ray};
 use specula::layout::GpuRay;
 use specula::{PreparedScene, RenderOptions, Scene};
@@ -75,6 +76,19 @@ fn check(scene: &PreparedScene, rays: &[GpuRay], what: &str) -> (usize, usize) {
         let t_max: Vec<f32> = chunk.iter().map(|r| r.t_max).collect();
         let found = packet::closest_hit(scene, &lanes, &t_max);
         let any = packet::any_hit(scene, &lanes, &t_max);
+        // Every SIMD level finds the same hits, bit for bit.
+        for level in levels() {
+            assert_eq!(
+                packet::closest_hit_at(level, scene, &lanes, &t_max),
+                found,
+                "{what}: {level:?}"
+            );
+            assert_eq!(
+                packet::any_hit_at(level, scene, &lanes, &t_max),
+                any,
+                "{what}: {level:?}"
+            );
+        }
         assert_eq!(
             any >> chunk.len(),
             0,

@@ -1,6 +1,6 @@
 //! An eight-wide BVH for single rays on the CPU: the binary BVH's nodes collapsed so that
 //! each node holds up to eight children, whose boxes one ray tests together in the eight
-//! lanes of an `f32x8`. A ray then visits about a third of the levels, and the box tests
+//! lanes of an `f32x8` (see [`super::simd`]). A ray then visits about a third of the levels, and the box tests
 //! of a level cost one SIMD sequence instead of four scalar ones. Incoherent rays
 //! (reflections, refractions, the bench's random rays) gain most.
 //!
@@ -9,10 +9,11 @@
 //! closest hit in either tree (where two triangles are hit within rounding of each other,
 //! either may be reported).
 
+use fearless_simd::{Simd, SimdFrom, f32x8};
 use glam::Vec3;
-use wide::f32x8;
 
-use super::packet::slab_test;
+use super::packet::{bits, slab_test};
+use super::simd::{self, Level};
 use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, intersect_triangle, safe_inverse};
 use crate::layout::{GpuBvhNode, GpuTriangle};
 
@@ -123,17 +124,20 @@ fn empty_node() -> Node8 {
 }
 
 /// A ray broadcast to every lane.
-struct WideRay {
-    origin: [f32x8; 3],
-    inv_direction: [f32x8; 3],
+struct WideRay<S: Simd> {
+    simd: S,
+    origin: [f32x8<S>; 3],
+    inv_direction: [f32x8<S>; 3],
 }
 
-impl WideRay {
+impl<S: Simd> WideRay<S> {
     /// The ray with its `safe_inverse` direction.
-    fn new(ray: &Ray, inv: Vec3) -> WideRay {
+    #[inline(always)]
+    fn new(simd: S, ray: &Ray, inv: Vec3) -> WideRay<S> {
         WideRay {
-            origin: ray.origin.to_array().map(f32x8::splat),
-            inv_direction: inv.to_array().map(f32x8::splat),
+            simd,
+            origin: ray.origin.to_array().map(|c| simd.splat_f32x8(c)),
+            inv_direction: inv.to_array().map(|c| simd.splat_f32x8(c)),
         }
     }
 
@@ -141,24 +145,43 @@ impl WideRay {
     /// `traverse::intersect_aabb` does it: each child's entry distance, and the bits of
     /// the used children the ray enters before `t_max`.
     #[inline(always)]
-    fn intersect(&self, node: &Node8, t_max: f32) -> (f32x8, u32) {
+    fn intersect(&self, node: &Node8, t_max: f32) -> (f32x8<S>, u32) {
+        let simd = self.simd;
         let (t_near, entered) = slab_test(
+            simd,
             (&self.origin, &self.inv_direction),
-            node.min.map(f32x8::new),
-            node.max.map(f32x8::new),
-            f32x8::splat(t_max),
+            node.min.map(|v| f32x8::simd_from(simd, v)),
+            node.max.map(|v| f32x8::simd_from(simd, v)),
+            simd.splat_f32x8(t_max),
         );
-        (t_near, entered.to_bitmask() & node.used)
+        (t_near, bits(entered) & node.used)
     }
 }
 
-/// Closest-hit traversal: the entered children are visited nearest first.
-pub fn traverse_closest(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, hit: &mut Hit) {
+/// Closest-hit traversal on the SIMD `level`: the entered children are visited nearest
+/// first.
+pub fn traverse_closest(
+    level: Level,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    ray: &Ray,
+    hit: &mut Hit,
+) {
     let inv_dir = safe_inverse(ray.direction);
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, hit.t) == f32::INFINITY {
         return;
     }
-    let wide = WideRay::new(ray, inv_dir);
+    simd::dispatch!(level, s => closest_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, ray, hit))
+}
+
+#[inline(always)]
+fn closest_in<S: Simd>(
+    wide: &WideRay<S>,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    ray: &Ray,
+    hit: &mut Hit,
+) {
     // (inner node, 0, entry distance) or (first triangle, count, entry distance)
     let mut stack = [(0u32, 0u32, 0.0f32); STACK_SIZE];
     let mut stack_size = 0;
@@ -182,7 +205,6 @@ pub fn traverse_closest(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, hit: &
             let node = &bvh.nodes[first as usize];
             let (t_near, mut entered) = wide.intersect(node, hit.t);
             if entered != 0 {
-                let t_near = t_near.to_array();
                 // Push the entered children farthest first, then take the nearest.
                 let mut order = [(0u32, 0u32, 0.0f32); WIDTH];
                 let mut n = 0;
@@ -219,13 +241,29 @@ pub fn traverse_closest(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, hit: &
     }
 }
 
-/// Any-hit traversal: stops at the first triangle in `(0, t_max)`.
-pub fn traverse_any(bvh: &Bvh8, triangles: &[GpuTriangle], ray: &Ray, t_max: f32) -> bool {
+/// Any-hit traversal on the SIMD `level`: stops at the first triangle in `(0, t_max)`.
+pub fn traverse_any(
+    level: Level,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    ray: &Ray,
+    t_max: f32,
+) -> bool {
     let inv_dir = safe_inverse(ray.direction);
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, t_max) == f32::INFINITY {
         return false;
     }
-    let wide = WideRay::new(ray, inv_dir);
+    simd::dispatch!(level, s => any_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, ray, t_max))
+}
+
+#[inline(always)]
+fn any_in<S: Simd>(
+    wide: &WideRay<S>,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    ray: &Ray,
+    t_max: f32,
+) -> bool {
     let mut stack = [(0u32, 0u32); STACK_SIZE];
     let mut stack_size = 1;
     while stack_size > 0 {

@@ -3,6 +3,7 @@
 
 pub mod bvh8;
 pub mod packet;
+pub mod simd;
 pub mod traverse;
 
 use std::sync::atomic::{AtomicU64, Ordering};

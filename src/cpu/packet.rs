@@ -12,9 +12,10 @@
 //! as with any BVH. The renderer forms a pixel's packet the same way whatever the crop,
 //! so the image does not depend on how the frame was cut into tiles.
 
+use fearless_simd::{Simd, SimdBase, SimdFrom, SimdMask, f32x8, mask32x8};
 use glam::Vec3;
-use wide::{f32x8, i32x8};
 
+use super::simd::{self, Level};
 use super::traverse::{self, HIT_TRIANGLE, Hit, Ray};
 use crate::layout::{GpuBvhNode, GpuTriangle, MAX_BVH_DEPTH};
 use crate::prepared::PreparedScene;
@@ -22,62 +23,62 @@ use crate::prepared::PreparedScene;
 /// Rays in a packet.
 pub const LANES: usize = 8;
 
-/// Up to [`LANES`] rays, component by component.
-pub struct RayPacket {
-    origin: [f32x8; 3],
-    direction: [f32x8; 3],
-    inv_direction: [f32x8; 3],
-    /// Lanes that hold a ray (all bits set in the lane).
-    lanes: f32x8,
+/// Up to [`LANES`] rays, component by component, in the registers of the SIMD level `S`.
+pub(super) struct RayPacket<S: Simd> {
+    simd: S,
+    origin: [f32x8<S>; 3],
+    direction: [f32x8<S>; 3],
+    inv_direction: [f32x8<S>; 3],
+    /// Lanes that hold a ray.
+    lanes: mask32x8<S>,
 }
 
-impl RayPacket {
-    /// The packet of `rays` (at most [`LANES`]); unused lanes repeat the first ray and are
+impl<S: Simd> RayPacket<S> {
+    /// The packet of `rays` (1 to [`LANES`]); unused lanes repeat the first ray and are
     /// never active.
-    pub fn new(rays: &[Ray]) -> RayPacket {
+    #[inline(always)]
+    pub(super) fn new(simd: S, rays: &[Ray]) -> RayPacket<S> {
         assert!(
             !rays.is_empty() && rays.len() <= LANES,
             "a packet holds 1 to 8 rays"
         );
         let mut origin = [[0.0; LANES]; 3];
         let mut direction = [[0.0; LANES]; 3];
+        let mut inv_direction = [[0.0; LANES]; 3];
         for lane in 0..LANES {
             let ray = rays.get(lane).unwrap_or(&rays[0]);
+            let inv = traverse::safe_inverse(ray.direction);
             for axis in 0..3 {
                 origin[axis][lane] = ray.origin[axis];
                 direction[axis][lane] = ray.direction[axis];
+                inv_direction[axis][lane] = inv[axis];
             }
         }
-        let origin = origin.map(f32x8::new);
-        let direction = direction.map(f32x8::new);
-        // `safe_inverse`, lane by lane: a zero component becomes ±1e20.
-        let inv_direction = direction.map(|d| {
-            let huge = d
-                .is_sign_negative()
-                .select(f32x8::splat(-1e20), f32x8::splat(1e20));
-            d.abs()
-                .simd_lt(f32x8::splat(1e-20))
-                .select(huge, f32x8::ONE / d)
-        });
-        let lanes = f32x8::new(std::array::from_fn(|i| {
-            f32::from_bits(if i < rays.len() { u32::MAX } else { 0 })
-        }));
+        let lanes = (1u64 << rays.len()) - 1;
         RayPacket {
-            origin,
-            direction,
-            inv_direction,
-            lanes,
+            simd,
+            origin: origin.map(|v| f32x8::simd_from(simd, v)),
+            direction: direction.map(|v| f32x8::simd_from(simd, v)),
+            inv_direction: inv_direction.map(|v| f32x8::simd_from(simd, v)),
+            lanes: simd.from_bitmask_mask32x8(lanes),
         }
     }
 
     /// Entry distance of every lane into the box, and the mask of the `active` lanes that
     /// enter it before their `t_max`.
     #[inline(always)]
-    fn intersect_aabb(&self, node: &GpuBvhNode, t_max: f32x8, active: f32x8) -> (f32x8, f32x8) {
+    fn intersect_aabb(
+        &self,
+        node: &GpuBvhNode,
+        t_max: f32x8<S>,
+        active: mask32x8<S>,
+    ) -> (f32x8<S>, mask32x8<S>) {
+        let splat = |v: [f32; 3]| v.map(|c| self.simd.splat_f32x8(c));
         let (t_near, entered) = slab_test(
+            self.simd,
             (&self.origin, &self.inv_direction),
-            node.aabb_min.map(f32x8::splat),
-            node.aabb_max.map(f32x8::splat),
+            splat(node.aabb_min),
+            splat(node.aabb_max),
             t_max,
         );
         (t_near, entered & active)
@@ -86,18 +87,23 @@ impl RayPacket {
     /// Möller–Trumbore on every lane, as [`traverse::intersect_triangle`] does it:
     /// `(t, u, v)` and the mask of the lanes that hit the triangle at `0 < t < t_max`.
     #[inline(always)]
-    fn intersect_triangle(&self, tri: &GpuTriangle, t_max: f32x8) -> (f32x8, f32x8, f32x8, f32x8) {
+    fn intersect_triangle(
+        &self,
+        tri: &GpuTriangle,
+        t_max: f32x8<S>,
+    ) -> (f32x8<S>, f32x8<S>, f32x8<S>, mask32x8<S>) {
+        let simd = self.simd;
         let v0 = Vec3::from(tri.v0);
         let e1 = Vec3::from(tri.v1) - v0;
         let e2 = Vec3::from(tri.v2) - v0;
         let [dx, dy, dz] = self.direction;
-        let splat = f32x8::splat;
+        let splat = |c: f32| simd.splat_f32x8(c);
         // p = d × e2
         let px = dy * splat(e2.z) - splat(e2.y) * dz;
         let py = dz * splat(e2.x) - splat(e2.z) * dx;
         let pz = dx * splat(e2.y) - splat(e2.x) * dy;
         let det = splat(e1.x) * px + splat(e1.y) * py + splat(e1.z) * pz;
-        let inv_det = f32x8::ONE / det;
+        let inv_det = splat(1.0) / det;
         let sx = self.origin[0] - splat(v0.x);
         let sy = self.origin[1] - splat(v0.y);
         let sz = self.origin[2] - splat(v0.z);
@@ -108,13 +114,14 @@ impl RayPacket {
         let qz = sx * splat(e1.y) - splat(e1.x) * sy;
         let v = (dx * qx + dy * qy + dz * qz) * inv_det;
         let t = (splat(e2.x) * qx + splat(e2.y) * qy + splat(e2.z) * qz) * inv_det;
-        let hit = det.simd_ne(f32x8::ZERO)
-            & u.simd_ge(f32x8::ZERO)
-            & u.simd_le(f32x8::ONE)
-            & v.simd_ge(f32x8::ZERO)
-            & (u + v).simd_le(f32x8::ONE)
-            & t.simd_gt(f32x8::ZERO)
-            & t.simd_lt(t_max);
+        let (zero, one) = (splat(0.0), splat(1.0));
+        let hit = simd.simd_ne_f32x8(det, zero)
+            & simd.simd_ge_f32x8(u, zero)
+            & simd.simd_le_f32x8(u, one)
+            & simd.simd_ge_f32x8(v, zero)
+            & simd.simd_le_f32x8(u + v, one)
+            & simd.simd_gt_f32x8(t, zero)
+            & simd.simd_lt_f32x8(t, t_max);
         (t, u, v, hit)
     }
 }
@@ -123,26 +130,37 @@ impl RayPacket {
 /// one box (the packets) or one ray against eight boxes (the eight-wide tree). Returns each
 /// lane's entry distance and the mask of the lanes that enter their box before `t_max`.
 #[inline(always)]
-pub(super) fn slab_test(
-    (origin, inv_direction): (&[f32x8; 3], &[f32x8; 3]),
-    lo: [f32x8; 3],
-    hi: [f32x8; 3],
-    t_max: f32x8,
-) -> (f32x8, f32x8) {
+pub(super) fn slab_test<S: Simd>(
+    simd: S,
+    (origin, inv_direction): (&[f32x8<S>; 3], &[f32x8<S>; 3]),
+    lo: [f32x8<S>; 3],
+    hi: [f32x8<S>; 3],
+    t_max: f32x8<S>,
+) -> (f32x8<S>, mask32x8<S>) {
     let slab = |axis: usize| {
         let t0 = (lo[axis] - origin[axis]) * inv_direction[axis];
         let t1 = (hi[axis] - origin[axis]) * inv_direction[axis];
-        (t0.fast_min(t1), t0.fast_max(t1))
+        (simd.min_f32x8(t0, t1), simd.max_f32x8(t0, t1))
     };
     let (near_x, far_x) = slab(0);
     let (near_y, far_y) = slab(1);
     let (near_z, far_z) = slab(2);
-    let t_near = near_x
-        .fast_max(near_y)
-        .fast_max(near_z)
-        .fast_max(f32x8::ZERO);
-    let t_far = far_x.fast_min(far_y).fast_min(far_z).fast_min(t_max);
-    (t_near, t_near.simd_le(t_far))
+    let (max, min) = (|a, b| simd.max_f32x8(a, b), |a, b| simd.min_f32x8(a, b));
+    let t_near = max(max(max(near_x, near_y), near_z), simd.splat_f32x8(0.0));
+    let t_far = min(min(min(far_x, far_y), far_z), t_max);
+    (t_near, simd.simd_le_f32x8(t_near, t_far))
+}
+
+/// The lanes of `mask`, one bit each.
+#[inline(always)]
+pub(super) fn bits<S: Simd>(mask: mask32x8<S>) -> u32 {
+    mask.to_bitmask() as u32
+}
+
+/// Whether any lane of `mask` is set.
+#[inline(always)]
+fn any<S: Simd>(simd: S, mask: mask32x8<S>) -> bool {
+    simd.any_true_mask32x8(mask)
 }
 
 /// A node waiting on the traversal stack: the lanes that entered it (one bit each) and
@@ -154,17 +172,9 @@ struct Pending {
     t_near: f32,
 }
 
-/// The lane mask of `bits`: every bit of lane `i` set where bit `i` is.
-#[inline(always)]
-fn lane_mask(bits: u32) -> f32x8 {
-    const BITS: [i32; LANES] = [1, 2, 4, 8, 16, 32, 64, 128];
-    let bit = i32x8::new(BITS);
-    bytemuck::cast((i32x8::splat(bits as i32) & bit).simd_eq(bit))
-}
-
 /// The smallest lane (no lane is NaN), by pairs: three dependent steps, not seven.
 #[inline(always)]
-fn min_lane(v: f32x8) -> f32 {
+fn min_lane<S: Simd>(v: f32x8<S>) -> f32 {
     let a = v.to_array();
     let min = |x: f32, y: f32| if y < x { y } else { x };
     let quad = [
@@ -176,41 +186,54 @@ fn min_lane(v: f32x8) -> f32 {
     min(min(quad[0], quad[2]), min(quad[1], quad[3]))
 }
 
-/// Closest-hit traversal of the packet; `hits[i]` holds lane `i`'s closest hit so far
-/// (planes and spheres, or `Hit::none(t_max)`) and is replaced by a nearer triangle.
+/// Closest-hit traversal of the binary BVH for up to [`LANES`] rays walking it as one
+/// packet, on the SIMD `level`; `hits[i]` holds ray `i`'s closest hit so far (planes and
+/// spheres, or `Hit::none(t_max)`) and is replaced by a nearer triangle.
 pub fn traverse_closest(
+    level: Level,
     nodes: &[GpuBvhNode],
     triangles: &[GpuTriangle],
-    packet: &RayPacket,
+    rays: &[Ray],
+    hits: &mut [Hit; LANES],
+) {
+    simd::dispatch!(level, s => closest_in(&RayPacket::new(s, rays), nodes, triangles, hits))
+}
+
+/// [`traverse_closest`] at the SIMD level of `packet`.
+#[inline(always)]
+fn closest_in<S: Simd>(
+    packet: &RayPacket<S>,
+    nodes: &[GpuBvhNode],
+    triangles: &[GpuTriangle],
     hits: &mut [Hit; LANES],
 ) {
     if nodes.is_empty() {
         return;
     }
-    let mut t = f32x8::new(hits.map(|h| h.t));
+    let simd = packet.simd;
+    let mut t = f32x8::simd_from(simd, hits.map(|h| h.t));
     let (_, root_lanes) = packet.intersect_aabb(&nodes[0], t, packet.lanes);
-    if root_lanes.none() {
+    if !any(simd, root_lanes) {
         return;
     }
     let mut stack = [Pending::default(); MAX_BVH_DEPTH];
     let mut stack_size = 0;
     let mut current = Pending {
         node: 0,
-        lanes: root_lanes.to_bitmask(),
+        lanes: bits(root_lanes),
         t_near: 0.0,
     };
     let mut current_lanes = root_lanes;
+    let infinity = simd.splat_f32x8(f32::INFINITY);
     loop {
         let node = &nodes[current.node as usize];
         let mut descended = false;
         if node.count > 0 {
             for i in node.first..node.first + node.count {
                 let (tt, u, v, hit) = packet.intersect_triangle(&triangles[i as usize], t);
-                let hit = hit & current_lanes;
-                let mut lanes = hit.to_bitmask();
+                let mut lanes = bits(hit & current_lanes);
                 if lanes != 0 {
-                    t = hit.select(tt, t);
-                    let (tt, u, v) = (tt.to_array(), u.to_array(), v.to_array());
+                    t = simd.select_f32x8(hit & current_lanes, tt, t);
                     while lanes != 0 {
                         let lane = lanes.trailing_zeros() as usize;
                         lanes &= lanes - 1;
@@ -230,7 +253,7 @@ pub fn traverse_closest(
                 packet.intersect_aabb(&nodes[left as usize], t, current_lanes);
             let (near_right, lanes_right) =
                 packet.intersect_aabb(&nodes[right as usize], t, current_lanes);
-            let (bits_left, bits_right) = (lanes_left.to_bitmask(), lanes_right.to_bitmask());
+            let (bits_left, bits_right) = (bits(lanes_left), bits(lanes_right));
             if bits_left != 0 || bits_right != 0 {
                 descended = true;
                 let pending = |node, bits, t_near| Pending {
@@ -244,10 +267,8 @@ pub fn traverse_closest(
                     (current, current_lanes) = (pending(left, bits_left, 0.0), lanes_left);
                 } else {
                     // Both: the nearer entry first, the other waits with its entry distance.
-                    let t_left =
-                        min_lane(lanes_left.select(near_left, f32x8::splat(f32::INFINITY)));
-                    let t_right =
-                        min_lane(lanes_right.select(near_right, f32x8::splat(f32::INFINITY)));
+                    let t_left = min_lane(simd.select_f32x8(lanes_left, near_left, infinity));
+                    let t_right = min_lane(simd.select_f32x8(lanes_right, near_right, infinity));
                     if t_left <= t_right {
                         stack[stack_size] = pending(right, bits_right, t_right);
                         (current, current_lanes) = (pending(left, bits_left, t_left), lanes_left);
@@ -268,8 +289,9 @@ pub fn traverse_closest(
                 }
                 stack_size -= 1;
                 let pending = stack[stack_size];
-                let lanes = lane_mask(pending.lanes);
-                if (lanes & t.simd_ge(f32x8::splat(pending.t_near))).any() {
+                let lanes = simd.from_bitmask_mask32x8(pending.lanes as u64);
+                let reachable = simd.simd_ge_f32x8(t, simd.splat_f32x8(pending.t_near));
+                if any(simd, lanes & reachable) {
                     (current, current_lanes) = (pending, lanes);
                     break;
                 }
@@ -278,24 +300,39 @@ pub fn traverse_closest(
     }
 }
 
-/// Any-hit traversal of the packet: the mask of the lanes blocked before their `t_max`.
+/// Any-hit traversal of the binary BVH for up to [`LANES`] rays walking it as one packet,
+/// on the SIMD `level`: the mask of the rays blocked before their `t_max` (a lane without
+/// a ray must have one that lets it hit nothing, or is ignored: its bit stays clear).
 pub fn traverse_any(
+    level: Level,
     nodes: &[GpuBvhNode],
     triangles: &[GpuTriangle],
-    packet: &RayPacket,
+    rays: &[Ray],
+    t_max: [f32; LANES],
+) -> u32 {
+    simd::dispatch!(level, s => any_in(&RayPacket::new(s, rays), nodes, triangles, t_max))
+}
+
+/// [`traverse_any`] at the SIMD level of `packet`.
+#[inline(always)]
+fn any_in<S: Simd>(
+    packet: &RayPacket<S>,
+    nodes: &[GpuBvhNode],
+    triangles: &[GpuTriangle],
     t_max: [f32; LANES],
 ) -> u32 {
     if nodes.is_empty() {
         return 0;
     }
-    let t = f32x8::new(t_max);
+    let simd = packet.simd;
+    let t = f32x8::simd_from(simd, t_max);
     let (_, root_lanes) = packet.intersect_aabb(&nodes[0], t, packet.lanes);
-    if root_lanes.none() {
+    if !any(simd, root_lanes) {
         return 0;
     }
     // Lanes that may still find a blocker, and lanes that have found one.
     let mut open = root_lanes;
-    let mut blocked = f32x8::ZERO;
+    let mut blocked = simd.splat_mask32x8(false);
     let mut stack = [(0u32, 0u32); MAX_BVH_DEPTH];
     let mut stack_size = 0;
     let (mut current, mut lanes) = (0u32, root_lanes);
@@ -308,24 +345,25 @@ pub fn traverse_any(
                 blocked |= hit & lanes;
                 open &= !blocked;
                 lanes &= open;
-                if lanes.none() {
+                if !any(simd, lanes) {
                     break;
                 }
             }
-            if open.none() {
+            if !any(simd, open) {
                 break;
             }
         } else {
             let active = lanes & open;
             let (_, left) = packet.intersect_aabb(&nodes[node.first as usize], t, active);
             let (_, right) = packet.intersect_aabb(&nodes[node.first as usize + 1], t, active);
-            if left.any() || right.any() {
+            let (enter_left, enter_right) = (any(simd, left), any(simd, right));
+            if enter_left || enter_right {
                 descended = true;
-                if left.none() {
+                if !enter_left {
                     (current, lanes) = (node.first + 1, right);
                 } else {
-                    if right.any() {
-                        stack[stack_size] = (node.first + 1, right.to_bitmask());
+                    if enter_right {
+                        stack[stack_size] = (node.first + 1, bits(right));
                         stack_size += 1;
                     }
                     (current, lanes) = (node.first, left);
@@ -335,19 +373,19 @@ pub fn traverse_any(
         if !descended {
             loop {
                 if stack_size == 0 {
-                    return blocked.to_bitmask();
+                    return bits(blocked);
                 }
                 stack_size -= 1;
                 let (node, node_lanes) = stack[stack_size];
-                let node_lanes = lane_mask(node_lanes) & open;
-                if node_lanes.any() {
+                let node_lanes = simd.from_bitmask_mask32x8(node_lanes as u64) & open;
+                if any(simd, node_lanes) {
                     (current, lanes) = (node, node_lanes);
                     break;
                 }
             }
         }
     }
-    blocked.to_bitmask()
+    bits(blocked)
 }
 
 /// Whether the rays point into the same octant: then they tend to cross the same boxes in
@@ -362,6 +400,16 @@ fn coherent(rays: &[Ray]) -> bool {
 /// the closest hit of `rays[i]` before `t_max[i]` is `hits[i]`. Coherent rays walk the BVH
 /// as a packet, others one by one.
 pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; LANES] {
+    closest_hit_at(simd::level(), scene, rays, t_max)
+}
+
+/// [`closest_hit`] on the SIMD `level`.
+pub fn closest_hit_at(
+    level: Level,
+    scene: &PreparedScene,
+    rays: &[Ray],
+    t_max: &[f32],
+) -> [Hit; LANES] {
     let mut hits = [Hit::none(f32::INFINITY); LANES];
     if rays.is_empty() {
         return hits;
@@ -377,11 +425,10 @@ pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; 
         return hits;
     }
     if coherent(rays) {
-        let packet = RayPacket::new(rays);
-        traverse_closest(&scene.nodes, &scene.triangles, &packet, &mut hits);
+        traverse_closest(level, &scene.nodes, &scene.triangles, rays, &mut hits);
     } else {
         for (ray, hit) in rays.iter().zip(&mut hits) {
-            traverse::closest_triangle(scene, ray, hit);
+            traverse::closest_triangle_at(level, scene, ray, hit);
         }
     }
     hits
@@ -391,6 +438,11 @@ pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; 
 /// `i` is set when something blocks `rays[i]` before `t_max[i]`. Coherent rays walk the
 /// BVH as a packet, others one by one.
 pub fn any_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> u32 {
+    any_hit_at(simd::level(), scene, rays, t_max)
+}
+
+/// [`any_hit`] on the SIMD `level`.
+pub fn any_hit_at(level: Level, scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> u32 {
     let mut blocked = 0;
     let mut limits = [-1.0; LANES];
     for (i, ray) in rays.iter().enumerate() {
@@ -405,11 +457,10 @@ pub fn any_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> u32 {
         return blocked;
     }
     if coherent(rays) {
-        let packet = RayPacket::new(rays);
-        blocked | traverse_any(&scene.nodes, &scene.triangles, &packet, limits)
+        blocked | traverse_any(level, &scene.nodes, &scene.triangles, rays, limits)
     } else {
         for (i, ray) in rays.iter().enumerate() {
-            if blocked >> i & 1 == 0 && traverse::any_triangle(scene, ray, limits[i]) {
+            if blocked >> i & 1 == 0 && traverse::any_triangle_at(level, scene, ray, limits[i]) {
                 blocked |= 1 << i;
             }
         }

@@ -7,6 +7,7 @@
 use glam::Vec3;
 
 use super::bvh8;
+use super::simd::{self, Level};
 use crate::layout::{GpuBvhNode, GpuPlane, GpuSphere, GpuTriangle, MAX_BVH_DEPTH};
 use crate::prepared::PreparedScene;
 
@@ -141,8 +142,13 @@ pub fn closest_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
 /// Replaces `hit` by the nearest triangle hit before `hit.t`, if any: through the wide
 /// BVH where the scene has one.
 pub fn closest_triangle(scene: &PreparedScene, ray: &Ray, hit: &mut Hit) {
+    closest_triangle_at(simd::level(), scene, ray, hit);
+}
+
+/// [`closest_triangle`] with the wide BVH's lanes on the SIMD `level`.
+pub fn closest_triangle_at(level: Level, scene: &PreparedScene, ray: &Ray, hit: &mut Hit) {
     match &scene.bvh8 {
-        Some(wide) => bvh8::traverse_closest(wide, &scene.triangles, ray, hit),
+        Some(wide) => bvh8::traverse_closest(level, wide, &scene.triangles, ray, hit),
         None => traverse_closest(&scene.nodes, &scene.triangles, ray, hit),
     }
 }
@@ -183,8 +189,13 @@ pub fn any_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
 /// Whether a triangle blocks `ray` before `t_max`: through the wide BVH where the scene
 /// has one.
 pub fn any_triangle(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
+    any_triangle_at(simd::level(), scene, ray, t_max)
+}
+
+/// [`any_triangle`] with the wide BVH's lanes on the SIMD `level`.
+pub fn any_triangle_at(level: Level, scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
     match &scene.bvh8 {
-        Some(wide) => bvh8::traverse_any(wide, &scene.triangles, ray, t_max),
+        Some(wide) => bvh8::traverse_any(level, wide, &scene.triangles, ray, t_max),
         None => traverse_any(&scene.nodes, &scene.triangles, ray, t_max),
     }
 }
