@@ -9,12 +9,12 @@
 //! closest hit in either tree (where two triangles are hit within rounding of each other,
 //! either may be reported).
 
-use fearless_simd::{Simd, SimdFrom, f32x8};
+use fearless_simd::{Simd, SimdBase, SimdFrom, f32x8};
 use glam::Vec3;
 
 use super::packet::{bits, slab_test};
 use super::simd::{self, Level};
-use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, intersect_triangle, safe_inverse};
+use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, safe_inverse};
 use crate::layout::{GpuBvhNode, GpuTriangle};
 
 /// Children per node.
@@ -127,6 +127,7 @@ fn empty_node() -> Node8 {
 struct WideRay<S: Simd> {
     simd: S,
     origin: [f32x8<S>; 3],
+    direction: [f32x8<S>; 3],
     inv_direction: [f32x8<S>; 3],
 }
 
@@ -137,6 +138,7 @@ impl<S: Simd> WideRay<S> {
         WideRay {
             simd,
             origin: ray.origin.to_array().map(|c| simd.splat_f32x8(c)),
+            direction: ray.direction.to_array().map(|c| simd.splat_f32x8(c)),
             inv_direction: inv.to_array().map(|c| simd.splat_f32x8(c)),
         }
     }
@@ -156,6 +158,57 @@ impl<S: Simd> WideRay<S> {
         );
         (t_near, bits(entered) & node.used)
     }
+
+    /// Möller–Trumbore of the ray against up to eight triangles, one a lane, with the
+    /// arithmetic of `traverse::intersect_triangle`: each lane's `(t, u, v)`, and the bits
+    /// of the triangles hit at `0 < t < t_max`.
+    #[inline(always)]
+    fn intersect_triangles(
+        &self,
+        triangles: &[GpuTriangle],
+        t_max: f32,
+    ) -> ([f32; WIDTH], [f32; WIDTH], [f32; WIDTH], u32) {
+        let simd = self.simd;
+        // Vertex `k`, axis `a`, lane `i` at `[k][a][i]`; unused lanes stay degenerate.
+        let mut corners = [[[0.0; WIDTH]; 3]; 3];
+        for (i, tri) in triangles.iter().enumerate() {
+            for (k, vertex) in [tri.v0, tri.v1, tri.v2].into_iter().enumerate() {
+                for axis in 0..3 {
+                    corners[k][axis][i] = vertex[axis];
+                }
+            }
+        }
+        let [v0, v1, v2] = corners.map(|c| c.map(|lanes| f32x8::simd_from(simd, lanes)));
+        let e1: [_; 3] = std::array::from_fn(|a| v1[a] - v0[a]);
+        let e2: [_; 3] = std::array::from_fn(|a| v2[a] - v0[a]);
+        let [dx, dy, dz] = self.direction;
+        // p = d × e2
+        let px = dy * e2[2] - e2[1] * dz;
+        let py = dz * e2[0] - e2[2] * dx;
+        let pz = dx * e2[1] - e2[0] * dy;
+        let det = e1[0] * px + e1[1] * py + e1[2] * pz;
+        let inv_det = simd.splat_f32x8(1.0) / det;
+        let sx = self.origin[0] - v0[0];
+        let sy = self.origin[1] - v0[1];
+        let sz = self.origin[2] - v0[2];
+        let u = (sx * px + sy * py + sz * pz) * inv_det;
+        // q = s × e1
+        let qx = sy * e1[2] - e1[1] * sz;
+        let qy = sz * e1[0] - e1[2] * sx;
+        let qz = sx * e1[1] - e1[0] * sy;
+        let v = (dx * qx + dy * qy + dz * qz) * inv_det;
+        let t = (e2[0] * qx + e2[1] * qy + e2[2] * qz) * inv_det;
+        let (zero, one) = (simd.splat_f32x8(0.0), simd.splat_f32x8(1.0));
+        let hit = simd.simd_ne_f32x8(det, zero)
+            & simd.simd_ge_f32x8(u, zero)
+            & simd.simd_le_f32x8(u, one)
+            & simd.simd_ge_f32x8(v, zero)
+            & simd.simd_le_f32x8(u + v, one)
+            & simd.simd_gt_f32x8(t, zero)
+            & simd.simd_lt_f32x8(t, simd.splat_f32x8(t_max));
+        let used = (1u32 << triangles.len()) - 1;
+        (t.to_array(), u.to_array(), v.to_array(), bits(hit) & used)
+    }
 }
 
 /// Closest-hit traversal on the SIMD `level`: the entered children are visited nearest
@@ -171,17 +224,11 @@ pub fn traverse_closest(
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, hit.t) == f32::INFINITY {
         return;
     }
-    simd::dispatch!(level, s => closest_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, ray, hit))
+    simd::dispatch!(level, s => closest_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, hit))
 }
 
 #[inline(always)]
-fn closest_in<S: Simd>(
-    wide: &WideRay<S>,
-    bvh: &Bvh8,
-    triangles: &[GpuTriangle],
-    ray: &Ray,
-    hit: &mut Hit,
-) {
+fn closest_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle], hit: &mut Hit) {
     // (inner node, 0, entry distance) or (first triangle, count, entry distance)
     let mut stack = [(0u32, 0u32, 0.0f32); STACK_SIZE];
     let mut stack_size = 0;
@@ -190,15 +237,24 @@ fn closest_in<S: Simd>(
     loop {
         let (first, count, _) = current;
         if count > 0 {
-            for i in first..first + count {
-                if let Some((t, u, v)) = intersect_triangle(ray, &triangles[i as usize], hit.t) {
-                    *hit = Hit {
-                        t,
-                        kind: HIT_TRIANGLE,
-                        index: i,
-                        u,
-                        v,
-                    };
+            // Eight triangles at a time; the nearest hit of a batch, the first of equals,
+            // is the one the scalar loop over the same triangles would keep.
+            for start in (first..first + count).step_by(WIDTH) {
+                let end = (start + WIDTH as u32).min(first + count);
+                let batch = &triangles[start as usize..end as usize];
+                let (t, u, v, mut lanes) = wide.intersect_triangles(batch, hit.t);
+                while lanes != 0 {
+                    let i = lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    if t[i] < hit.t {
+                        *hit = Hit {
+                            t: t[i],
+                            kind: HIT_TRIANGLE,
+                            index: start + i as u32,
+                            u: u[i],
+                            v: v[i],
+                        };
+                    }
                 }
             }
         } else {
@@ -253,25 +309,21 @@ pub fn traverse_any(
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, t_max) == f32::INFINITY {
         return false;
     }
-    simd::dispatch!(level, s => any_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, ray, t_max))
+    simd::dispatch!(level, s => any_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, t_max))
 }
 
 #[inline(always)]
-fn any_in<S: Simd>(
-    wide: &WideRay<S>,
-    bvh: &Bvh8,
-    triangles: &[GpuTriangle],
-    ray: &Ray,
-    t_max: f32,
-) -> bool {
+fn any_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle], t_max: f32) -> bool {
     let mut stack = [(0u32, 0u32); STACK_SIZE];
     let mut stack_size = 1;
     while stack_size > 0 {
         stack_size -= 1;
         let (first, count) = stack[stack_size];
         if count > 0 {
-            for i in first..first + count {
-                if intersect_triangle(ray, &triangles[i as usize], t_max).is_some() {
+            for start in (first..first + count).step_by(WIDTH) {
+                let end = (start + WIDTH as u32).min(first + count);
+                let batch = &triangles[start as usize..end as usize];
+                if wide.intersect_triangles(batch, t_max).3 != 0 {
                     return true;
                 }
             }
