@@ -7,7 +7,7 @@ use std::process::Command;
 
 use specula::compare::compare;
 use specula::gpu::{ContextOptions, Renderer};
-use specula::{RenderOptions, prepare};
+use specula::{PreparedScene, RenderOptions, prepare};
 
 fn renderer(limit: Option<u64>) -> Option<Renderer> {
     renderer_with(ContextOptions {
@@ -49,8 +49,8 @@ fn a_scene_over_the_device_memory_is_refused_before_upload() {
     assert!(message.contains("1.0 MiB"), "{message}");
 }
 
-#[test]
-fn a_tile_counts_only_its_own_output_rows() {
+/// The default scene at 1024 × 1024, whole and as tile `tile` of eight.
+fn whole_and_tile(tile: u32) -> (PreparedScene, PreparedScene) {
     let scene = specula::scene::builtin::default_scene().unwrap();
     let options = |crop| RenderOptions {
         width: Some(1024),
@@ -58,9 +58,16 @@ fn a_tile_counts_only_its_own_output_rows() {
         crop,
         ..RenderOptions::default()
     };
-    let whole = prepare(&scene, &options(None)).unwrap();
-    let tile = specula::prepared::Crop::tile(0, 8, 1024, 1024).unwrap();
-    let tile = prepare(&scene, &options(Some(tile))).unwrap();
+    let crop = specula::prepared::Crop::tile(tile, 8, 1024, 1024).unwrap();
+    (
+        prepare(&scene, &options(None)).unwrap(),
+        prepare(&scene, &options(Some(crop))).unwrap(),
+    )
+}
+
+#[test]
+fn a_tile_counts_only_its_own_output_rows() {
+    let (whole, tile) = whole_and_tile(0);
     // 896 rows of 1024 pixels of four floats fewer.
     assert_eq!(
         Renderer::device_bytes(&whole) - Renderer::device_bytes(&tile),
@@ -77,18 +84,9 @@ fn a_tile_renders_where_its_whole_frame_would_not_fit() {
     }) else {
         return;
     };
-    let scene = specula::scene::builtin::default_scene().unwrap();
-    let options = |crop| RenderOptions {
-        width: Some(1024),
-        height: Some(1024),
-        crop,
-        ..RenderOptions::default()
-    };
-    let whole = prepare(&scene, &options(None)).unwrap();
+    let (whole, tile) = whole_and_tile(3);
     let message = renderer.render(&whole).unwrap_err().to_string();
     assert!(message.contains("of device-local memory"), "{message}");
-    let tile = specula::prepared::Crop::tile(3, 8, 1024, 1024).unwrap();
-    let tile = prepare(&scene, &options(Some(tile))).unwrap();
     let (image, _) = renderer.render(&tile).expect("the tile fits");
     assert_eq!((image.width, image.height), (1024, 128));
 }

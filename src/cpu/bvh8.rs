@@ -12,7 +12,7 @@
 use fearless_simd::{Simd, SimdBase, SimdFrom, f32x8};
 use glam::Vec3;
 
-use super::packet::{bits, slab_test};
+use super::packet::{bits, intersect_triangles, slab_test};
 use super::simd::{self, Level};
 use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, safe_inverse};
 use crate::layout::{GpuBvhNode, GpuTriangle};
@@ -179,33 +179,14 @@ impl<S: Simd> WideRay<S> {
             }
         }
         let [v0, v1, v2] = corners.map(|c| c.map(|lanes| f32x8::simd_from(simd, lanes)));
-        let e1: [_; 3] = std::array::from_fn(|a| v1[a] - v0[a]);
-        let e2: [_; 3] = std::array::from_fn(|a| v2[a] - v0[a]);
-        let [dx, dy, dz] = self.direction;
-        // p = d × e2
-        let px = dy * e2[2] - e2[1] * dz;
-        let py = dz * e2[0] - e2[2] * dx;
-        let pz = dx * e2[1] - e2[0] * dy;
-        let det = e1[0] * px + e1[1] * py + e1[2] * pz;
-        let inv_det = simd.splat_f32x8(1.0) / det;
-        let sx = self.origin[0] - v0[0];
-        let sy = self.origin[1] - v0[1];
-        let sz = self.origin[2] - v0[2];
-        let u = (sx * px + sy * py + sz * pz) * inv_det;
-        // q = s × e1
-        let qx = sy * e1[2] - e1[1] * sz;
-        let qy = sz * e1[0] - e1[2] * sx;
-        let qz = sx * e1[1] - e1[0] * sy;
-        let v = (dx * qx + dy * qy + dz * qz) * inv_det;
-        let t = (e2[0] * qx + e2[1] * qy + e2[2] * qz) * inv_det;
-        let (zero, one) = (simd.splat_f32x8(0.0), simd.splat_f32x8(1.0));
-        let hit = simd.simd_ne_f32x8(det, zero)
-            & simd.simd_ge_f32x8(u, zero)
-            & simd.simd_le_f32x8(u, one)
-            & simd.simd_ge_f32x8(v, zero)
-            & simd.simd_le_f32x8(u + v, one)
-            & simd.simd_gt_f32x8(t, zero)
-            & simd.simd_lt_f32x8(t, simd.splat_f32x8(t_max));
+        let e1 = std::array::from_fn(|a| v1[a] - v0[a]);
+        let e2 = std::array::from_fn(|a| v2[a] - v0[a]);
+        let (t, u, v, hit) = intersect_triangles(
+            simd,
+            (&self.origin, &self.direction),
+            [v0, e1, e2],
+            simd.splat_f32x8(t_max),
+        );
         let used = (1u32 << triangles.len()) - 1;
         (t.to_array(), u.to_array(), v.to_array(), bits(hit) & used)
     }

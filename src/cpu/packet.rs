@@ -92,38 +92,53 @@ impl<S: Simd> RayPacket<S> {
         tri: &GpuTriangle,
         t_max: f32x8<S>,
     ) -> (f32x8<S>, f32x8<S>, f32x8<S>, mask32x8<S>) {
-        let simd = self.simd;
         let v0 = Vec3::from(tri.v0);
         let e1 = Vec3::from(tri.v1) - v0;
         let e2 = Vec3::from(tri.v2) - v0;
-        let [dx, dy, dz] = self.direction;
-        let splat = |c: f32| simd.splat_f32x8(c);
-        // p = d × e2
-        let px = dy * splat(e2.z) - splat(e2.y) * dz;
-        let py = dz * splat(e2.x) - splat(e2.z) * dx;
-        let pz = dx * splat(e2.y) - splat(e2.x) * dy;
-        let det = splat(e1.x) * px + splat(e1.y) * py + splat(e1.z) * pz;
-        let inv_det = splat(1.0) / det;
-        let sx = self.origin[0] - splat(v0.x);
-        let sy = self.origin[1] - splat(v0.y);
-        let sz = self.origin[2] - splat(v0.z);
-        let u = (sx * px + sy * py + sz * pz) * inv_det;
-        // q = s × e1
-        let qx = sy * splat(e1.z) - splat(e1.y) * sz;
-        let qy = sz * splat(e1.x) - splat(e1.z) * sx;
-        let qz = sx * splat(e1.y) - splat(e1.x) * sy;
-        let v = (dx * qx + dy * qy + dz * qz) * inv_det;
-        let t = (splat(e2.x) * qx + splat(e2.y) * qy + splat(e2.z) * qz) * inv_det;
-        let (zero, one) = (splat(0.0), splat(1.0));
-        let hit = simd.simd_ne_f32x8(det, zero)
-            & simd.simd_ge_f32x8(u, zero)
-            & simd.simd_le_f32x8(u, one)
-            & simd.simd_ge_f32x8(v, zero)
-            & simd.simd_le_f32x8(u + v, one)
-            & simd.simd_gt_f32x8(t, zero)
-            & simd.simd_lt_f32x8(t, t_max);
-        (t, u, v, hit)
+        let splat = |v: Vec3| v.to_array().map(|c| self.simd.splat_f32x8(c));
+        let triangle = [splat(v0), splat(e1), splat(e2)];
+        intersect_triangles(self.simd, (&self.origin, &self.direction), triangle, t_max)
     }
+}
+
+/// Möller–Trumbore ("Fast, Minimum Storage Ray/Triangle Intersection", 1997) in eight
+/// lanes at once, with the operations of `traverse::intersect_triangle` in the same order:
+/// eight rays against one triangle (the packets) or one ray against eight (the eight-wide
+/// tree's leaves). `triangle` is `[v0, v1 - v0, v2 - v0]`. Returns each lane's `(t, u, v)`
+/// and the mask of the lanes that hit at `0 < t < t_max`.
+#[inline(always)]
+pub(super) fn intersect_triangles<S: Simd>(
+    simd: S,
+    (origin, direction): (&[f32x8<S>; 3], &[f32x8<S>; 3]),
+    [v0, e1, e2]: [[f32x8<S>; 3]; 3],
+    t_max: f32x8<S>,
+) -> (f32x8<S>, f32x8<S>, f32x8<S>, mask32x8<S>) {
+    let [dx, dy, dz] = *direction;
+    // p = d × e2
+    let px = dy * e2[2] - e2[1] * dz;
+    let py = dz * e2[0] - e2[2] * dx;
+    let pz = dx * e2[1] - e2[0] * dy;
+    let det = e1[0] * px + e1[1] * py + e1[2] * pz;
+    let inv_det = simd.splat_f32x8(1.0) / det;
+    let sx = origin[0] - v0[0];
+    let sy = origin[1] - v0[1];
+    let sz = origin[2] - v0[2];
+    let u = (sx * px + sy * py + sz * pz) * inv_det;
+    // q = s × e1
+    let qx = sy * e1[2] - e1[1] * sz;
+    let qy = sz * e1[0] - e1[2] * sx;
+    let qz = sx * e1[1] - e1[0] * sy;
+    let v = (dx * qx + dy * qy + dz * qz) * inv_det;
+    let t = (e2[0] * qx + e2[1] * qy + e2[2] * qz) * inv_det;
+    let (zero, one) = (simd.splat_f32x8(0.0), simd.splat_f32x8(1.0));
+    let hit = simd.simd_ne_f32x8(det, zero)
+        & simd.simd_ge_f32x8(u, zero)
+        & simd.simd_le_f32x8(u, one)
+        & simd.simd_ge_f32x8(v, zero)
+        & simd.simd_le_f32x8(u + v, one)
+        & simd.simd_gt_f32x8(t, zero)
+        & simd.simd_lt_f32x8(t, t_max);
+    (t, u, v, hit)
 }
 
 /// The slab test of `traverse::intersect_aabb` in eight lanes at once: eight rays against
