@@ -164,10 +164,10 @@ fn gpu_aovs_match_the_cpu() {
 
 #[test]
 fn the_cli_writes_each_aov_beside_the_image() {
-    let dir = std::env::temp_dir().join(format!("specula-aov-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_specula"))
-        .args([
+    let dir = common::scratch_dir("aov");
+    let out = common::specula_in(
+        &dir,
+        &[
             "render",
             "--backend",
             "cpu",
@@ -175,16 +175,12 @@ fn the_cli_writes_each_aov_beside_the_image() {
             "32",
             "--height",
             "18",
-        ])
-        .args([
             "--aov",
             "depth,normal,albedo,primitive,shadow",
             "-o",
             "frame.png",
-        ])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(
         out.status.success(),
         "{}",

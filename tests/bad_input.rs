@@ -5,41 +5,13 @@
 //! `specula render` there. Every accepted case renders at most 16×12 pixels and every
 //! rejected one fails before rendering, so each run is short by construction.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-/// A folder under the system temp dir, removed on drop.
-struct TempDir(PathBuf);
+use std::path::Path;
 
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let path =
-            std::env::temp_dir().join(format!("specula-bad-input-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&path);
-        std::fs::create_dir_all(&path).expect("create temp dir");
-        TempDir(path)
-    }
-
-    fn write(&self, name: &str, contents: impl AsRef<[u8]>) {
-        std::fs::write(self.0.join(name), contents).expect("write scene");
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use common::TempDir;
 
 const OUTPUT: &str = "out.png";
-
-fn specula(dir: &TempDir, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_specula"))
-        .args(args)
-        .current_dir(&dir.0)
-        .output()
-        .expect("run specula")
-}
 
 /// Runs `specula render <args> -o out.png` and checks the failure: non-zero exit, one
 /// line on stderr that starts with "error:" and contains every one of `expected`, no
@@ -48,7 +20,7 @@ fn assert_fails(dir: &TempDir, args: &[&str], expected: &[&str]) {
     let mut full = vec!["render"];
     full.extend_from_slice(args);
     full.extend_from_slice(&["-o", OUTPUT]);
-    let output = specula(dir, &full);
+    let output = common::specula_in(dir.path(), &full);
     let stderr = String::from_utf8_lossy(&output.stderr);
     let what = format!("specula {}", full.join(" "));
     assert!(
@@ -78,7 +50,7 @@ fn assert_fails(dir: &TempDir, args: &[&str], expected: &[&str]) {
         );
     }
     assert!(
-        !dir.0.join(OUTPUT).exists(),
+        !dir.path().join(OUTPUT).exists(),
         "{what}: wrote {OUTPUT} despite the error"
     );
 }
@@ -88,7 +60,7 @@ fn assert_renders(dir: &TempDir, args: &[&str]) -> (u32, u32, Vec<u8>) {
     let mut full = vec!["render"];
     full.extend_from_slice(args);
     full.extend_from_slice(&["-o", OUTPUT]);
-    let output = specula(dir, &full);
+    let output = common::specula_in(dir.path(), &full);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
         output.status.success(),
@@ -96,7 +68,7 @@ fn assert_renders(dir: &TempDir, args: &[&str]) -> (u32, u32, Vec<u8>) {
         full.join(" ")
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
-    specula::image_io::read_png_rgb8(&dir.0.join(OUTPUT)).expect("read the PNG")
+    specula::image_io::read_png_rgb8(&dir.path().join(OUTPUT)).expect("read the PNG")
 }
 
 /// A minimal valid scene with `extra` appended.
@@ -225,7 +197,7 @@ fn spot_cutoff_outside_0_to_90_and_not_180() {
         );
         let (width, height, _) = assert_renders(&dir, &["spot.toml"]);
         assert_eq!((width, height), (16, 12));
-        std::fs::remove_file(dir.0.join(OUTPUT)).expect("remove output");
+        std::fs::remove_file(dir.path().join(OUTPUT)).expect("remove output");
     }
 }
 
@@ -256,7 +228,10 @@ fn negative_size_on_the_command_line() {
     let dir = TempDir::new("size-cli");
     dir.write("scene.toml", scene_with(""));
     for (flag, value) in [("--width", "-1"), ("--height", "abc")] {
-        let output = specula(&dir, &["render", "scene.toml", flag, value, "-o", OUTPUT]);
+        let output = common::specula_in(
+            dir.path(),
+            &["render", "scene.toml", flag, value, "-o", OUTPUT],
+        );
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(!output.status.success(), "{stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
@@ -265,7 +240,7 @@ fn negative_size_on_the_command_line() {
             first.starts_with("error:") && first.contains(value),
             "{first:?}"
         );
-        assert!(!dir.0.join(OUTPUT).exists());
+        assert!(!dir.path().join(OUTPUT).exists());
     }
 }
 

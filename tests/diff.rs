@@ -1,12 +1,12 @@
 //! `specula diff`: its figures on images whose differences are known, and its exit codes.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
+use std::path::PathBuf;
+
+/// The folder the test images go in.
 fn dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("specula-diff-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir("diff")
 }
 
 fn png(name: &str, width: u32, height: u32, f: impl Fn(u32, u32) -> [u8; 3]) -> PathBuf {
@@ -18,7 +18,7 @@ fn png(name: &str, width: u32, height: u32, f: impl Fn(u32, u32) -> [u8; 3]) -> 
 }
 
 fn diff(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_specula"))
+    let out = common::specula_command()
         .arg("diff")
         .args(args)
         .output()

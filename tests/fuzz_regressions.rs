@@ -3,6 +3,8 @@
 //! accept prepares and renders. No fuzzing run has found a crash yet; inputs that once
 //! were dangerous are listed below, and any crash the fuzzers find joins them.
 
+mod common;
+
 use std::path::Path;
 
 use specula::{RenderOptions, Scene, prepare};
@@ -80,8 +82,7 @@ fn toml_inputs() {
 
 #[test]
 fn gltf_inputs() {
-    let dir = std::env::temp_dir().join(format!("specula-fuzz-regressions-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch_dir("fuzz-regressions");
     let cases: &[(&str, &[u8])] = &[
         ("empty.gltf", b""),
         ("truncated.glb", b"glTF\x02\x00\x00\x00\xff\xff\xff\xff"),

@@ -3,8 +3,6 @@
 
 mod common;
 
-use std::process::Command;
-
 use specula::compare::compare;
 use specula::gpu::{ContextOptions, Renderer};
 use specula::{PreparedScene, RenderOptions, prepare};
@@ -150,11 +148,9 @@ fn an_image_too_wide_for_one_band_row_is_refused() {
 
 /// The binary with no Vulkan driver to find.
 fn specula_without_driver(args: &[&str]) -> std::process::Output {
-    let dir = std::env::temp_dir().join(format!("specula-nodevice-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    Command::new(env!("CARGO_BIN_EXE_specula"))
+    common::specula_command()
         .args(args)
-        .current_dir(&dir)
+        .current_dir(common::scratch_dir("nodevice"))
         .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
         .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
         .output()
@@ -187,11 +183,12 @@ fn auto_prefers_a_hardware_gpu_and_otherwise_the_cpu_backend() {
     };
     let preferred_is_cpu = renderer.context().info.is_cpu();
     drop(renderer);
-    let dir = std::env::temp_dir().join(format!("specula-auto-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch_dir("auto");
     let run = |backend: &str| {
-        let out = Command::new(env!("CARGO_BIN_EXE_specula"))
-            .args([
+        let output = format!("{backend}.png");
+        let out = common::specula_in(
+            &dir,
+            &[
                 "render",
                 "--width",
                 "32",
@@ -199,11 +196,10 @@ fn auto_prefers_a_hardware_gpu_and_otherwise_the_cpu_backend() {
                 "24",
                 "--backend",
                 backend,
-            ])
-            .args(["-o", &format!("{backend}.png")])
-            .current_dir(&dir)
-            .output()
-            .unwrap();
+                "-o",
+                &output,
+            ],
+        );
         let stderr = String::from_utf8_lossy(&out.stderr).to_string();
         assert!(out.status.success(), "{backend}: {stderr}");
         assert!(!stderr.contains("warning"), "{backend}: {stderr}");

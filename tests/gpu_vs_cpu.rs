@@ -23,6 +23,7 @@ mod common;
 use std::path::Path;
 use std::sync::Mutex;
 
+use common::{load_scene, toml_scene};
 use glam::Vec3;
 use specula::compare::compare;
 use specula::cpu::traverse::{self, HIT_NONE, Ray};
@@ -256,15 +257,6 @@ fn leave_evidence(name: &str, gpu: &specula::Image, cpu: &specula::Image, srgb: 
     let _ = specula::image_io::write_png(&dir.join(format!("{stem}.gpu.png")), gpu, srgb);
     let _ = specula::image_io::write_png(&dir.join(format!("{stem}.cpu.png")), cpu, srgb);
     eprintln!("{name}: images and heat map left in {}", dir.display());
-}
-
-fn toml_scene(text: &str) -> Scene {
-    specula::scene::toml::parse(text, Path::new("test.toml"), Path::new("tests/data"))
-        .unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn gltf(path: &str) -> Scene {
-    Scene::load(Path::new(path)).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A sphere over a plane with one light, the light given as TOML.
@@ -539,7 +531,7 @@ fn gltf_samples() {
         "tests/data/Lights/LightsSpot.gltf",
         "tests/data/FlightHelmet/FlightHelmet.gltf",
     ] {
-        check(path, &gltf(path), RenderOptions::default());
+        check(path, &load_scene(path), RenderOptions::default());
     }
     for camera in [0, 1] {
         let scene = specula::scene::gltf::load_with_camera(
@@ -558,5 +550,5 @@ fn gltf_samples() {
 #[test]
 fn million_triangles() {
     let path = "tests/data/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf";
-    check(path, &gltf(path), RenderOptions::default());
+    check(path, &load_scene(path), RenderOptions::default());
 }

@@ -2,13 +2,13 @@
 //! values, 16-bit PNGs have 16-bit levels, `--json` is the only thing on stdout, and a
 //! failed render leaves the previous file alone.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
+use std::path::PathBuf;
+
+/// The folder these tests render into.
 fn dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("specula-outputs-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir("outputs")
 }
 
 /// A 4 × 4 image of a plane with emission 2.5 (over-bright) and nothing else.
@@ -39,16 +39,9 @@ fn bright_scene() -> PathBuf {
     path
 }
 
+/// Runs `specula <args>` in [`dir`].
 fn specula(args: &[&str]) -> std::process::Output {
-    specula_in(&dir(), args)
-}
-
-fn specula_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_specula"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
+    common::specula_in(&dir(), args)
 }
 
 #[test]
@@ -133,10 +126,10 @@ fn a_failed_render_leaves_the_previous_file_alone() {
     let dir = dir().join("failed");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("keep.png"), b"previous").unwrap();
-    let out = specula_in(&dir, &["render", "missing.toml", "-o", "keep.png"]);
+    let out = common::specula_in(&dir, &["render", "missing.toml", "-o", "keep.png"]);
     assert!(!out.status.success());
     assert_eq!(std::fs::read(dir.join("keep.png")).unwrap(), b"previous");
-    let out = specula_in(&dir, &["render", "-o", "picture.jpg"]);
+    let out = common::specula_in(&dir, &["render", "-o", "picture.jpg"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown image format"));
     // No temporary files are left behind.

@@ -8,24 +8,18 @@
 //! the Cameras square (one flat face under a headlight, and the background), 3 for the
 //! Box (two faces in view), 16 for the curved or lit-by-several-lights models.
 
+mod common;
+
 use std::collections::HashSet;
 use std::path::Path;
 
+use common::{load_scene, toml_scene};
 use glam::Vec3;
 use specula::RenderOptions;
 use specula::scene::{
     Camera, Light, LightKind, Material, Projection, RenderSettings, Scene, ShadingMode,
     SpecularModel, Spot,
 };
-
-fn load(path: &str) -> Scene {
-    Scene::load(Path::new(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-fn parse(text: &str) -> Scene {
-    specula::scene::toml::parse(text, Path::new("test.toml"), Path::new("tests/data"))
-        .unwrap_or_else(|e| panic!("{e}"))
-}
 
 fn assert_vec_close(what: &str, actual: Vec3, expected: Vec3, tolerance: f32) {
     assert!(
@@ -75,7 +69,7 @@ fn image_background(scene: &Scene) -> [u8; 3] {
 
 #[test]
 fn box_has_12_triangles_a_framing_camera_and_a_headlight() {
-    let scene = load("tests/data/Box/Box.gltf");
+    let scene = load_scene("tests/data/Box/Box.gltf");
     assert_eq!(scene.triangle_count(), 12);
     assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
     // The node's matrix rotates the ±0.5 cube onto itself.
@@ -123,7 +117,7 @@ fn box_has_12_triangles_a_framing_camera_and_a_headlight() {
 #[test]
 fn cameras_has_a_perspective_and_an_orthographic_camera() {
     let path = Path::new("tests/data/Cameras/Cameras.gltf");
-    let scene = load("tests/data/Cameras/Cameras.gltf");
+    let scene = load_scene("tests/data/Cameras/Cameras.gltf");
     assert_eq!(scene.triangle_count(), 2);
     // Camera 0: yfov 0.7 rad, aspect ratio 1, at node translation (0.5, 0.5, 3) looking
     // down −z.
@@ -166,7 +160,7 @@ fn cameras_has_a_perspective_and_an_orthographic_camera() {
 
 #[test]
 fn duck_has_4212_triangles_and_its_camera() {
-    let scene = load("tests/data/Duck/Duck.gltf");
+    let scene = load_scene("tests/data/Duck/Duck.gltf");
     assert_eq!(scene.triangle_count(), 4212);
     // The camera node's matrix under the root's 0.01 scale: eye = 0.01 × translation,
     // forward = −(third column), up = second column; yfov 0.6606 rad, aspect 1.5.
@@ -202,7 +196,7 @@ fn duck_has_4212_triangles_and_its_camera() {
 
 #[test]
 fn lights_point_has_three_gltf_point_lights_with_range() {
-    let scene = load("tests/data/Lights/LightsPoint.gltf");
+    let scene = load_scene("tests/data/Lights/LightsPoint.gltf");
     assert_eq!(scene.triangle_count(), 2);
     let expected = [
         (Vec3::new(2.0, 1.0, 0.0), Vec3::new(360.0, 0.0, 0.0)),
@@ -232,7 +226,7 @@ fn lights_point_has_three_gltf_point_lights_with_range() {
 
 #[test]
 fn lights_spot_has_three_gltf_spot_lights() {
-    let scene = load("tests/data/Lights/LightsSpot.gltf");
+    let scene = load_scene("tests/data/Lights/LightsSpot.gltf");
     assert_eq!(scene.triangle_count(), 2);
     let expected = [
         (Vec3::new(2.0, 5.0, 0.0), Vec3::new(360.0, 0.0, 0.0), None),
@@ -273,7 +267,7 @@ fn lights_spot_has_three_gltf_spot_lights() {
 
 #[test]
 fn flight_helmet_warns_about_missing_images_and_loads() {
-    let scene = load("tests/data/FlightHelmet/FlightHelmet.gltf");
+    let scene = load_scene("tests/data/FlightHelmet/FlightHelmet.gltf");
     assert_eq!(scene.triangle_count(), 94_722);
     assert!(
         scene
@@ -288,7 +282,8 @@ fn flight_helmet_warns_about_missing_images_and_loads() {
 
 #[test]
 fn metal_rough_spheres_has_a_million_instanced_triangles() {
-    let scene = load("tests/data/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf");
+    let scene =
+        load_scene("tests/data/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf");
     // 1,040,409 triangles in the index accessors; 98 of the meshes have 2 triangles of
     // exactly zero area each (computed from the .bin in f64), which the loader drops.
     assert_eq!(scene.triangle_count(), 1_040_409 - 98 * 2);
@@ -336,7 +331,7 @@ fn default_scene_has_every_kind_of_object_and_light() {
 
 #[test]
 fn toml_defaults_are_opengl_defaults() {
-    let scene = parse(
+    let scene = toml_scene(
         r#"
 [camera]
 
@@ -423,7 +418,7 @@ position = [1.0, 2.0, 3.0, 1.0]
 
 #[test]
 fn toml_without_a_camera_frames_the_scene() {
-    let scene = parse(
+    let scene = toml_scene(
         r#"
 [[sphere]]
 center = [10.0, 0.0, 0.0]
@@ -442,7 +437,7 @@ radius = 2.0
 
 #[test]
 fn toml_conversions() {
-    let scene = parse(
+    let scene = toml_scene(
         r#"
 [camera]
 up = [0.0, 0.0, 1.0]
@@ -505,7 +500,7 @@ material = "rgba"
 
 #[test]
 fn toml_mesh_file_loads_gltf_with_its_transform() {
-    let scene = parse(
+    let scene = toml_scene(
         r#"
 [[mesh]]
 file = "Box/Box.gltf"
@@ -529,7 +524,7 @@ shading = "flat"
 #[test]
 fn info_reports_the_bytes_a_triangle_takes() {
     let path = "tests/data/FlightHelmet/FlightHelmet.gltf";
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_specula"))
+    let out = common::specula_command()
         .args(["info", path])
         .output()
         .unwrap();
@@ -539,7 +534,7 @@ fn info_reports_the_bytes_a_triangle_takes() {
         .lines()
         .find(|l| l.starts_with("device:"))
         .unwrap_or_else(|| panic!("no device line in {stdout}"));
-    let prepared = specula::prepare(&load(path), &RenderOptions::default()).unwrap();
+    let prepared = specula::prepare(&load_scene(path), &RenderOptions::default()).unwrap();
     let expected = (32 * prepared.nodes.len() + 48 * prepared.triangles.len()) as f64
         / prepared.triangles.len() as f64;
     assert!(

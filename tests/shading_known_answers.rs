@@ -15,8 +15,9 @@
 //! value. Pixels within a small margin of a discontinuity (a silhouette, a shadow or cone
 //! edge, a terminator) are skipped, since f32 and f64 may put them on different sides.
 
+mod common;
+
 use std::collections::HashMap;
-use std::path::Path;
 
 use glam::{DVec3, Vec3};
 use specula::cpu::traverse::{HIT_TRIANGLE, closest_hit};
@@ -26,9 +27,7 @@ use specula::{PreparedScene, RenderOptions};
 const TOLERANCE: f64 = 1.0 / 255.0;
 
 fn prepare(text: &str) -> PreparedScene {
-    let scene = specula::scene::toml::parse(text, Path::new("test.toml"), Path::new("tests/data"))
-        .unwrap_or_else(|e| panic!("scene does not parse: {e}"));
-    specula::prepare(&scene, &RenderOptions::default()).expect("prepare")
+    specula::prepare(&common::toml_scene(text), &RenderOptions::default()).expect("prepare")
 }
 
 fn render(text: &str) -> (PreparedScene, Image) {

@@ -1,6 +1,8 @@
 //! Texture sampling: bilinear filtering and wrap modes against values worked out by
 //! hand, a textured TOML scene, and the textured Duck.
 
+mod common;
+
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
@@ -79,8 +81,7 @@ fn wrap_modes() {
 
 #[test]
 fn a_textured_toml_quad_shows_its_texels() {
-    let dir = std::env::temp_dir().join(format!("specula-texture-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch_dir("texture");
     // sRGB 255 and 0 decode to exactly 1 and 0.
     let png = image::RgbImage::from_fn(2, 2, |x, y| match (x, y) {
         (0, 0) => image::Rgb([255, 0, 0]),

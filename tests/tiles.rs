@@ -1,21 +1,19 @@
 //! Frames split with --tile and --crop and merged again equal the whole render bit for
 //! bit, on each backend; pieces that do not belong together are refused.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
+use std::path::PathBuf;
+use std::process::Output;
+
+/// The folder these tests render into.
 fn dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("specula-tiles-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir("tiles")
 }
 
+/// Runs `specula <args>` in [`dir`].
 fn specula(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_specula"))
-        .args(args)
-        .current_dir(dir())
-        .output()
-        .unwrap()
+    common::specula_in(&dir(), args)
 }
 
 fn ok(args: &[&str]) {

@@ -1,8 +1,86 @@
-//! Shared by the GPU tests: a renderer, or a loud skip where there is no Vulkan device
-//! (under CI, where lavapipe is installed, a missing device is a failure).
+//! Helpers shared by the integration tests: folders under the system temp dir, runs of
+//! the `specula` binary, scene loading that panics with the loader's message, and a GPU
+//! renderer or a loud skip where there is no Vulkan device (under CI, where lavapipe is
+//! installed, a missing device is a failure).
 
+// Each test crate compiles this module on its own and uses only part of it.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use specula::Scene;
 use specula::gpu::{ContextOptions, Renderer};
 
+/// This test process's folder `name` under the system temp dir.
+fn temp_path(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("specula-{name}-{}", std::process::id()))
+}
+
+/// A folder of this test process's own under the system temp dir, created if it is not
+/// there yet and left behind afterwards, so that tests can share it.
+pub fn scratch_dir(name: &str) -> PathBuf {
+    let dir = temp_path(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A fresh, empty folder under the system temp dir, removed on drop.
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    /// The folder `name`, emptied first if an earlier run left it behind.
+    pub fn new(name: &str) -> TempDir {
+        let path = temp_path(name);
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path).expect("create temp dir");
+        TempDir(path)
+    }
+
+    /// Where the folder is.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+
+    /// Writes the file `name` in the folder.
+    pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) {
+        std::fs::write(self.0.join(name), contents).expect("write file");
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// The `specula` binary under test, for a run that needs more than [`specula_in`] gives.
+pub fn specula_command() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_specula"))
+}
+
+/// Runs `specula <args>` in `dir` to the end and returns its exit status and output.
+pub fn specula_in(dir: &Path, args: &[&str]) -> Output {
+    specula_command()
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run specula")
+}
+
+/// The scene at `path` (glTF or TOML, by extension).
+pub fn load_scene(path: &str) -> Scene {
+    Scene::load(Path::new(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// A TOML scene given as text, its files looked up in `tests/data`.
+pub fn toml_scene(text: &str) -> Scene {
+    specula::scene::toml::parse(text, Path::new("test.toml"), Path::new("tests/data"))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A renderer, or `None` after a loud skip message where there is no Vulkan device;
+/// under CI a missing device fails the test. `what` names the tests for the message.
 pub fn gpu_renderer(options: &ContextOptions, what: &str) -> Option<Renderer> {
     match Renderer::new(options) {
         Ok(r) => Some(r),
