@@ -13,7 +13,7 @@ use fearless_simd::{Simd, SimdBase, SimdFrom, f32x8};
 use glam::Vec3;
 
 use super::packet::{bits, intersect_triangles, slab_test};
-use super::simd::{self, Level};
+use super::simd::{self, Level, axes};
 use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, safe_inverse};
 use crate::layout::{GpuBvhNode, GpuTriangle};
 
@@ -137,9 +137,9 @@ impl<S: Simd> WideRay<S> {
     fn new(simd: S, ray: &Ray, inv: Vec3) -> WideRay<S> {
         WideRay {
             simd,
-            origin: ray.origin.to_array().map(|c| simd.splat_f32x8(c)),
-            direction: ray.direction.to_array().map(|c| simd.splat_f32x8(c)),
-            inv_direction: inv.to_array().map(|c| simd.splat_f32x8(c)),
+            origin: axes(|a| simd.splat_f32x8(ray.origin[a])),
+            direction: axes(|a| simd.splat_f32x8(ray.direction[a])),
+            inv_direction: axes(|a| simd.splat_f32x8(inv[a])),
         }
     }
 
@@ -152,8 +152,8 @@ impl<S: Simd> WideRay<S> {
         let (t_near, entered) = slab_test(
             simd,
             (&self.origin, &self.inv_direction),
-            node.min.map(|v| f32x8::simd_from(simd, v)),
-            node.max.map(|v| f32x8::simd_from(simd, v)),
+            axes(|a| f32x8::simd_from(simd, node.min[a])),
+            axes(|a| f32x8::simd_from(simd, node.max[a])),
             simd.splat_f32x8(t_max),
         );
         (t_near, bits(entered) & node.used)
@@ -178,9 +178,9 @@ impl<S: Simd> WideRay<S> {
                 }
             }
         }
-        let [v0, v1, v2] = corners.map(|c| c.map(|lanes| f32x8::simd_from(simd, lanes)));
-        let e1 = std::array::from_fn(|a| v1[a] - v0[a]);
-        let e2 = std::array::from_fn(|a| v2[a] - v0[a]);
+        let [v0, v1, v2] = axes(|k| axes(|a| f32x8::simd_from(simd, corners[k][a])));
+        let e1 = axes(|a| v1[a] - v0[a]);
+        let e2 = axes(|a| v2[a] - v0[a]);
         let (t, u, v, hit) = intersect_triangles(
             simd,
             (&self.origin, &self.direction),

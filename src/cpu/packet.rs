@@ -15,7 +15,7 @@
 use fearless_simd::{Simd, SimdBase, SimdFrom, SimdMask, f32x8, mask32x8};
 use glam::Vec3;
 
-use super::simd::{self, Level};
+use super::simd::{self, Level, axes};
 use super::traverse::{self, HIT_TRIANGLE, Hit, Ray};
 use crate::layout::{GpuBvhNode, GpuTriangle, MAX_BVH_DEPTH};
 use crate::prepared::PreparedScene;
@@ -57,9 +57,9 @@ impl<S: Simd> RayPacket<S> {
         let lanes = (1u64 << rays.len()) - 1;
         RayPacket {
             simd,
-            origin: origin.map(|v| f32x8::simd_from(simd, v)),
-            direction: direction.map(|v| f32x8::simd_from(simd, v)),
-            inv_direction: inv_direction.map(|v| f32x8::simd_from(simd, v)),
+            origin: axes(|a| f32x8::simd_from(simd, origin[a])),
+            direction: axes(|a| f32x8::simd_from(simd, direction[a])),
+            inv_direction: axes(|a| f32x8::simd_from(simd, inv_direction[a])),
             lanes: simd.from_bitmask_mask32x8(lanes),
         }
     }
@@ -73,7 +73,7 @@ impl<S: Simd> RayPacket<S> {
         t_max: f32x8<S>,
         active: mask32x8<S>,
     ) -> (f32x8<S>, mask32x8<S>) {
-        let splat = |v: [f32; 3]| v.map(|c| self.simd.splat_f32x8(c));
+        let splat = |v: [f32; 3]| axes(|a| self.simd.splat_f32x8(v[a]));
         let (t_near, entered) = slab_test(
             self.simd,
             (&self.origin, &self.inv_direction),
@@ -95,7 +95,7 @@ impl<S: Simd> RayPacket<S> {
         let v0 = Vec3::from(tri.v0);
         let e1 = Vec3::from(tri.v1) - v0;
         let e2 = Vec3::from(tri.v2) - v0;
-        let splat = |v: Vec3| v.to_array().map(|c| self.simd.splat_f32x8(c));
+        let splat = |v: Vec3| axes(|a| self.simd.splat_f32x8(v[a]));
         let triangle = [splat(v0), splat(e1), splat(e2)];
         intersect_triangles(self.simd, (&self.origin, &self.direction), triangle, t_max)
     }
@@ -226,7 +226,11 @@ fn closest_in<S: Simd>(
         return;
     }
     let simd = packet.simd;
-    let mut t = f32x8::simd_from(simd, hits.map(|h| h.t));
+    let mut t_lanes = [0.0; LANES];
+    for (t, hit) in t_lanes.iter_mut().zip(hits.iter()) {
+        *t = hit.t;
+    }
+    let mut t = f32x8::simd_from(simd, t_lanes);
     let (_, root_lanes) = packet.intersect_aabb(&nodes[0], t, packet.lanes);
     if !any(simd, root_lanes) {
         return;

@@ -88,3 +88,12 @@ macro_rules! dispatch {
 }
 
 pub(crate) use dispatch;
+
+/// `[f(0), f(1), f(2)]`, one element an axis. Written out on purpose: `array::map` and
+/// `array::from_fn` are not always inlined, and SIMD code in a function that is not
+/// inlined into the dispatched context loses its target features (every operation
+/// becomes a call).
+#[inline(always)]
+pub(crate) fn axes<T>(mut f: impl FnMut(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
