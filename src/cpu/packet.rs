@@ -152,17 +152,23 @@ pub(super) fn slab_test<S: Simd>(
     hi: [f32x8<S>; 3],
     t_max: f32x8<S>,
 ) -> (f32x8<S>, mask32x8<S>) {
-    let slab = |axis: usize| {
+    // Written without closures: one that is not inlined loses the target features.
+    let zero = simd.splat_f32x8(0.0);
+    let (mut near, mut far) = ([zero; 3], [zero; 3]);
+    for axis in 0..3 {
         let t0 = (lo[axis] - origin[axis]) * inv_direction[axis];
         let t1 = (hi[axis] - origin[axis]) * inv_direction[axis];
-        (simd.min_f32x8(t0, t1), simd.max_f32x8(t0, t1))
-    };
-    let (near_x, far_x) = slab(0);
-    let (near_y, far_y) = slab(1);
-    let (near_z, far_z) = slab(2);
-    let (max, min) = (|a, b| simd.max_f32x8(a, b), |a, b| simd.min_f32x8(a, b));
-    let t_near = max(max(max(near_x, near_y), near_z), simd.splat_f32x8(0.0));
-    let t_far = min(min(min(far_x, far_y), far_z), t_max);
+        near[axis] = simd.min_f32x8(t0, t1);
+        far[axis] = simd.max_f32x8(t0, t1);
+    }
+    let t_near = simd.max_f32x8(
+        simd.max_f32x8(simd.max_f32x8(near[0], near[1]), near[2]),
+        zero,
+    );
+    let t_far = simd.min_f32x8(
+        simd.min_f32x8(simd.min_f32x8(far[0], far[1]), far[2]),
+        t_max,
+    );
     (t_near, simd.simd_le_f32x8(t_near, t_far))
 }
 
