@@ -522,6 +522,33 @@ fn truncate(s: &str, n: usize) -> String {
     }
 }
 
+/// Whether two rows measure the same thing: scene, backend, workload and frame size.
+fn same_row(a: &BenchRow, b: &BenchRow) -> bool {
+    a.scene == b.scene
+        && a.backend == b.backend
+        && a.workload == b.workload
+        && (a.width, a.height) == (b.width, b.height)
+}
+
+/// The best of several runs of the same benchmark: for each row, the run with the most
+/// Mrays/s. On a machine whose speed drifts, comparing the best of runs that alternate
+/// between two builds says more than one run of each.
+pub fn best_of(reports: Vec<BenchReport>) -> BenchReport {
+    let mut best: Vec<BenchRow> = Vec::new();
+    for row in reports.into_iter().flat_map(|r| r.rows) {
+        match best.iter_mut().find(|b| same_row(b, &row)) {
+            Some(b) if b.mrays_per_second < row.mrays_per_second => *b = row,
+            Some(_) => {}
+            None => best.push(row),
+        }
+    }
+    BenchReport {
+        schema: SCHEMA.to_string(),
+        version: SCHEMA_VERSION,
+        rows: best,
+    }
+}
+
 /// Ratios new/old of Mrays/s and median time, for rows present in both reports.
 pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
     let mut out = format!(
@@ -529,12 +556,7 @@ pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
         "scene", "back", "workload", "old Mrays/s", "new Mrays/s", "speedup", "time ratio"
     );
     for n in &new.rows {
-        let Some(o) = old.rows.iter().find(|o| {
-            o.scene == n.scene
-                && o.backend == n.backend
-                && o.workload == n.workload
-                && (o.width, o.height) == (n.width, n.height)
-        }) else {
+        let Some(o) = old.rows.iter().find(|o| same_row(o, n)) else {
             continue;
         };
         let name = Path::new(&n.scene)

@@ -121,9 +121,11 @@ struct BenchArgs {
     /// Also write the results as JSON (schema "specula-bench", version 1).
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Print the ratios between two earlier --json files instead of measuring.
+    /// Print the ratios between earlier --json files instead of measuring. Each side may
+    /// be several files, comma-separated: each row then takes its best run, so that runs
+    /// alternating between two builds can be compared on a machine whose speed drifts.
     #[arg(long, num_args = 2, value_names = ["OLD", "NEW"])]
-    compare: Option<Vec<PathBuf>>,
+    compare: Option<Vec<String>>,
 }
 
 /// Outputs beside the image, from the pixel-centre camera ray's first hit.
@@ -678,8 +680,14 @@ fn read_report(path: &Path) -> Result<BenchReport> {
 
 fn bench(args: BenchArgs) -> Result<()> {
     if let Some(files) = &args.compare {
-        let old = read_report(&files[0])?;
-        let new = read_report(&files[1])?;
+        let side = |list: &str| -> Result<BenchReport> {
+            let reports = list
+                .split(',')
+                .map(|path| read_report(Path::new(path)))
+                .collect::<Result<Vec<_>>>()?;
+            Ok(bench::best_of(reports))
+        };
+        let (old, new) = (side(&files[0])?, side(&files[1])?);
         out!("{}", bench::format_comparison(&old, &new));
         return Ok(());
     }

@@ -1,0 +1,109 @@
+//! `specula bench --compare` on reports with known figures: each side's best run per
+//! row, and the ratio of the two.
+
+mod common;
+
+use specula::bench::{BenchBackend, BenchReport, BenchRow, SCHEMA, SCHEMA_VERSION, Workload};
+
+fn row(scene: &str, workload: Workload, mrays: f64) -> BenchRow {
+    BenchRow {
+        scene: scene.to_string(),
+        backend: BenchBackend::Cpu,
+        workload,
+        device: "test".to_string(),
+        driver: "test".to_string(),
+        width: 64,
+        height: 32,
+        triangles: 1,
+        rays: 2048,
+        bvh_preset: "very-fast".to_string(),
+        bvh_build_seconds: 0.0,
+        median_seconds: 2048.0 / (mrays * 1e6),
+        min_seconds: 0.0,
+        max_seconds: 0.0,
+        wall_median_seconds: None,
+        mrays_per_second: mrays,
+        hit_rate: 0.5,
+        peak_rss_bytes: 0,
+        device_bytes: None,
+    }
+}
+
+fn report(rows: Vec<BenchRow>) -> BenchReport {
+    BenchReport {
+        schema: SCHEMA.to_string(),
+        version: SCHEMA_VERSION,
+        rows,
+    }
+}
+
+#[test]
+fn each_side_takes_its_best_run_per_row() {
+    let dir = common::scratch_dir("bench-compare");
+    let files = [
+        (
+            "old1.json",
+            vec![
+                row("a", Workload::Primary, 10.0),
+                row("a", Workload::Shadow, 5.0),
+            ],
+        ),
+        (
+            "old2.json",
+            vec![
+                row("a", Workload::Primary, 12.0),
+                row("a", Workload::Shadow, 4.0),
+            ],
+        ),
+        (
+            "new1.json",
+            vec![
+                row("a", Workload::Primary, 18.0),
+                row("a", Workload::Shadow, 2.0),
+            ],
+        ),
+        (
+            "new2.json",
+            vec![
+                row("a", Workload::Primary, 9.0),
+                row("a", Workload::Shadow, 10.0),
+            ],
+        ),
+    ];
+    for (name, rows) in files {
+        let json = serde_json::to_string(&report(rows)).unwrap();
+        std::fs::write(dir.join(name), json).unwrap();
+    }
+    let out = common::specula_in(
+        &dir,
+        &[
+            "bench",
+            "--compare",
+            "old1.json,old2.json",
+            "new1.json,new2.json",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = |workload: &str| {
+        stdout
+            .lines()
+            .find(|l| l.split_whitespace().nth(2) == Some(workload))
+            .unwrap_or_else(|| panic!("no {workload} row in {stdout}"))
+            .split_whitespace()
+            .skip(3)
+            .take(3)
+            .collect::<Vec<_>>()
+    };
+    // Best old 12 against best new 18; best old 5 against best new 10.
+    assert_eq!(line("primary"), ["12.00", "18.00", "1.50x"]);
+    assert_eq!(line("shadow"), ["5.00", "10.00", "2.00x"]);
+    // One file on a side is that file's rows.
+    let out = common::specula_in(&dir, &["bench", "--compare", "old1.json", "new2.json"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("0.90x"), "{stdout}");
+}
