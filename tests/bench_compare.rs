@@ -40,37 +40,18 @@ fn report(rows: Vec<BenchRow>) -> BenchReport {
 #[test]
 fn each_side_takes_its_best_run_per_row() {
     let dir = common::scratch_dir("bench-compare");
+    // Each file's camera-ray and shadow-ray Mrays/s.
     let files = [
-        (
-            "old1.json",
-            vec![
-                row("a", Workload::Primary, 10.0),
-                row("a", Workload::Shadow, 5.0),
-            ],
-        ),
-        (
-            "old2.json",
-            vec![
-                row("a", Workload::Primary, 12.0),
-                row("a", Workload::Shadow, 4.0),
-            ],
-        ),
-        (
-            "new1.json",
-            vec![
-                row("a", Workload::Primary, 18.0),
-                row("a", Workload::Shadow, 2.0),
-            ],
-        ),
-        (
-            "new2.json",
-            vec![
-                row("a", Workload::Primary, 9.0),
-                row("a", Workload::Shadow, 10.0),
-            ],
-        ),
+        ("old1.json", 10.0, 5.0),
+        ("old2.json", 12.0, 4.0),
+        ("new1.json", 18.0, 2.0),
+        ("new2.json", 9.0, 10.0),
     ];
-    for (name, rows) in files {
+    for (name, primary, shadow) in files {
+        let rows = vec![
+            row("a", Workload::Primary, primary),
+            row("a", Workload::Shadow, shadow),
+        ];
         let json = serde_json::to_string(&report(rows)).unwrap();
         std::fs::write(dir.join(name), json).unwrap();
     }
