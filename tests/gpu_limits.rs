@@ -89,13 +89,9 @@ fn a_tile_renders_where_its_whole_frame_would_not_fit() {
     assert_eq!((image.width, image.height), (1024, 128));
 }
 
-#[test]
-fn an_image_bound_in_bands_equals_the_cpu_image() {
-    // 64 KiB holds 25 rows of 160 pixels: bands of 16 rows, eight of them.
-    let Some(mut renderer) = renderer(Some(64 * 1024)) else {
-        return;
-    };
-    let scene = specula::scene::toml::parse(
+/// A sphere over a plane: every scene buffer fits a 64 KiB storage-buffer limit.
+fn small_scene() -> specula::Scene {
+    specula::scene::toml::parse(
         r#"
         [camera]
         eye = [0.0, 2.0, 5.0]
@@ -110,7 +106,45 @@ fn an_image_bound_in_bands_equals_the_cpu_image() {
         std::path::Path::new("bands.toml"),
         std::path::Path::new("."),
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn output_bands_count_whole_against_the_device_memory() {
+    // 64 KiB of storage buffer holds 25 rows of 160 pixels, so 100 rows are bound as
+    // seven bands of 16: 112 rows allocated, 12 more than the image has.
+    let options = RenderOptions {
+        width: Some(160),
+        height: Some(100),
+        ..RenderOptions::default()
+    };
+    let prepared = prepare(&small_scene(), &options).unwrap();
+    let unbanded = Renderer::device_bytes(&prepared);
+    let banded = unbanded + 12 * 160 * 16;
+    let with_memory = |bytes| {
+        renderer_with(ContextOptions {
+            validation: true,
+            storage_buffer_limit: Some(64 * 1024),
+            device_memory_limit: Some(bytes),
+            ..ContextOptions::default()
+        })
+    };
+    let Some(mut short) = with_memory(banded - 1) else {
+        return;
+    };
+    let message = short.render(&prepared).unwrap_err().to_string();
+    assert!(message.contains("of device-local memory"), "{message}");
+    let mut enough = with_memory(banded).expect("a device");
+    enough.render(&prepared).expect("the banded image fits");
+}
+
+#[test]
+fn an_image_bound_in_bands_equals_the_cpu_image() {
+    // 64 KiB holds 25 rows of 160 pixels: bands of 16 rows, eight of them.
+    let Some(mut renderer) = renderer(Some(64 * 1024)) else {
+        return;
+    };
+    let scene = small_scene();
     let options = RenderOptions {
         width: Some(160),
         height: Some(120),

@@ -135,8 +135,9 @@ impl Renderer {
         aovs: &[u32],
     ) -> Result<Vec<(Image, RenderStats)>, Error> {
         let start = Instant::now();
-        self.check_limits(scene)?;
+        self.check_ranges(scene)?;
         let bands = OutputBands::new(scene, &self.context)?;
+        self.check_memory(scene, bands.buffer_bytes)?;
         self.ensure_pipelines(scene)?;
         // The crop's rows are rendered and read back whole; the columns are cut out here.
         let image_bytes = scene.width() as u64 * scene.crop.height() as u64 * PIXEL_BYTES;
@@ -211,7 +212,9 @@ impl Renderer {
         mode: u32,
     ) -> Result<(Vec<GpuRayHit>, TraceStats), Error> {
         let start = Instant::now();
-        self.check_limits(scene)?;
+        let ray_bytes = (rays.len() * (size_of::<GpuRay>() + size_of::<GpuRayHit>())) as u64;
+        self.check_ranges(scene)?;
+        self.check_memory(scene, 16 + ray_bytes)?;
         self.ensure_pipelines(scene)?;
         let limit = self.context.info.max_storage_buffer_range as u64;
         let chunk = (limit / size_of::<GpuRay>() as u64) / RAY_CHUNK_ALIGN * RAY_CHUNK_ALIGN;
@@ -251,12 +254,20 @@ impl Renderer {
     }
 
     /// Bytes of device memory a render of the scene allocates: the scene's buffers and
-    /// the output rows of its crop (a tile needs only its own rows).
+    /// the output rows of its crop (a tile needs only its own rows). An image too large
+    /// for one storage buffer is bound in bands of rows, and its output is rounded up to
+    /// whole bands on top of this.
     pub fn device_bytes(scene: &PreparedScene) -> u64 {
+        Renderer::scene_device_bytes(scene)
+            + scene.width() as u64 * scene.crop.height() as u64 * PIXEL_BYTES
+    }
+
+    /// Bytes of device memory every run on the scene allocates besides its output: the
+    /// scene's storage buffers, the frame and the Gouraud pass's vertex colours.
+    fn scene_device_bytes(scene: &PreparedScene) -> u64 {
         Renderer::scene_buffer_bytes(scene)
             + size_of::<GpuFrame>() as u64
             + vertex_colors_bytes(scene)
-            + scene.width() as u64 * scene.crop.height() as u64 * PIXEL_BYTES
     }
 
     /// Bytes of the scene's storage buffers on the device (BVH, triangles, vertices,
@@ -279,17 +290,8 @@ impl Renderer {
         Ok(())
     }
 
-    fn check_limits(&self, scene: &PreparedScene) -> Result<(), Error> {
-        let needed = Renderer::device_bytes(scene);
-        let available = self.context.info.device_local_bytes;
-        if available > 0 && needed > available {
-            return Err(Error::Gpu(format!(
-                "the scene is too large for {}: its buffers need {}, the device has {} of device-local memory; use --backend cpu",
-                self.context.info.name,
-                human_bytes(needed),
-                human_bytes(available)
-            )));
-        }
+    /// Refuses a scene with a storage array over `maxStorageBufferRange`, naming it.
+    fn check_ranges(&self, scene: &PreparedScene) -> Result<(), Error> {
         let limit = self.context.info.max_storage_buffer_range as u64;
         let mut arrays: Vec<(&str, u64)> = storage_arrays(scene)
             .iter()
@@ -305,6 +307,23 @@ impl Renderer {
                     human_bytes(limit)
                 )));
             }
+        }
+        Ok(())
+    }
+
+    /// Refuses, before anything is allocated, a run whose buffers would not fit the
+    /// device's memory: the scene's, and `run_bytes` more for the run's own (output, rays,
+    /// hits).
+    fn check_memory(&self, scene: &PreparedScene, run_bytes: u64) -> Result<(), Error> {
+        let needed = Renderer::scene_device_bytes(scene) + run_bytes;
+        let available = self.context.info.device_local_bytes;
+        if available > 0 && needed > available {
+            return Err(Error::Gpu(format!(
+                "the scene is too large for {}: its buffers need {}, the device has {} of device-local memory; use --backend cpu",
+                self.context.info.name,
+                human_bytes(needed),
+                human_bytes(available)
+            )));
         }
         Ok(())
     }
