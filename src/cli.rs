@@ -683,6 +683,8 @@ fn bench(args: BenchArgs) -> Result<()> {
         let side = |list: &str| -> Result<BenchReport> {
             let reports = list
                 .split(',')
+                .map(str::trim)
+                .filter(|path| !path.is_empty())
                 .map(|path| read_report(Path::new(path)))
                 .collect::<Result<Vec<_>>>()?;
             Ok(bench::best_of(reports))

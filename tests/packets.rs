@@ -14,7 +14,7 @@ use std::path::Path;
 use glam::Vec3;
 use specula::bench::{primary_rays, random_rays, shadow_rays};
 use specula::cpu::packet::{self, LANES};
-use specula::cpu::simd::levels;
+use specula::cpu::simd::{levels, name};
 use specula::cpu::traverse::{self, HIT_NONE, HIT_TRIANGLE, Hit, Ray};
 use specula::layout::GpuRay;
 use specula::{PreparedScene, RenderOptions, Scene};
@@ -191,5 +191,16 @@ fn primary_blocks_list_every_pixel_once() {
                 ]
             );
         }
+    }
+}
+
+/// The cross-level checks above compare something: where the processor has AVX2 and the
+/// build's baseline is below it, both levels are run.
+#[test]
+fn avx2_and_the_baseline_are_both_checked_where_the_processor_has_avx2() {
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        let names: Vec<&str> = levels().into_iter().map(name).collect();
+        assert_eq!(names, ["avx2", "sse2"]);
     }
 }

@@ -152,7 +152,8 @@ pub(super) fn slab_test<S: Simd>(
     hi: [f32x8<S>; 3],
     t_max: f32x8<S>,
 ) -> (f32x8<S>, mask32x8<S>) {
-    // Written without closures: one that is not inlined loses the target features.
+    // Written out, not as a closure per axis: a closure that is not inlined runs
+    // without the dispatched target features.
     let zero = simd.splat_f32x8(0.0);
     let (mut near, mut far) = ([zero; 3], [zero; 3]);
     for axis in 0..3 {
@@ -256,9 +257,10 @@ fn closest_in<S: Simd>(
         if node.count > 0 {
             for i in node.first..node.first + node.count {
                 let (tt, u, v, hit) = packet.intersect_triangle(&triangles[i as usize], t);
-                let mut lanes = bits(hit & current_lanes);
+                let hit = hit & current_lanes;
+                let mut lanes = bits(hit);
                 if lanes != 0 {
-                    t = simd.select_f32x8(hit & current_lanes, tt, t);
+                    t = simd.select_f32x8(hit, tt, t);
                     while lanes != 0 {
                         let lane = lanes.trailing_zeros() as usize;
                         lanes &= lanes - 1;
@@ -326,8 +328,8 @@ fn closest_in<S: Simd>(
 }
 
 /// Any-hit traversal of the binary BVH for up to [`LANES`] rays walking it as one packet,
-/// on the SIMD `level`: the mask of the rays blocked before their `t_max` (a lane without
-/// a ray must have one that lets it hit nothing, or is ignored: its bit stays clear).
+/// on the SIMD `level`: the mask of the rays blocked before their `t_max`. Lanes past
+/// `rays.len()` are never traced and their bits stay clear, whatever their `t_max`.
 pub fn traverse_any(
     level: Level,
     nodes: &[GpuBvhNode],

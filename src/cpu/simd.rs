@@ -3,8 +3,9 @@
 //! The packet and eight-wide traversals are written once over `fearless_simd`'s `f32x8`
 //! and compiled twice on x86-64: for AVX2, where an `f32x8` is one register, and for the
 //! SSE2 baseline every x86-64 processor has, where it is two. The processor's best is
-//! used unless `SPECULA_SIMD=baseline` asks for the baseline (to measure what AVX2
-//! brings, or to rule it out). Both give the same hits bit for bit: the lanes do the same
+//! used unless `SPECULA_SIMD=baseline` asks for the build's baseline (SSE2, unless the
+//! build targets a newer processor with `-C target-cpu`), to measure what AVX2 brings or
+//! to rule it out. Both give the same hits bit for bit: the lanes do the same
 //! IEEE operations in the same order, and nothing is fused.
 
 use std::sync::OnceLock;
@@ -35,7 +36,7 @@ pub fn levels() -> Vec<Level> {
 
 /// The instruction set a level runs the traversals on, for reports.
 pub fn name(level: Level) -> &'static str {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
     {
         if level.as_avx2().is_some() {
             "avx2"
@@ -43,7 +44,7 @@ pub fn name(level: Level) -> &'static str {
             "sse2"
         }
     }
-    #[cfg(not(target_arch = "x86_64"))]
+    #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
     {
         if level.is_fallback() {
             "scalar"
@@ -54,7 +55,7 @@ pub fn name(level: Level) -> &'static str {
 }
 
 /// Runs `$body` with `$simd` bound to the SIMD token of `$level`, compiled with that
-/// level's target features. On x86 only two levels are compiled, AVX2 and SSE2, to
+/// level's target features. On x86-64 only two levels are compiled, AVX2 and SSE2, to
 /// keep the build small; elsewhere `fearless_simd::dispatch!` picks among its own.
 /// Everything `$body` calls on the hot path must be `#[inline(always)]` so that it is
 /// compiled inside the target-feature context.
