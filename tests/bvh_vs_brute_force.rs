@@ -569,3 +569,79 @@ fn flight_helmet_matches_brute_force() {
     }
     assert!(tally.hits > 150 && tally.misses > 50, "{tally:?}");
 }
+
+/// A leaf longer than a SIMD batch (no preset builds one: obvhs keeps leaves to eight
+/// triangles). The eight-wide tree tests it eight triangles at a time and must keep what
+/// the scalar loop over the leaf keeps: the nearest hit, the first of equals, wherever
+/// the batches split the leaf.
+#[test]
+fn a_leaf_longer_than_a_batch_keeps_the_scalar_loops_hit() {
+    // Squares across the z axis, two triangles each, at the given depths.
+    let leaf = |depths: &[f32]| -> Vec<GpuTriangle> {
+        depths
+            .iter()
+            .flat_map(|&z| {
+                let [a, b, c, d] =
+                    [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]].map(|[x, y]| [x, y, z]);
+                [[a, b, c], [a, c, d]]
+            })
+            .map(|[v0, v1, v2]| GpuTriangle {
+                v0,
+                v1,
+                v2,
+                ..GpuTriangle::default()
+            })
+            .collect()
+    };
+    let node = |first: u32, count: u32, tris: &[GpuTriangle]| {
+        let corners = tris.iter().flat_map(|t| [t.v0, t.v1, t.v2]).map(Vec3::from);
+        let (lo, hi) = corners.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p), hi.max(p))
+        });
+        specula::layout::GpuBvhNode {
+            aabb_min: lo.to_array(),
+            first,
+            aabb_max: hi.to_array(),
+            count,
+        }
+    };
+    let ray = Ray {
+        origin: Vec3::new(0.3, 0.2, -5.0),
+        direction: Vec3::Z,
+    };
+    // Nearest in the second batch; equal nearest within one batch, and in two batches;
+    // nearest in the third.
+    for depths in [
+        &[5.0, 4.0, 6.0, 3.0, 7.0, 1.0, 8.0][..],
+        &[3.0, 2.0, 2.0, 5.0, 6.0][..],
+        &[2.0, 4.0, 6.0, 3.0, 2.0, 9.0, 8.0][..],
+        &[9.0, 8.0, 7.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.5, 1.0, 3.0][..],
+    ] {
+        let long = leaf(depths);
+        let short = leaf(&[10.0]);
+        let all: Vec<GpuTriangle> = long.iter().chain(&short).copied().collect();
+        let (n, m) = (long.len() as u32, short.len() as u32);
+        let nodes = [node(1, 0, &all), node(0, n, &long), node(n, m, &short)];
+        let wide = bvh8::Bvh8::collapse(&nodes).expect("a wide tree");
+        let mut expected = Hit::none(f32::INFINITY);
+        for (i, tri) in all.iter().enumerate() {
+            if let Some((t, u, v)) = intersect_triangle(&ray, tri, expected.t) {
+                expected = Hit {
+                    t,
+                    kind: HIT_TRIANGLE,
+                    index: i as u32,
+                    u,
+                    v,
+                };
+            }
+        }
+        assert_eq!(expected.kind, HIT_TRIANGLE);
+        for level in levels() {
+            let mut hit = Hit::none(f32::INFINITY);
+            bvh8::traverse_closest(level, &wide, &all, &ray, &mut hit);
+            assert_eq!(hit, expected, "depths {depths:?} on {level:?}");
+            assert!(bvh8::traverse_any(level, &wide, &all, &ray, f32::INFINITY));
+            assert!(!bvh8::traverse_any(level, &wide, &all, &ray, expected.t));
+        }
+    }
+}
