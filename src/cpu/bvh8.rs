@@ -1,8 +1,8 @@
 //! An eight-wide BVH for single rays on the CPU: the binary BVH's nodes collapsed so that
 //! each node holds up to eight children, whose boxes one ray tests together in the eight
-//! lanes of an `f32x8` (see [`super::simd`]). A ray then visits about a third of the levels, and the box tests
-//! of a level cost one SIMD sequence instead of four scalar ones. Incoherent rays
-//! (reflections, refractions, the bench's random rays) gain most.
+//! lanes of an `f32x8` (see [`super::simd`]). A ray then visits about a third of the
+//! levels, and the box tests of a level cost one SIMD sequence instead of four scalar
+//! ones. Incoherent rays (reflections, refractions, the bench's random rays) gain most.
 //!
 //! The leaves are the binary BVH's leaves, so both trees hold the same triangles in the
 //! same slots, and the per-lane arithmetic is the scalar slab test's: a ray finds the same
@@ -192,6 +192,18 @@ impl<S: Simd> WideRay<S> {
     }
 }
 
+/// The leaf's triangles `first..first + count` in batches of up to [`WIDTH`], each with
+/// its first slot.
+#[inline(always)]
+fn batches(
+    triangles: &[GpuTriangle],
+    first: u32,
+    count: u32,
+) -> impl Iterator<Item = (u32, &[GpuTriangle])> {
+    let leaf = &triangles[first as usize..(first + count) as usize];
+    (first..).step_by(WIDTH).zip(leaf.chunks(WIDTH))
+}
+
 /// Closest-hit traversal on the SIMD `level`: the entered children are visited nearest
 /// first.
 pub fn traverse_closest(
@@ -220,9 +232,7 @@ fn closest_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle],
         if count > 0 {
             // Eight triangles at a time; the nearest hit of a batch, the first of equals,
             // is the one the scalar loop over the same triangles would keep.
-            for start in (first..first + count).step_by(WIDTH) {
-                let end = (start + WIDTH as u32).min(first + count);
-                let batch = &triangles[start as usize..end as usize];
+            for (start, batch) in batches(triangles, first, count) {
                 let (t, u, v, mut lanes) = wide.intersect_triangles(batch, hit.t);
                 while lanes != 0 {
                     let i = lanes.trailing_zeros() as usize;
@@ -301,9 +311,7 @@ fn any_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle], t_m
         stack_size -= 1;
         let (first, count) = stack[stack_size];
         if count > 0 {
-            for start in (first..first + count).step_by(WIDTH) {
-                let end = (start + WIDTH as u32).min(first + count);
-                let batch = &triangles[start as usize..end as usize];
+            for (_, batch) in batches(triangles, first, count) {
                 if wide.intersect_triangles(batch, t_max).3 != 0 {
                     return true;
                 }

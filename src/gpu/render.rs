@@ -140,7 +140,7 @@ impl Renderer {
         self.check_memory(scene, bands.buffer_bytes)?;
         self.ensure_pipelines(scene)?;
         // The crop's rows are rendered and read back whole; the columns are cut out here.
-        let image_bytes = scene.width() as u64 * scene.crop.height() as u64 * PIXEL_BYTES;
+        let image_bytes = crop_rows_bytes(scene);
         let buffers = self.upload(
             scene,
             &RunBuffers {
@@ -174,7 +174,7 @@ impl Renderer {
         start: Instant,
     ) -> Result<(Image, RenderStats), Error> {
         let crop = scene.crop;
-        let image_bytes = scene.width() as u64 * crop.height() as u64 * PIXEL_BYTES;
+        let image_bytes = crop_rows_bytes(scene);
         let ranges = DynamicRanges {
             output: bands.band_bytes,
             rays: 16,
@@ -258,8 +258,7 @@ impl Renderer {
     /// for one storage buffer is bound in bands of rows, and its output is rounded up to
     /// whole bands on top of this.
     pub fn device_bytes(scene: &PreparedScene) -> u64 {
-        Renderer::scene_device_bytes(scene)
-            + scene.width() as u64 * scene.crop.height() as u64 * PIXEL_BYTES
+        Renderer::scene_device_bytes(scene) + crop_rows_bytes(scene)
     }
 
     /// Bytes of device memory every run on the scene allocates besides its output: the
@@ -916,6 +915,12 @@ impl OutputBands {
             buffer_bytes: band_bytes * count as u64,
         })
     }
+}
+
+/// Bytes of the output rows of the scene's crop, whole frame width: what a render reads
+/// back (the columns are cut out on the host).
+fn crop_rows_bytes(scene: &PreparedScene) -> u64 {
+    scene.width() as u64 * scene.crop.height() as u64 * PIXEL_BYTES
 }
 
 fn as_bytes<T: Pod>(items: &[T]) -> &[u8] {
