@@ -23,19 +23,22 @@ const WIDTH: usize = 8;
 /// Entries the traversal stack holds; a tree that could need more is not built.
 const STACK_SIZE: usize = 128;
 
-/// One node: the children's boxes component by component, and what each child is.
+/// One node: the children's boxes component by component, and what each child is. Four
+/// cache lines, aligned to them: a ray that visits the node loads each line once.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub struct Node8 {
     min: [[f32; WIDTH]; 3],
     max: [[f32; WIDTH]; 3],
     /// Inner child: its node index. Leaf child: its first triangle slot.
     first: [u32; WIDTH],
     /// 0 for an inner child, else the leaf's triangle count.
-    count: [u32; WIDTH],
+    count: [u16; WIDTH],
     /// Bit `i` is set when child slot `i` is used.
     used: u32,
 }
+
+const _: () = assert!(size_of::<Node8>() == 256);
 
 /// The collapsed tree; `nodes[0]` is the root.
 #[derive(Clone, Debug)]
@@ -87,7 +90,8 @@ impl Bvh8 {
                 node.used |= 1 << i;
                 if child.count > 0 {
                     node.first[i] = child.first;
-                    node.count[i] = child.count;
+                    // A leaf too long for the count falls back to the binary traversal.
+                    node.count[i] = u16::try_from(child.count).ok()?;
                 } else {
                     node.first[i] = wide.len() as u32;
                     queue.push((c, wide.len(), depth + 1));
@@ -108,7 +112,7 @@ impl Bvh8 {
         self.nodes.iter().flat_map(|node| {
             (0..WIDTH)
                 .filter(|&i| node.used >> i & 1 == 1 && node.count[i] > 0)
-                .map(|i| (node.first[i], node.count[i]))
+                .map(|i| (node.first[i], u32::from(node.count[i])))
         })
     }
 }
@@ -258,7 +262,7 @@ fn closest_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle],
                 while entered != 0 {
                     let i = entered.trailing_zeros() as usize;
                     entered &= entered - 1;
-                    let entry = (node.first[i], node.count[i], t_near[i]);
+                    let entry = (node.first[i], u32::from(node.count[i]), t_near[i]);
                     // Insertion into `order`, sorted by decreasing distance.
                     let mut j = n;
                     while j > 0 && order[j - 1].2 < entry.2 {
@@ -322,7 +326,7 @@ fn any_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle], t_m
             while entered != 0 {
                 let i = entered.trailing_zeros() as usize;
                 entered &= entered - 1;
-                stack[stack_size] = (node.first[i], node.count[i]);
+                stack[stack_size] = (node.first[i], u32::from(node.count[i]));
                 stack_size += 1;
             }
         }
