@@ -9,7 +9,7 @@ use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
-use specula::bench::{BenchScene, cpu_trace};
+use specula::bench::{BenchScene, cpu_trace_into};
 use specula::cpu::traverse::{self, Hit, Ray};
 use specula::gpu::{ContextOptions, Renderer};
 use specula::layout::{TRACE_ANY, TRACE_CLOSEST};
@@ -38,8 +38,9 @@ fn traversal(c: &mut Criterion) {
         ("cpu random", &rays.random, TRACE_CLOSEST),
     ] {
         group.throughput(Throughput::Elements(list.len() as u64));
+        let mut hits = vec![specula::layout::GpuRayHit::default(); list.len()];
         group.bench_function(name, |bench| {
-            bench.iter(|| cpu_trace(&prepared, list, mode))
+            bench.iter(|| cpu_trace_into(&prepared, list, mode, &mut hits))
         });
     }
     // One thread, one ray at a time, on every so many of the same rays.

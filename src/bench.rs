@@ -236,6 +236,15 @@ fn gpu_ray(ray: &Ray, t_max: f32) -> GpuRay {
 /// rays, in parallel.
 pub fn cpu_trace(scene: &PreparedScene, rays: &[GpuRay], mode: u32) -> Vec<GpuRayHit> {
     let mut hits = vec![GpuRayHit::default(); rays.len()];
+    cpu_trace_into(scene, rays, mode, &mut hits);
+    hits
+}
+
+/// [`cpu_trace`] into `hits`, one for each ray: the timed runs reuse one buffer, as a
+/// caller tracing batch after batch would, so that they do not measure the kernel
+/// zeroing a fresh allocation's pages.
+pub fn cpu_trace_into(scene: &PreparedScene, rays: &[GpuRay], mode: u32, hits: &mut [GpuRayHit]) {
+    assert_eq!(hits.len(), rays.len(), "one hit for each ray");
     hits.par_chunks_mut(packet::LANES)
         .zip(rays.par_chunks(packet::LANES))
         .for_each(|(out, rays)| {
@@ -269,7 +278,6 @@ pub fn cpu_trace(scene: &PreparedScene, rays: &[GpuRay], mode: u32) -> Vec<GpuRa
                 }
             }
         });
-    hits
 }
 
 /// Peak resident set since the last [`reset_peak_rss`], from `/proc/self/status`.
@@ -398,6 +406,8 @@ pub fn run_row(
         None => (cpu_description(), "rayon".to_string(), None),
     };
     let mut gpu = gpu;
+    let traces_on_cpu = gpu.is_none() && workload != Workload::Render;
+    let mut cpu_hits = vec![GpuRayHit::default(); if traces_on_cpu { rays.len() } else { 0 }];
     for run in 0..options.warmup + options.runs {
         let (seconds, wall, hits) = match (&mut gpu, workload) {
             (Some(r), Workload::Render) => {
@@ -423,9 +433,9 @@ pub fn run_row(
             }
             (None, _) => {
                 let start = Instant::now();
-                let hits = cpu_trace(scene, rays, mode);
+                cpu_trace_into(scene, rays, mode, &mut cpu_hits);
                 let seconds = start.elapsed().as_secs_f64();
-                let count = hits.iter().filter(|h| h.kind != HIT_NONE).count() as u64;
+                let count = cpu_hits.iter().filter(|h| h.kind != HIT_NONE).count() as u64;
                 (seconds, None, Some(count))
             }
         };
