@@ -248,18 +248,15 @@ pub fn cpu_trace_into(scene: &PreparedScene, rays: &[GpuRay], mode: u32, hits: &
     hits.par_chunks_mut(packet::LANES)
         .zip(rays.par_chunks(packet::LANES))
         .for_each(|(out, rays)| {
-            let mut t_max = [0.0; packet::LANES];
-            let mut packet_rays = [Ray {
-                origin: Vec3::ZERO,
-                direction: Vec3::X,
-            }; packet::LANES];
-            for (i, r) in rays.iter().enumerate() {
-                t_max[i] = r.t_max;
-                packet_rays[i] = Ray {
-                    origin: Vec3::from(r.origin),
-                    direction: Vec3::from(r.direction),
-                };
-            }
+            // Built whole, lanes past the last ray repeating it, rather than filled in
+            // over a default: the default's small stores then stall the wide loads
+            // that copy the rays.
+            let ray = |i: usize| &rays[i.min(rays.len() - 1)];
+            let t_max: [f32; packet::LANES] = std::array::from_fn(|i| ray(i).t_max);
+            let packet_rays: [Ray; packet::LANES] = std::array::from_fn(|i| Ray {
+                origin: Vec3::from(ray(i).origin),
+                direction: Vec3::from(ray(i).direction),
+            });
             let (rays, t_max) = (&packet_rays[..rays.len()], &t_max[..rays.len()]);
             if mode == TRACE_ANY {
                 let blocked = packet::any_hit(scene, rays, t_max);
