@@ -13,6 +13,7 @@ use std::path::Path;
 
 use glam::Vec3;
 use specula::bench::{primary_rays, random_rays, shadow_rays};
+use specula::cpu::bvh8;
 use specula::cpu::packet::{self, LANES};
 use specula::cpu::simd::{levels, name};
 use specula::cpu::traverse::{self, HIT_NONE, HIT_TRIANGLE, Hit, Ray};
@@ -158,6 +159,69 @@ fn default_scene_packets_match_single_rays() {
 fn flight_helmet_packets_match_single_rays() {
     let scene = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).expect("load");
     check_scene(&scene, "FlightHelmet");
+}
+
+/// The checks above go through the eight-wide packet traversal only where a packet counts
+/// as narrow: camera packets must, and shadow packets from scattered hit points must not
+/// (their bounds would enter most of the tree).
+#[test]
+fn camera_packets_walk_the_wide_tree_and_scattered_ones_the_binary_tree() {
+    let scene = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).expect("load");
+    let prepared = prepared(&scene);
+    let wide = prepared.bvh8.as_ref().expect("an eight-wide tree");
+    let primary = primary_rays(&prepared);
+    for block in primary.chunks(LANES) {
+        let rays: Vec<Ray> = block.iter().map(ray_of).collect();
+        assert!(
+            bvh8::packet_is_narrow(wide, &rays),
+            "camera packet {rays:?}"
+        );
+    }
+    let hits: Vec<_> = primary
+        .iter()
+        .map(|r| {
+            let hit = binary_closest(&prepared, &ray_of(r), r.t_max);
+            specula::layout::GpuRayHit {
+                t: hit.t,
+                kind: hit.kind,
+                index: hit.index,
+                _pad: 0,
+            }
+        })
+        .collect();
+    let shadow = shadow_rays(&prepared, &primary, &hits);
+    let scattered = shadow
+        .chunks(LANES)
+        .filter(|block| {
+            let rays: Vec<Ray> = block.iter().map(ray_of).collect();
+            !bvh8::packet_is_narrow(wide, &rays)
+        })
+        .count();
+    assert!(scattered > 0, "no shadow packet counts as scattered");
+
+    // And the wide packet traversal on its own, against single rays through the binary
+    // tree, on every camera packet.
+    for block in primary.chunks(LANES) {
+        let rays: Vec<Ray> = block.iter().map(ray_of).collect();
+        let at = |level| {
+            let mut hits = [Hit::none(f32::INFINITY); LANES];
+            bvh8::traverse_packet_closest(level, wide, &prepared.triangles, &rays, &mut hits);
+            hits
+        };
+        let found = at(levels()[0]);
+        for level in levels() {
+            assert_eq!(at(level), found, "{}", name(level));
+        }
+        for (lane, ray) in rays.iter().enumerate() {
+            let mut single = Hit::none(f32::INFINITY);
+            traverse::traverse_closest(&prepared.nodes, &prepared.triangles, ray, &mut single);
+            assert!(
+                same_hit(&prepared, ray, &found[lane], &single),
+                "lane {lane}, {ray:?}: packet {:?}, single {single:?}",
+                found[lane]
+            );
+        }
+    }
 }
 
 #[test]

@@ -9,10 +9,10 @@
 //! closest hit in either tree (where two triangles are hit within rounding of each other,
 //! either may be reported).
 
-use fearless_simd::{Simd, SimdBase, SimdFrom, f32x8};
+use fearless_simd::{Simd, SimdBase, SimdFrom, SimdMask, f32x8};
 use glam::Vec3;
 
-use super::packet::{bits, intersect_triangles, slab_test};
+use super::packet::{LANES, RayPacket, bits, intersect_triangles, slab_test};
 use super::simd::{self, Level, axes};
 use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, safe_inverse};
 use crate::layout::{GpuBvhNode, GpuTriangle};
@@ -332,4 +332,205 @@ fn any_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle], t_m
         }
     }
     false
+}
+
+/// Bounds over a packet's rays, per axis, for testing a node's eight boxes against the
+/// whole packet in one slab test that enters every box one of the rays enters (and
+/// perhaps a few more).
+///
+/// The rays share each direction component's sign (`coherent`), so the entry plane is a
+/// box's min on an axis they travel up and its max on one they travel down. Entry is
+/// earliest from the origin nearest that plane and exit latest from the farthest; of the
+/// two products with the inverse direction's bounds, the smaller is the entry's lower
+/// bound whatever the numerator's sign, and the larger the exit's upper bound. Rounding
+/// is monotonic, so the bounds hold for the rounded per-ray slab test too.
+struct PacketBounds<S: Simd> {
+    /// Per axis: whether the rays travel toward +axis.
+    positive: [bool; 3],
+    entry_origin: [f32x8<S>; 3],
+    exit_origin: [f32x8<S>; 3],
+    inv_lo: [f32x8<S>; 3],
+    inv_hi: [f32x8<S>; 3],
+}
+
+impl<S: Simd> PacketBounds<S> {
+    /// The bounds of `packet`'s rays (lanes without a ray repeat the first).
+    #[inline(always)]
+    fn new(packet: &RayPacket<S>) -> PacketBounds<S> {
+        let simd = packet.simd;
+        let zero = simd.splat_f32x8(0.0);
+        let mut b = PacketBounds {
+            positive: [false; 3],
+            entry_origin: [zero; 3],
+            exit_origin: [zero; 3],
+            inv_lo: [zero; 3],
+            inv_hi: [zero; 3],
+        };
+        for axis in 0..3 {
+            let lo = simd.reduce_min_f32x8(packet.inv_direction[axis]);
+            let hi = simd.reduce_max_f32x8(packet.inv_direction[axis]);
+            let o_lo = simd.reduce_min_f32x8(packet.origin[axis]);
+            let o_hi = simd.reduce_max_f32x8(packet.origin[axis]);
+            b.positive[axis] = lo > 0.0;
+            let (entry, exit) = if b.positive[axis] {
+                (o_hi, o_lo)
+            } else {
+                (o_lo, o_hi)
+            };
+            b.entry_origin[axis] = simd.splat_f32x8(entry);
+            b.exit_origin[axis] = simd.splat_f32x8(exit);
+            b.inv_lo[axis] = simd.splat_f32x8(lo);
+            b.inv_hi[axis] = simd.splat_f32x8(hi);
+        }
+        b
+    }
+
+    /// Each child's entry bound, and the bits of the used children that one of the rays
+    /// may enter before `t_max`.
+    #[inline(always)]
+    fn intersect(&self, simd: S, node: &Node8, t_max: f32) -> (f32x8<S>, u32) {
+        let zero = simd.splat_f32x8(0.0);
+        let (mut near, mut far) = ([zero; 3], [zero; 3]);
+        for axis in 0..3 {
+            let (entry_plane, exit_plane) = if self.positive[axis] {
+                (node.min[axis], node.max[axis])
+            } else {
+                (node.max[axis], node.min[axis])
+            };
+            let e = f32x8::simd_from(simd, entry_plane) - self.entry_origin[axis];
+            let x = f32x8::simd_from(simd, exit_plane) - self.exit_origin[axis];
+            near[axis] = simd.min_f32x8(e * self.inv_lo[axis], e * self.inv_hi[axis]);
+            far[axis] = simd.max_f32x8(x * self.inv_lo[axis], x * self.inv_hi[axis]);
+        }
+        let t_near = simd.max_f32x8(
+            simd.max_f32x8(simd.max_f32x8(near[0], near[1]), near[2]),
+            zero,
+        );
+        let t_far = simd.min_f32x8(
+            simd.min_f32x8(simd.min_f32x8(far[0], far[1]), far[2]),
+            simd.splat_f32x8(t_max),
+        );
+        (t_near, bits(simd.simd_le_f32x8(t_near, t_far)) & node.used)
+    }
+}
+
+/// Whether the packet's origins lie within 1/64 of the tree's extent of each other: then
+/// (its rays pointing into one octant) its bounds are tight enough for
+/// [`traverse_packet_closest`]. Camera rays qualify: a pinhole camera's share one origin,
+/// an orthographic camera's lie a few pixels apart. Rays from scattered points, such as
+/// shadow rays from a row's hits, do not, and their bounds would enter most of the tree.
+pub fn packet_is_narrow(bvh: &Bvh8, rays: &[Ray]) -> bool {
+    let (mut lo, mut hi) = (rays[0].origin, rays[0].origin);
+    for ray in &rays[1..] {
+        lo = lo.min(ray.origin);
+        hi = hi.max(ray.origin);
+    }
+    let extent = Vec3::from(bvh.root.aabb_max) - Vec3::from(bvh.root.aabb_min);
+    (hi - lo).max_element() <= extent.max_element() / 64.0
+}
+
+/// Closest-hit traversal of the eight-wide tree for a packet of up to [`LANES`] rays that
+/// point into one octant, on the SIMD `level`: a node's eight boxes are tested against
+/// the packet's bounds in one SIMD sequence, and a leaf's triangles against the eight
+/// rays, each lane keeping a hit only where its own ray enters the leaf's box (as the
+/// binary packet traversal does). `hits[i]` holds ray `i`'s closest hit so far and is
+/// replaced by a nearer triangle.
+pub fn traverse_packet_closest(
+    level: Level,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    rays: &[Ray],
+    hits: &mut [Hit; LANES],
+) {
+    simd::dispatch!(level, s => packet_closest_in(&RayPacket::new(s, rays), bvh, triangles, hits))
+}
+
+#[inline(always)]
+fn packet_closest_in<S: Simd>(
+    packet: &RayPacket<S>,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    hits: &mut [Hit; LANES],
+) {
+    let simd = packet.simd;
+    let mut t_lanes = [0.0; LANES];
+    for (t, hit) in t_lanes.iter_mut().zip(hits.iter()) {
+        *t = hit.t;
+    }
+    // Lanes without a ray get a limit no hit is below, and no say in the packet's reach.
+    let t = f32x8::simd_from(simd, t_lanes);
+    let mut t = simd.select_f32x8(packet.lanes, t, simd.splat_f32x8(f32::NEG_INFINITY));
+    let (_, root_lanes) = packet.intersect_aabb(&bvh.root, t, packet.lanes);
+    if !root_lanes.any_true() {
+        return;
+    }
+    // The farthest closest hit of the packet's rays: no box beyond it matters.
+    let mut t_packet = simd.reduce_max_f32x8(t);
+
+    let bounds = PacketBounds::new(packet);
+    // (inner node, 0, entry bound) or (first triangle, count, entry bound)
+    let mut stack = [(0u32, 0u32, 0.0f32); STACK_SIZE];
+    let mut stack_size = 0;
+    let mut current = (0u32, 0u32, 0.0f32);
+    loop {
+        let (first, count, _) = current;
+        if count > 0 {
+            for i in first..first + count {
+                let (tt, u, v, hit) = packet.intersect_triangle(&triangles[i as usize], t);
+                let mut lanes = bits(hit);
+                if lanes != 0 {
+                    t = simd.select_f32x8(hit, tt, t);
+                    while lanes != 0 {
+                        let lane = lanes.trailing_zeros() as usize;
+                        lanes &= lanes - 1;
+                        hits[lane] = Hit {
+                            t: tt[lane],
+                            kind: HIT_TRIANGLE,
+                            index: i,
+                            u: u[lane],
+                            v: v[lane],
+                        };
+                    }
+                    t_packet = simd.reduce_max_f32x8(t);
+                }
+            }
+        } else {
+            let node = &bvh.nodes[first as usize];
+            let (t_near, mut entered) = bounds.intersect(simd, node, t_packet);
+            let t_near = t_near.to_array();
+            // Push the entered children farthest first, then take the nearest.
+            let mut order = [(0u32, 0u32, 0.0f32); WIDTH];
+            let mut n = 0;
+            while entered != 0 {
+                let i = entered.trailing_zeros() as usize;
+                entered &= entered - 1;
+                let count = u32::from(node.count[i]);
+                let entry = (node.first[i], count, t_near[i]);
+                let mut j = n;
+                while j > 0 && order[j - 1].2 < entry.2 {
+                    order[j] = order[j - 1];
+                    j -= 1;
+                }
+                order[j] = entry;
+                n += 1;
+            }
+            if n > 0 {
+                stack[stack_size..stack_size + n - 1].copy_from_slice(&order[..n - 1]);
+                stack_size += n - 1;
+                current = order[n - 1];
+                continue;
+            }
+        }
+        // The next entry that one of the rays may still reach before its closest hit.
+        loop {
+            if stack_size == 0 {
+                return;
+            }
+            stack_size -= 1;
+            if stack[stack_size].2 <= t_packet {
+                current = stack[stack_size];
+                break;
+            }
+        }
+    }
 }

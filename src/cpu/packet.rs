@@ -5,9 +5,12 @@
 //! box and triangle arithmetic.
 //!
 //! Every lane does the arithmetic [`traverse`] does for its ray, in the
-//! same order of floating-point operations, and a lane only tests the triangles of boxes
-//! it entered itself, so a lane finds the single-ray closest hit. Only the order in which
-//! boxes are visited differs, which matters where two triangles are hit within rounding
+//! same order of floating-point operations. On the binary tree a lane only tests the
+//! triangles of boxes it entered itself; camera packets, whose origins are close, walk
+//! the eight-wide tree instead (`bvh8::traverse_packet_closest`), where bounds over the
+//! whole packet decide which boxes are entered and a lane may also test triangles of a
+//! box its own ray only grazes. Either way a lane finds the single-ray closest hit. Only
+//! the order in which boxes are visited differs, which matters where two triangles are hit within rounding
 //! of each other (exact ties, coplanar overlapping faces): then either may be reported,
 //! as with any BVH. The renderer forms a pixel's packet the same way whatever the crop,
 //! so the image does not depend on how the frame was cut into tiles.
@@ -15,6 +18,7 @@
 use fearless_simd::{Simd, SimdBase, SimdFrom, SimdMask, f32x8, mask32x8};
 use glam::Vec3;
 
+use super::bvh8;
 use super::simd::{self, Level, axes};
 use super::traverse::{self, HIT_TRIANGLE, Hit, Ray};
 use crate::layout::{GpuBvhNode, GpuTriangle, MAX_BVH_DEPTH};
@@ -25,12 +29,12 @@ pub const LANES: usize = 8;
 
 /// Up to [`LANES`] rays, component by component, in the registers of the SIMD level `S`.
 pub(super) struct RayPacket<S: Simd> {
-    simd: S,
-    origin: [f32x8<S>; 3],
+    pub(super) simd: S,
+    pub(super) origin: [f32x8<S>; 3],
     direction: [f32x8<S>; 3],
-    inv_direction: [f32x8<S>; 3],
+    pub(super) inv_direction: [f32x8<S>; 3],
     /// Lanes that hold a ray.
-    lanes: mask32x8<S>,
+    pub(super) lanes: mask32x8<S>,
 }
 
 impl<S: Simd> RayPacket<S> {
@@ -67,7 +71,7 @@ impl<S: Simd> RayPacket<S> {
     /// Entry distance of every lane into the box, and the mask of the `active` lanes that
     /// enter it before their `t_max`.
     #[inline(always)]
-    fn intersect_aabb(
+    pub(super) fn intersect_aabb(
         &self,
         node: &GpuBvhNode,
         t_max: f32x8<S>,
@@ -87,7 +91,7 @@ impl<S: Simd> RayPacket<S> {
     /// Möller–Trumbore on every lane, as [`traverse::intersect_triangle`] does it:
     /// `(t, u, v)` and the mask of the lanes that hit the triangle at `0 < t < t_max`.
     #[inline(always)]
-    fn intersect_triangle(
+    pub(super) fn intersect_triangle(
         &self,
         tri: &GpuTriangle,
         t_max: f32x8<S>,
@@ -425,7 +429,8 @@ fn coherent(rays: &[Ray]) -> bool {
 
 /// [`traverse::closest_hit`] for up to [`LANES`] rays at once:
 /// the closest hit of `rays[i]` before `t_max[i]` is `hits[i]`. Coherent rays walk the BVH
-/// as a packet, others one by one.
+/// as a packet (the eight-wide tree when their origins are close, as camera rays' are,
+/// else the binary one), others one by one.
 pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; LANES] {
     closest_hit_at(simd::level(), scene, rays, t_max)
 }
@@ -452,7 +457,12 @@ pub fn closest_hit_at(
         return hits;
     }
     if coherent(rays) {
-        traverse_closest(level, &scene.nodes, &scene.triangles, rays, &mut hits);
+        match &scene.bvh8 {
+            Some(wide) if bvh8::packet_is_narrow(wide, rays) => {
+                bvh8::traverse_packet_closest(level, wide, &scene.triangles, rays, &mut hits)
+            }
+            _ => traverse_closest(level, &scene.nodes, &scene.triangles, rays, &mut hits),
+        }
     } else {
         for (ray, hit) in rays.iter().zip(&mut hits) {
             traverse::closest_triangle_at(level, scene, ray, hit);
