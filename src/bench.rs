@@ -537,13 +537,19 @@ fn same_row(a: &BenchRow, b: &BenchRow) -> bool {
         && (a.width, a.height) == (b.width, b.height)
 }
 
+/// [`same_row`] with the same BVH preset and ray count: runs of one measurement.
+fn same_measurement(a: &BenchRow, b: &BenchRow) -> bool {
+    same_row(a, b) && a.bvh_preset == b.bvh_preset && a.rays == b.rays
+}
+
 /// The best of several runs of the same benchmark: for each row, the run with the most
 /// Mrays/s. On a machine whose speed drifts, comparing the best of runs that alternate
-/// between two builds says more than one run of each.
+/// between two builds says more than one run of each. Rows of another BVH preset or ray
+/// count are another measurement and stay apart.
 pub fn best_of(reports: Vec<BenchReport>) -> BenchReport {
     let mut best: Vec<BenchRow> = Vec::new();
     for row in reports.into_iter().flat_map(|r| r.rows) {
-        match best.iter_mut().find(|b| same_row(b, &row)) {
+        match best.iter_mut().find(|b| same_measurement(b, &row)) {
             Some(b) if b.mrays_per_second < row.mrays_per_second => *b = row,
             Some(_) => {}
             None => best.push(row),
@@ -556,14 +562,17 @@ pub fn best_of(reports: Vec<BenchReport>) -> BenchReport {
     }
 }
 
-/// Ratios new/old of Mrays/s and median time, for rows present in both reports.
+/// Ratios new/old of Mrays/s and median time, for rows present in both reports: the old
+/// row of the same preset and ray count where there is one, else the first of the same
+/// scene, backend, workload and size (so that two presets can be compared).
 pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
     let mut out = format!(
         "{:<28} {:<4} {:<8} {:>11} {:>11} {:>8} {:>10}\n",
         "scene", "back", "workload", "old Mrays/s", "new Mrays/s", "speedup", "time ratio"
     );
     for n in &new.rows {
-        let Some(o) = old.rows.iter().find(|o| same_row(o, n)) else {
+        let matching = old.rows.iter().find(|o| same_measurement(o, n));
+        let Some(o) = matching.or_else(|| old.rows.iter().find(|o| same_row(o, n))) else {
             continue;
         };
         let name = Path::new(&n.scene)

@@ -88,3 +88,39 @@ fn each_side_takes_its_best_run_per_row() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("0.90x"), "{stdout}");
 }
+
+#[test]
+fn runs_of_another_preset_are_another_measurement() {
+    let dir = common::scratch_dir("bench-compare-presets");
+    let with_preset = |preset: &str, mrays| BenchRow {
+        bvh_preset: preset.to_string(),
+        ..row("a", Workload::Primary, mrays)
+    };
+    // The old side has a fast run of one preset and a slow run of another; the new side
+    // has the second preset only.
+    let files = [
+        ("old1.json", with_preset("very-fast", 30.0)),
+        ("old2.json", with_preset("medium", 20.0)),
+        ("new.json", with_preset("medium", 25.0)),
+        ("other.json", with_preset("fast", 40.0)),
+    ];
+    for (name, row) in files {
+        let json = serde_json::to_string(&report(vec![row])).unwrap();
+        std::fs::write(dir.join(name), json).unwrap();
+    }
+    let compare = |old: &str, new: &str| {
+        let out = common::specula_in(&dir, &["bench", "--compare", old, new]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    // The best of the old side is not taken across presets: medium 20 against medium 25.
+    let stdout = compare("old1.json,old2.json", "new.json");
+    assert!(stdout.contains("1.25x"), "{stdout}");
+    // A preset against another is still a comparison: very-fast 30 against fast 40.
+    let stdout = compare("old1.json", "other.json");
+    assert!(stdout.contains("1.33x"), "{stdout}");
+}
