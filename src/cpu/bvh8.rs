@@ -446,7 +446,7 @@ pub fn traverse_packet_closest(
 }
 
 #[inline(always)]
-fn packet_closest_in<S: Simd>(
+pub(super) fn packet_closest_in<S: Simd>(
     packet: &RayPacket<S>,
     bvh: &Bvh8,
     triangles: &[GpuTriangle],

@@ -20,7 +20,7 @@ use glam::Vec3;
 
 use super::bvh8;
 use super::simd::{self, Level, axes};
-use super::traverse::{self, HIT_TRIANGLE, Hit, Ray};
+use super::traverse::{self, HIT_PLANE, HIT_SPHERE, HIT_TRIANGLE, Hit, Ray};
 use crate::layout::{GpuBvhNode, GpuTriangle, MAX_BVH_DEPTH};
 use crate::prepared::PreparedScene;
 
@@ -31,7 +31,7 @@ pub const LANES: usize = 8;
 pub(super) struct RayPacket<S: Simd> {
     pub(super) simd: S,
     pub(super) origin: [f32x8<S>; 3],
-    direction: [f32x8<S>; 3],
+    pub(super) direction: [f32x8<S>; 3],
     pub(super) inv_direction: [f32x8<S>; 3],
     /// Lanes that hold a ray.
     pub(super) lanes: mask32x8<S>,
@@ -446,29 +446,122 @@ pub fn closest_hit_at(
     if rays.is_empty() {
         return hits;
     }
-    let analytic = !scene.planes.is_empty() || !scene.spheres.is_empty();
-    for (i, ray) in rays.iter().enumerate() {
-        hits[i].t = t_max[i];
-        if analytic {
-            hits[i] = traverse::closest_analytic(scene, ray, t_max[i]);
+    if !coherent(rays) {
+        let analytic = !scene.planes.is_empty() || !scene.spheres.is_empty();
+        for (i, (ray, hit)) in rays.iter().zip(&mut hits).enumerate() {
+            hit.t = t_max[i];
+            if analytic {
+                *hit = traverse::closest_analytic(scene, ray, t_max[i]);
+            }
+            if !scene.nodes.is_empty() {
+                traverse::closest_triangle_at(level, scene, ray, hit);
+            }
         }
-    }
-    if scene.nodes.is_empty() {
         return hits;
     }
-    if coherent(rays) {
-        match &scene.bvh8 {
-            Some(wide) if bvh8::packet_is_narrow(wide, rays) => {
-                bvh8::traverse_packet_closest(level, wide, &scene.triangles, rays, &mut hits)
-            }
-            _ => traverse_closest(level, &scene.nodes, &scene.triangles, rays, &mut hits),
-        }
-    } else {
-        for (ray, hit) in rays.iter().zip(&mut hits) {
-            traverse::closest_triangle_at(level, scene, ray, hit);
+    for (hit, &t) in hits.iter_mut().zip(t_max) {
+        hit.t = t;
+    }
+    let wide = scene
+        .bvh8
+        .as_ref()
+        .filter(|wide| bvh8::packet_is_narrow(wide, rays));
+    simd::dispatch!(level, s => closest_packet_in(&RayPacket::new(s, rays), scene, wide, &mut hits));
+    hits
+}
+
+/// [`closest_hit_at`] for a coherent packet: its planes and spheres, then its triangles
+/// through the eight-wide tree where `wide` is given, else the binary one.
+#[inline(always)]
+fn closest_packet_in<S: Simd>(
+    packet: &RayPacket<S>,
+    scene: &PreparedScene,
+    wide: Option<&bvh8::Bvh8>,
+    hits: &mut [Hit; LANES],
+) {
+    if !scene.planes.is_empty() || !scene.spheres.is_empty() {
+        closest_analytic_in(packet, scene, hits);
+    }
+    match wide {
+        Some(wide) => bvh8::packet_closest_in(packet, wide, &scene.triangles, hits),
+        None => closest_in(packet, &scene.nodes, &scene.triangles, hits),
+    }
+}
+
+/// The lanes of `hit` take a plane's or a sphere's hit at their `t`.
+#[inline(always)]
+fn record_analytic<S: Simd>(
+    hits: &mut [Hit; LANES],
+    t: f32x8<S>,
+    hit: mask32x8<S>,
+    kind: u32,
+    index: u32,
+) {
+    let t = t.to_array();
+    let mut lanes = bits(hit);
+    while lanes != 0 {
+        let lane = lanes.trailing_zeros() as usize;
+        lanes &= lanes - 1;
+        hits[lane] = Hit {
+            t: t[lane],
+            kind,
+            index,
+            u: 0.0,
+            v: 0.0,
+        };
+    }
+}
+
+/// `traverse::closest_analytic` in every lane: each plane, then each sphere, replaces a
+/// lane's hit where it is nearer, with the scalar test's operations in the same order.
+#[inline(always)]
+fn closest_analytic_in<S: Simd>(
+    packet: &RayPacket<S>,
+    scene: &PreparedScene,
+    hits: &mut [Hit; LANES],
+) {
+    let simd = packet.simd;
+    let [ox, oy, oz] = packet.origin;
+    let [dx, dy, dz] = packet.direction;
+    let mut t_lanes = [0.0; LANES];
+    for (t, hit) in t_lanes.iter_mut().zip(hits.iter()) {
+        *t = hit.t;
+    }
+    // Lanes without a ray take no hit.
+    let t = f32x8::simd_from(simd, t_lanes);
+    let mut t = simd.select_f32x8(packet.lanes, t, simd.splat_f32x8(f32::NEG_INFINITY));
+    let zero = simd.splat_f32x8(0.0);
+    for (i, plane) in scene.planes.iter().enumerate() {
+        let [nx, ny, nz] = axes(|a| simd.splat_f32x8(plane.normal[a]));
+        let denominator = nx * dx + ny * dy + nz * dz;
+        let t_plane = -(nx * ox + ny * oy + nz * oz + simd.splat_f32x8(plane.d)) / denominator;
+        let hit = simd.simd_ne_f32x8(denominator, zero)
+            & simd.simd_gt_f32x8(t_plane, zero)
+            & simd.simd_lt_f32x8(t_plane, t);
+        if hit.any_true() {
+            t = simd.select_f32x8(hit, t_plane, t);
+            record_analytic(hits, t_plane, hit, HIT_PLANE, i as u32);
         }
     }
-    hits
+    for (i, sphere) in scene.spheres.iter().enumerate() {
+        let [cx, cy, cz] = axes(|a| simd.splat_f32x8(sphere.center[a]));
+        let (ocx, ocy, ocz) = (ox - cx, oy - cy, oz - cz);
+        let b = ocx * dx + ocy * dy + ocz * dz;
+        let c = ocx * ocx + ocy * ocy + ocz * ocz - simd.splat_f32x8(sphere.radius * sphere.radius);
+        // A negative discriminant's root is NaN, and no comparison with NaN holds: the
+        // scalar test's early return.
+        let root = simd.sqrt_f32x8(b * b - c);
+        let t_near = -b - root;
+        let t_far = -b + root;
+        let near = simd.simd_gt_f32x8(t_near, zero) & simd.simd_lt_f32x8(t_near, t);
+        let far = simd.simd_gt_f32x8(t_far, zero) & simd.simd_lt_f32x8(t_far, t);
+        let hit = near | far;
+        if hit.any_true() {
+            let t_sphere = simd.select_f32x8(near, t_near, t_far);
+            t = simd.select_f32x8(hit, t_sphere, t);
+            record_analytic(hits, t_sphere, hit, HIT_SPHERE, i as u32);
+        }
+    }
 }
 
 /// [`traverse::any_hit`] for up to [`LANES`] rays at once: bit
