@@ -261,7 +261,14 @@ pub fn cpu_trace_into(scene: &PreparedScene, rays: &[GpuRay], mode: u32, hits: &
             if mode == TRACE_ANY {
                 let blocked = packet::any_hit(scene, rays, t_max);
                 for (i, out) in out.iter_mut().enumerate() {
-                    out.kind = (blocked >> i) & 1;
+                    // The whole hit, as the GPU writes it: the buffer may hold another
+                    // run's closest hits.
+                    *out = GpuRayHit {
+                        t: 0.0,
+                        kind: (blocked >> i) & 1,
+                        index: 0,
+                        _pad: 0,
+                    };
                 }
             } else {
                 let found = packet::closest_hit(scene, rays, t_max);
@@ -570,6 +577,14 @@ pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
         "{:<28} {:<4} {:<8} {:>11} {:>11} {:>8} {:>10}\n",
         "scene", "back", "workload", "old Mrays/s", "new Mrays/s", "speedup", "time ratio"
     );
+    // Rows of two presets compared say so at the end of the line.
+    let presets = |o: &BenchRow, n: &BenchRow| {
+        if o.bvh_preset == n.bvh_preset {
+            String::new()
+        } else {
+            format!("  {} -> {}", o.bvh_preset, n.bvh_preset)
+        }
+    };
     for n in &new.rows {
         let matching = old.rows.iter().find(|o| same_measurement(o, n));
         let Some(o) = matching.or_else(|| old.rows.iter().find(|o| same_row(o, n))) else {
@@ -579,7 +594,7 @@ pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
             .file_stem()
             .map_or(n.scene.clone(), |s| s.to_string_lossy().into_owned());
         out.push_str(&format!(
-            "{:<28} {:<4} {:<8} {:>11.2} {:>11.2} {:>7.2}x {:>10.3}\n",
+            "{:<28} {:<4} {:<8} {:>11.2} {:>11.2} {:>7.2}x {:>10.3}{}\n",
             truncate(&name, 28),
             format!("{:?}", n.backend).to_lowercase(),
             format!("{:?}", n.workload).to_lowercase(),
@@ -587,6 +602,7 @@ pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
             n.mrays_per_second,
             n.mrays_per_second / o.mrays_per_second.max(1e-12),
             n.median_seconds / o.median_seconds.max(1e-12),
+            presets(o, n),
         ));
     }
     out

@@ -123,4 +123,7 @@ fn runs_of_another_preset_are_another_measurement() {
     // A preset against another is still a comparison: very-fast 30 against fast 40.
     let stdout = compare("old1.json", "other.json");
     assert!(stdout.contains("1.33x"), "{stdout}");
+    // and says so.
+    assert!(stdout.contains("very-fast -> fast"), "{stdout}");
+    assert!(!compare("old2.json", "new.json").contains("->"));
 }

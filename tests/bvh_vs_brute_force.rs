@@ -198,6 +198,8 @@ struct Tally {
     misses: usize,
     any_true: usize,
     any_false: usize,
+    /// Packets that also walked the eight-wide tree as a packet.
+    wide_packets: usize,
 }
 
 /// Compares both traversals with the brute force for one ray.
@@ -326,6 +328,45 @@ fn check_packet(
     for &level in &levels()[1..] {
         assert_eq!(closest(level), hits, "packet of {:?} on {level:?}", rays);
     }
+    // Rays into one octant with close origins also walk the eight-wide tree as a packet,
+    // held to the same oracle.
+    let octant = |r: &Ray| r.direction.is_negative_bitmask();
+    let coherent = rays.iter().all(|r| octant(r) == octant(&rays[0]));
+    if let Some(wide) = prepared
+        .bvh8
+        .as_ref()
+        .filter(|w| coherent && bvh8::packet_is_narrow(w, &rays))
+    {
+        let closest = |level| {
+            let mut hits: [Hit; LANES] = std::array::from_fn(|i| {
+                Hit::none(queries.get(i).map_or(f32::INFINITY, |q| q.t_max))
+            });
+            bvh8::traverse_packet_closest(level, wide, &prepared.triangles, &rays, &mut hits);
+            hits
+        };
+        let wide_hits = closest(levels()[0]);
+        for &level in &levels()[1..] {
+            assert_eq!(
+                closest(level),
+                wide_hits,
+                "wide packet of {rays:?} on {level:?}"
+            );
+        }
+        for (lane, hit) in wide_hits.iter().enumerate().skip(queries.len()) {
+            assert_eq!(*hit, Hit::none(f32::INFINITY), "lane {lane} without a ray");
+        }
+        for (lane, query) in queries.iter().enumerate() {
+            let what = format!(
+                "preset {:?}, wide packet of {}, lane {lane}, ray {:?}, t_max {}",
+                prepared.bvh_preset,
+                queries.len(),
+                query.ray,
+                query.t_max
+            );
+            check_closest(prepared, scene, query, &wide_hits[lane], &what, tally);
+        }
+        tally.wide_packets += 1;
+    }
     for (lane, query) in queries.iter().enumerate() {
         let what = format!(
             "preset {:?}, packet of {}, lane {lane}, ray {:?}, t_max {}",
@@ -374,7 +415,8 @@ fn check_packet(
 }
 
 /// Coherent packets: from a random eye, 8 rays through a small square of a view of a
-/// random triangle, as camera rays are.
+/// random triangle, as camera rays are; for half of them the origins too spread over a
+/// small square, as an orthographic camera's do.
 fn coherent_queries(rng: &mut Lcg, triangles: &[[Vec3; 3]], lo: Vec3, hi: Vec3) -> Vec<Query> {
     let center = 0.5 * (lo + hi);
     let extent = (hi - lo).max_element();
@@ -385,6 +427,11 @@ fn coherent_queries(rng: &mut Lcg, triangles: &[[Vec3; 3]], lo: Vec3, hi: Vec3) 
     let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
     let up = right.cross(forward);
     let spacing = rng.range(1e-4, 2e-2);
+    let origin_spacing = if rng.unit() < 0.5 {
+        rng.range(0.0, extent / 512.0)
+    } else {
+        0.0
+    };
     let t_max = if rng.unit() < 0.25 {
         rng.range(0.0, extent)
     } else {
@@ -395,7 +442,7 @@ fn coherent_queries(rng: &mut Lcg, triangles: &[[Vec3; 3]], lo: Vec3, hi: Vec3) 
             let (x, y) = ((i % 4) as f32 - 1.5, (i / 4) as f32 - 0.5);
             Query {
                 ray: Ray {
-                    origin: eye,
+                    origin: eye + origin_spacing * (x * right + y * up),
                     direction: (forward + spacing * (x * right + y * up)).normalize(),
                 },
                 t_max,
@@ -516,7 +563,8 @@ fn every_preset_matches_brute_force_on_random_triangles() {
             tally.hits > 1000
                 && tally.misses > 500
                 && tally.any_true > 1000
-                && tally.any_false > 1000,
+                && tally.any_false > 1000
+                && tally.wide_packets > 100,
             "{preset:?}: {tally:?}"
         );
     }
@@ -567,7 +615,10 @@ fn flight_helmet_matches_brute_force() {
         let packet = coherent_queries(&mut rng, &triangles, bounds.min, bounds.max);
         check_packet(&prepared, &brute, &packet, &mut tally);
     }
-    assert!(tally.hits > 150 && tally.misses > 50, "{tally:?}");
+    assert!(
+        tally.hits > 150 && tally.misses > 50 && tally.wide_packets > 30,
+        "{tally:?}"
+    );
 }
 
 /// A leaf longer than a SIMD batch (no preset builds one: obvhs keeps leaves to eight

@@ -200,9 +200,16 @@ fn camera_packets_walk_the_wide_tree_and_scattered_ones_the_binary_tree() {
     assert!(scattered > 0, "no shadow packet counts as scattered");
 
     // And the wide packet traversal on its own, against single rays through the binary
-    // tree, on every camera packet.
+    // tree, on every camera packet that points into one octant (all of them here: the
+    // frame's centre lines fall between blocks).
+    let octant = |r: &Ray| r.direction.is_negative_bitmask();
+    let mut coherent = 0;
     for block in primary.chunks(LANES) {
         let rays: Vec<Ray> = block.iter().map(ray_of).collect();
+        if !rays.iter().all(|r| octant(r) == octant(&rays[0])) {
+            continue;
+        }
+        coherent += 1;
         let at = |level| {
             let mut hits = [Hit::none(f32::INFINITY); LANES];
             bvh8::traverse_packet_closest(level, wide, &prepared.triangles, &rays, &mut hits);
@@ -222,6 +229,11 @@ fn camera_packets_walk_the_wide_tree_and_scattered_ones_the_binary_tree() {
             );
         }
     }
+    assert_eq!(
+        coherent,
+        primary.len() / LANES,
+        "camera packets in one octant"
+    );
 }
 
 #[test]

@@ -1,8 +1,9 @@
-//! An eight-wide BVH for single rays on the CPU: the binary BVH's nodes collapsed so that
-//! each node holds up to eight children, whose boxes one ray tests together in the eight
-//! lanes of an `f32x8` (see [`super::simd`]). A ray then visits about a third of the
-//! levels, and the box tests of a level cost one SIMD sequence instead of four scalar
-//! ones. Incoherent rays (reflections, refractions, the bench's random rays) gain most.
+//! An eight-wide BVH on the CPU: the binary BVH's nodes collapsed so that each node holds
+//! up to eight children, whose boxes one ray tests together in the eight lanes of an
+//! `f32x8` (see [`super::simd`]). A ray then visits about a third of the levels, and the
+//! box tests of a level cost one SIMD sequence instead of four scalar ones. Incoherent
+//! single rays (reflections, refractions, the bench's random rays) gain most; camera
+//! packets walk it too, testing a node's boxes against bounds over the packet.
 //!
 //! The leaves are the binary BVH's leaves, so both trees hold the same triangles in the
 //! same slots, and the per-lane arithmetic is the scalar slab test's: a ray finds the same
@@ -52,8 +53,9 @@ pub struct Bvh8 {
 impl Bvh8 {
     /// Collapses the binary tree `nodes`: each node takes its binary node's two children
     /// and keeps opening the inner child with the largest surface area until it has
-    /// eight. `None` when the tree is empty, a single leaf, or so deep that the traversal
-    /// stack could overflow (the binary traversal serves then).
+    /// eight. `None` when the tree is empty, a single leaf, so deep that the traversal
+    /// stack could overflow, or has a leaf of more than `u16::MAX` triangles (the binary
+    /// traversal serves then).
     pub fn collapse(nodes: &[GpuBvhNode]) -> Option<Bvh8> {
         if nodes.is_empty() || nodes[0].count > 0 {
             return None;
@@ -432,9 +434,15 @@ pub fn packet_is_narrow(bvh: &Bvh8, rays: &[Ray]) -> bool {
 /// Closest-hit traversal of the eight-wide tree for a packet of up to [`LANES`] rays that
 /// point into one octant, on the SIMD `level`: a node's eight boxes are tested against
 /// the packet's bounds in one SIMD sequence, and a leaf's triangles against the eight
-/// rays, each lane keeping a hit only where its own ray enters the leaf's box (as the
-/// binary packet traversal does). `hits[i]` holds ray `i`'s closest hit so far and is
-/// replaced by a nearer triangle.
+/// rays. `hits[i]` holds ray `i`'s closest hit so far and is replaced by a nearer
+/// triangle; the hits past `rays.len()` are left alone.
+///
+/// Unlike the binary packet traversal, a lane tests every triangle of a leaf the bounds
+/// enter, not only those of leaves its own ray enters. Its hits are still its own ray's
+/// triangle tests, so it finds the scalar traversal's hit, with one exception: a hit on
+/// the face of its leaf's box, where the scalar slab test may round the ray out of the
+/// box. The packet then reports that hit, as a loop over every triangle would, and the
+/// scalar traversal a farther one.
 pub fn traverse_packet_closest(
     level: Level,
     bvh: &Bvh8,
@@ -442,6 +450,11 @@ pub fn traverse_packet_closest(
     rays: &[Ray],
     hits: &mut [Hit; LANES],
 ) {
+    debug_assert!(
+        rays.iter()
+            .all(|r| r.direction.is_negative_bitmask() == rays[0].direction.is_negative_bitmask()),
+        "the packet's rays point into one octant"
+    );
     simd::dispatch!(level, s => packet_closest_in(&RayPacket::new(s, rays), bvh, triangles, hits))
 }
 

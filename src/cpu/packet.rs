@@ -6,11 +6,14 @@
 //!
 //! Every lane does the arithmetic [`traverse`] does for its ray, in the
 //! same order of floating-point operations. On the binary tree a lane only tests the
-//! triangles of boxes it entered itself; camera packets, whose origins are close, walk
-//! the eight-wide tree instead (`bvh8::traverse_packet_closest`), where bounds over the
-//! whole packet decide which boxes are entered and a lane may also test triangles of a
-//! box its own ray only grazes. Either way a lane finds the single-ray closest hit. Only
-//! the order in which boxes are visited differs, which matters where two triangles are hit within rounding
+//! triangles of boxes it entered itself, so it finds the single-ray closest hit. Camera
+//! packets, whose origins are close, walk the eight-wide tree instead
+//! (`bvh8::traverse_packet_closest`), where bounds over the whole packet decide which
+//! boxes are entered and a lane tests the triangles of every leaf entered: it finds the
+//! single-ray hit too, except for a hit on the face of its leaf's box, where the single
+//! ray's slab test may round the ray out of the box (the packet then finds that hit, as
+//! a loop over every triangle would). Beyond that, only the order in which boxes are
+//! visited differs, which matters where two triangles are hit within rounding
 //! of each other (exact ties, coplanar overlapping faces): then either may be reported,
 //! as with any BVH. The renderer forms a pixel's packet the same way whatever the crop,
 //! so the image does not depend on how the frame was cut into tiles.
