@@ -17,7 +17,7 @@ use specula::cpu::bvh8;
 use specula::cpu::packet::{self, LANES};
 use specula::cpu::simd::{levels, name};
 use specula::cpu::traverse::{self, HIT_NONE, HIT_TRIANGLE, Hit, Ray};
-use specula::layout::GpuRay;
+use specula::layout::{GpuRay, GpuRayHit};
 use specula::{PreparedScene, RenderOptions, Scene};
 
 fn prepared(scene: &Scene) -> PreparedScene {
@@ -61,6 +61,21 @@ fn binary_closest(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
 fn binary_any(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
     traverse::any_analytic(scene, ray, t_max)
         || traverse::traverse_any(&scene.nodes, &scene.triangles, ray, t_max)
+}
+
+/// The oracle's closest hit of each of `rays`, as the trace kernel writes it.
+fn single_hits(scene: &PreparedScene, rays: &[GpuRay]) -> Vec<GpuRayHit> {
+    rays.iter()
+        .map(|r| {
+            let hit = binary_closest(scene, &ray_of(r), r.t_max);
+            GpuRayHit {
+                t: hit.t,
+                kind: hit.kind,
+                index: hit.index,
+                _pad: 0,
+            }
+        })
+        .collect()
 }
 
 /// Closest and any hit of `rays` in packets of 1 to 8, against one at a time. Returns how
@@ -121,18 +136,7 @@ fn check(scene: &PreparedScene, rays: &[GpuRay], what: &str) -> (usize, usize) {
 fn check_scene(scene: &Scene, name: &str) {
     let prepared = prepared(scene);
     let primary = primary_rays(&prepared);
-    let single: Vec<_> = primary
-        .iter()
-        .map(|r| {
-            let hit = binary_closest(&prepared, &ray_of(r), r.t_max);
-            specula::layout::GpuRayHit {
-                t: hit.t,
-                kind: hit.kind,
-                index: hit.index,
-                _pad: 0,
-            }
-        })
-        .collect();
+    let single = single_hits(&prepared, &primary);
     let shadow = shadow_rays(&prepared, &primary, &single);
     let bounds = scene.bounds();
     let random = random_rays((bounds.min, bounds.max), 2000);
@@ -177,18 +181,7 @@ fn camera_packets_walk_the_wide_tree_and_scattered_ones_the_binary_tree() {
             "camera packet {rays:?}"
         );
     }
-    let hits: Vec<_> = primary
-        .iter()
-        .map(|r| {
-            let hit = binary_closest(&prepared, &ray_of(r), r.t_max);
-            specula::layout::GpuRayHit {
-                t: hit.t,
-                kind: hit.kind,
-                index: hit.index,
-                _pad: 0,
-            }
-        })
-        .collect();
+    let hits = single_hits(&prepared, &primary);
     let shadow = shadow_rays(&prepared, &primary, &hits);
     let scattered = shadow
         .chunks(LANES)

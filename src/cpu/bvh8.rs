@@ -228,9 +228,7 @@ pub fn traverse_closest(
 
 #[inline(always)]
 fn closest_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle], hit: &mut Hit) {
-    // (inner node, 0, entry distance) or (first triangle, count, entry distance)
-    let mut stack = [(0u32, 0u32, 0.0f32); STACK_SIZE];
-    let mut stack_size = 0;
+    let mut stack = Stack::new();
     // The root is an inner node (collapse builds no other).
     let mut current = (0u32, 0u32, 0.0f32);
     loop {
@@ -256,41 +254,82 @@ fn closest_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle],
             }
         } else {
             let node = &bvh.nodes[first as usize];
-            let (t_near, mut entered) = wide.intersect(node, hit.t);
-            if entered != 0 {
-                // Push the entered children farthest first, then take the nearest.
-                let mut order = [(0u32, 0u32, 0.0f32); WIDTH];
-                let mut n = 0;
-                while entered != 0 {
-                    let i = entered.trailing_zeros() as usize;
-                    entered &= entered - 1;
-                    let entry = (node.first[i], u32::from(node.count[i]), t_near[i]);
-                    // Insertion into `order`, sorted by decreasing distance.
-                    let mut j = n;
-                    while j > 0 && order[j - 1].2 < entry.2 {
-                        order[j] = order[j - 1];
-                        j -= 1;
-                    }
-                    order[j] = entry;
-                    n += 1;
-                }
-                stack[stack_size..stack_size + n - 1].copy_from_slice(&order[..n - 1]);
-                stack_size += n - 1;
-                current = order[n - 1];
+            let (t_near, entered) = wide.intersect(node, hit.t);
+            if let Some(nearest) = stack.push_children(node, t_near.to_array(), entered) {
+                current = nearest;
                 continue;
             }
         }
         // The next entry that may still hold a nearer hit.
-        loop {
-            if stack_size == 0 {
-                return;
+        match stack.pop_within(hit.t) {
+            Some(entry) => current = entry,
+            None => return,
+        }
+    }
+}
+
+/// A stack entry: `(inner node, 0, entry distance)` or `(first triangle, count, entry
+/// distance)`.
+type Entry = (u32, u32, f32);
+
+/// The entries waiting in a closest-hit traversal, nearest on top.
+struct Stack {
+    entries: [Entry; STACK_SIZE],
+    size: usize,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Stack {
+        Stack {
+            entries: [(0, 0, 0.0); STACK_SIZE],
+            size: 0,
+        }
+    }
+
+    /// Pushes the `entered` children of `node` (entry distances `t_near`) farthest first
+    /// and returns the nearest, to be visited next; `None` when none was entered.
+    #[inline(always)]
+    fn push_children(
+        &mut self,
+        node: &Node8,
+        t_near: [f32; WIDTH],
+        mut entered: u32,
+    ) -> Option<Entry> {
+        if entered == 0 {
+            return None;
+        }
+        let mut order = [(0u32, 0u32, 0.0f32); WIDTH];
+        let mut n = 0;
+        while entered != 0 {
+            let i = entered.trailing_zeros() as usize;
+            entered &= entered - 1;
+            let entry = (node.first[i], u32::from(node.count[i]), t_near[i]);
+            // Insertion into `order`, sorted by decreasing distance.
+            let mut j = n;
+            while j > 0 && order[j - 1].2 < entry.2 {
+                order[j] = order[j - 1];
+                j -= 1;
             }
-            stack_size -= 1;
-            if stack[stack_size].2 <= hit.t {
-                current = stack[stack_size];
-                break;
+            order[j] = entry;
+            n += 1;
+        }
+        self.entries[self.size..self.size + n - 1].copy_from_slice(&order[..n - 1]);
+        self.size += n - 1;
+        Some(order[n - 1])
+    }
+
+    /// Pops entries until one whose entry distance is within `reach`; `None` when the
+    /// stack runs out.
+    #[inline(always)]
+    fn pop_within(&mut self, reach: f32) -> Option<Entry> {
+        while self.size > 0 {
+            self.size -= 1;
+            if self.entries[self.size].2 <= reach {
+                return Some(self.entries[self.size]);
             }
         }
+        None
     }
 }
 
@@ -481,69 +520,30 @@ pub(super) fn packet_closest_in<S: Simd>(
     let mut t_packet = simd.reduce_max_f32x8(t);
 
     let bounds = PacketBounds::new(packet);
-    // (inner node, 0, entry bound) or (first triangle, count, entry bound)
-    let mut stack = [(0u32, 0u32, 0.0f32); STACK_SIZE];
-    let mut stack_size = 0;
+    // Entries carry entry bounds, not distances.
+    let mut stack = Stack::new();
     let mut current = (0u32, 0u32, 0.0f32);
     loop {
         let (first, count, _) = current;
         if count > 0 {
             for i in first..first + count {
-                let (tt, u, v, hit) = packet.intersect_triangle(&triangles[i as usize], t);
-                let mut lanes = bits(hit);
-                if lanes != 0 {
-                    t = simd.select_f32x8(hit, tt, t);
-                    while lanes != 0 {
-                        let lane = lanes.trailing_zeros() as usize;
-                        lanes &= lanes - 1;
-                        hits[lane] = Hit {
-                            t: tt[lane],
-                            kind: HIT_TRIANGLE,
-                            index: i,
-                            u: u[lane],
-                            v: v[lane],
-                        };
-                    }
+                let triangle = &triangles[i as usize];
+                if packet.closest_triangle(triangle, i, packet.lanes, &mut t, hits) {
                     t_packet = simd.reduce_max_f32x8(t);
                 }
             }
         } else {
             let node = &bvh.nodes[first as usize];
-            let (t_near, mut entered) = bounds.intersect(simd, node, t_packet);
-            let t_near = t_near.to_array();
-            // Push the entered children farthest first, then take the nearest.
-            let mut order = [(0u32, 0u32, 0.0f32); WIDTH];
-            let mut n = 0;
-            while entered != 0 {
-                let i = entered.trailing_zeros() as usize;
-                entered &= entered - 1;
-                let count = u32::from(node.count[i]);
-                let entry = (node.first[i], count, t_near[i]);
-                let mut j = n;
-                while j > 0 && order[j - 1].2 < entry.2 {
-                    order[j] = order[j - 1];
-                    j -= 1;
-                }
-                order[j] = entry;
-                n += 1;
-            }
-            if n > 0 {
-                stack[stack_size..stack_size + n - 1].copy_from_slice(&order[..n - 1]);
-                stack_size += n - 1;
-                current = order[n - 1];
+            let (t_near, entered) = bounds.intersect(simd, node, t_packet);
+            if let Some(nearest) = stack.push_children(node, t_near.to_array(), entered) {
+                current = nearest;
                 continue;
             }
         }
         // The next entry that one of the rays may still reach before its closest hit.
-        loop {
-            if stack_size == 0 {
-                return;
-            }
-            stack_size -= 1;
-            if stack[stack_size].2 <= t_packet {
-                current = stack[stack_size];
-                break;
-            }
+        match stack.pop_within(t_packet) {
+            Some(entry) => current = entry,
+            None => return,
         }
     }
 }

@@ -91,6 +91,28 @@ impl<S: Simd> RayPacket<S> {
         (t_near, entered & active)
     }
 
+    /// Triangle `index` (`tri`) against the lanes of `lanes`: where it is nearer than a
+    /// lane's `t`, the lane's hit becomes it and `t` takes its distance. Whether any lane
+    /// hit it.
+    #[inline(always)]
+    pub(super) fn closest_triangle(
+        &self,
+        tri: &GpuTriangle,
+        index: u32,
+        lanes: mask32x8<S>,
+        t: &mut f32x8<S>,
+        hits: &mut [Hit; LANES],
+    ) -> bool {
+        let (tt, u, v, hit) = self.intersect_triangle(tri, *t);
+        let hit = hit & lanes;
+        if !hit.any_true() {
+            return false;
+        }
+        *t = self.simd.select_f32x8(hit, tt, *t);
+        record_hits(hits, hit, tt, (u, v), HIT_TRIANGLE, index);
+        true
+    }
+
     /// Möller–Trumbore on every lane, as [`traverse::intersect_triangle`] does it:
     /// `(t, u, v)` and the mask of the lanes that hit the triangle at `0 < t < t_max`.
     #[inline(always)]
@@ -201,20 +223,6 @@ struct Pending {
     t_near: f32,
 }
 
-/// The smallest lane (no lane is NaN), by pairs: three dependent steps, not seven.
-#[inline(always)]
-fn min_lane<S: Simd>(v: f32x8<S>) -> f32 {
-    let a = v.to_array();
-    let min = |x: f32, y: f32| if y < x { y } else { x };
-    let quad = [
-        min(a[0], a[4]),
-        min(a[1], a[5]),
-        min(a[2], a[6]),
-        min(a[3], a[7]),
-    ];
-    min(min(quad[0], quad[2]), min(quad[1], quad[3]))
-}
-
 /// Closest-hit traversal of the binary BVH for up to [`LANES`] rays walking it as one
 /// packet, on the SIMD `level`; `hits[i]` holds ray `i`'s closest hit so far (planes and
 /// spheres, or `Hit::none(t_max)`) and is replaced by a nearer triangle.
@@ -263,23 +271,7 @@ fn closest_in<S: Simd>(
         let mut descended = false;
         if node.count > 0 {
             for i in node.first..node.first + node.count {
-                let (tt, u, v, hit) = packet.intersect_triangle(&triangles[i as usize], t);
-                let hit = hit & current_lanes;
-                let mut lanes = bits(hit);
-                if lanes != 0 {
-                    t = simd.select_f32x8(hit, tt, t);
-                    while lanes != 0 {
-                        let lane = lanes.trailing_zeros() as usize;
-                        lanes &= lanes - 1;
-                        hits[lane] = Hit {
-                            t: tt[lane],
-                            kind: HIT_TRIANGLE,
-                            index: i,
-                            u: u[lane],
-                            v: v[lane],
-                        };
-                    }
-                }
+                packet.closest_triangle(&triangles[i as usize], i, current_lanes, &mut t, hits);
             }
         } else {
             let (left, right) = (node.first, node.first + 1);
@@ -301,8 +293,10 @@ fn closest_in<S: Simd>(
                     (current, current_lanes) = (pending(left, bits_left, 0.0), lanes_left);
                 } else {
                     // Both: the nearer entry first, the other waits with its entry distance.
-                    let t_left = min_lane(simd.select_f32x8(lanes_left, near_left, infinity));
-                    let t_right = min_lane(simd.select_f32x8(lanes_right, near_right, infinity));
+                    let t_left =
+                        simd.reduce_min_f32x8(simd.select_f32x8(lanes_left, near_left, infinity));
+                    let t_right =
+                        simd.reduce_min_f32x8(simd.select_f32x8(lanes_right, near_right, infinity));
                     if t_left <= t_right {
                         stack[stack_size] = pending(right, bits_right, t_right);
                         (current, current_lanes) = (pending(left, bits_left, t_left), lanes_left);
@@ -491,16 +485,17 @@ fn closest_packet_in<S: Simd>(
     }
 }
 
-/// The lanes of `hit` take a plane's or a sphere's hit at their `t`.
+/// The lanes of `hit` take a hit of `kind` on primitive `index` at their `t` and `(u, v)`.
 #[inline(always)]
-fn record_analytic<S: Simd>(
+fn record_hits<S: Simd>(
     hits: &mut [Hit; LANES],
-    t: f32x8<S>,
     hit: mask32x8<S>,
+    t: f32x8<S>,
+    (u, v): (f32x8<S>, f32x8<S>),
     kind: u32,
     index: u32,
 ) {
-    let t = t.to_array();
+    let (t, u, v) = (t.to_array(), u.to_array(), v.to_array());
     let mut lanes = bits(hit);
     while lanes != 0 {
         let lane = lanes.trailing_zeros() as usize;
@@ -509,8 +504,8 @@ fn record_analytic<S: Simd>(
             t: t[lane],
             kind,
             index,
-            u: 0.0,
-            v: 0.0,
+            u: u[lane],
+            v: v[lane],
         };
     }
 }
@@ -543,7 +538,7 @@ fn closest_analytic_in<S: Simd>(
             & simd.simd_lt_f32x8(t_plane, t);
         if hit.any_true() {
             t = simd.select_f32x8(hit, t_plane, t);
-            record_analytic(hits, t_plane, hit, HIT_PLANE, i as u32);
+            record_hits(hits, hit, t_plane, (zero, zero), HIT_PLANE, i as u32);
         }
     }
     for (i, sphere) in scene.spheres.iter().enumerate() {
@@ -562,7 +557,7 @@ fn closest_analytic_in<S: Simd>(
         if hit.any_true() {
             let t_sphere = simd.select_f32x8(near, t_near, t_far);
             t = simd.select_f32x8(hit, t_sphere, t);
-            record_analytic(hits, t_sphere, hit, HIT_SPHERE, i as u32);
+            record_hits(hits, hit, t_sphere, (zero, zero), HIT_SPHERE, i as u32);
         }
     }
 }
