@@ -10,6 +10,8 @@
 //! closest hit in either tree (where two triangles are hit within rounding of each other,
 //! either may be reported).
 
+use std::cell::RefCell;
+
 use fearless_simd::{Simd, SimdBase, SimdFrom, SimdMask, f32x8};
 use glam::Vec3;
 
@@ -223,12 +225,29 @@ pub fn traverse_closest(
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, hit.t) == f32::INFINITY {
         return;
     }
-    simd::dispatch!(level, s => closest_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, hit))
+    CLOSEST_STACK.with_borrow_mut(|stack| {
+        simd::dispatch!(level, s => closest_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, hit, stack))
+    })
+}
+
+thread_local! {
+    /// Each thread's stack for [`traverse_closest`], kept from ray to ray: zeroing a
+    /// fresh one for each ray took a tenth of an incoherent ray's instructions.
+    static CLOSEST_STACK: RefCell<Stack> = const { RefCell::new(Stack::new()) };
+    /// The same for [`traverse_any`].
+    static ANY_STACK: RefCell<[(u32, u32); STACK_SIZE]> =
+        const { RefCell::new([(0, 0); STACK_SIZE]) };
 }
 
 #[inline(always)]
-fn closest_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle], hit: &mut Hit) {
-    let mut stack = Stack::new();
+fn closest_in<S: Simd>(
+    wide: &WideRay<S>,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    hit: &mut Hit,
+    stack: &mut Stack,
+) {
+    stack.size = 0;
     // The root is an inner node (collapse builds no other).
     let mut current = (0u32, 0u32, 0.0f32);
     loop {
@@ -274,15 +293,17 @@ type Entry = (u32, u32, f32);
 
 /// The entries waiting in a closest-hit traversal, nearest on top.
 struct Stack {
-    entries: [Entry; STACK_SIZE],
+    /// Room for [`WIDTH`] more than the traversal holds: [`Stack::push_children`] copies
+    /// a whole node's worth at once.
+    entries: [Entry; STACK_SIZE + WIDTH],
     size: usize,
 }
 
 impl Stack {
     #[inline(always)]
-    fn new() -> Stack {
+    const fn new() -> Stack {
         Stack {
-            entries: [(0, 0, 0.0); STACK_SIZE],
+            entries: [(0, 0, 0.0); STACK_SIZE + WIDTH],
             size: 0,
         }
     }
@@ -314,7 +335,9 @@ impl Stack {
             order[j] = entry;
             n += 1;
         }
-        self.entries[self.size..self.size + n - 1].copy_from_slice(&order[..n - 1]);
+        // All of `order`, a fixed-size copy rather than a call to `memcpy`; what lies
+        // past the `n - 1` pushed is overwritten by later pushes.
+        self.entries[self.size..self.size + WIDTH].copy_from_slice(&order);
         self.size += n - 1;
         Some(order[n - 1])
     }
@@ -345,12 +368,20 @@ pub fn traverse_any(
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, t_max) == f32::INFINITY {
         return false;
     }
-    simd::dispatch!(level, s => any_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, t_max))
+    ANY_STACK.with_borrow_mut(|stack| {
+        simd::dispatch!(level, s => any_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, t_max, stack))
+    })
 }
 
 #[inline(always)]
-fn any_in<S: Simd>(wide: &WideRay<S>, bvh: &Bvh8, triangles: &[GpuTriangle], t_max: f32) -> bool {
-    let mut stack = [(0u32, 0u32); STACK_SIZE];
+fn any_in<S: Simd>(
+    wide: &WideRay<S>,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    t_max: f32,
+    stack: &mut [(u32, u32); STACK_SIZE],
+) -> bool {
+    stack[0] = (0, 0);
     let mut stack_size = 1;
     while stack_size > 0 {
         stack_size -= 1;
