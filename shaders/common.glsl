@@ -152,5 +152,8 @@ layout(constant_id = SPEC_FEATURE_WHITTED) const bool FEATURE_WHITTED = true;
 layout(constant_id = SPEC_FEATURE_AREA_LIGHTS) const bool FEATURE_AREA_LIGHTS = true;
 layout(constant_id = SPEC_FEATURE_TEXTURES) const bool FEATURE_TEXTURES = true;
 layout(constant_id = SPEC_FEATURE_TRANSPARENT_SHADOWS) const bool FEATURE_TRANSPARENT_SHADOWS = true;
+// The render kernel comes in two pipelines, one for the image and one for the outputs
+// beside it: each alone is what lavapipe compiles at the first frame.
+layout(constant_id = SPEC_FEATURE_AOV) const bool FEATURE_AOV = false;
 
 const float INFINITY = 1.0 / 0.0;

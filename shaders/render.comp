@@ -31,7 +31,7 @@ void main() {
     uint x = tile.origin_x + local.x;
     uint y = tile.origin_y + local.y;
     uint pixel_index = y * frame.width + x;
-    if (tile.aov != AOV_COLOR) {
+    if (FEATURE_AOV) {
         vec4 value = vec4(aov_value(primary_ray(x, y, vec2(0.5)), tile.aov, pixel_index), 1.0);
         pixels[pixel_index - tile.output_first_pixel] = value;
         return;

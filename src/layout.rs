@@ -70,6 +70,9 @@ pub const SPEC_FEATURE_AREA_LIGHTS: u32 = 2;
 pub const SPEC_FEATURE_TEXTURES: u32 = 3;
 /// Specialization constant id: whether shadow rays pass through transparent surfaces.
 pub const SPEC_FEATURE_TRANSPARENT_SHADOWS: u32 = 4;
+/// Specialization constant id: whether the render kernel writes an output beside the
+/// image (`GpuTile::aov`) rather than the image itself.
+pub const SPEC_FEATURE_AOV: u32 = 5;
 /// Deepest BVH either traversal accepts; the GPU stack is sized from the real depth, the CPU
 /// keeps a fixed array of this size.
 pub const MAX_BVH_DEPTH: usize = 256;
@@ -423,6 +426,7 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
             "SPEC_FEATURE_TRANSPARENT_SHADOWS",
             u(SPEC_FEATURE_TRANSPARENT_SHADOWS),
         ),
+        ("SPEC_FEATURE_AOV", u(SPEC_FEATURE_AOV)),
         ("PROJECTION_PERSPECTIVE", u(PROJECTION_PERSPECTIVE)),
         ("PROJECTION_ORTHOGRAPHIC", u(PROJECTION_ORTHOGRAPHIC)),
         ("SHADING_FLAT", u(SHADING_FLAT)),

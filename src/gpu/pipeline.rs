@@ -1,5 +1,6 @@
-//! The descriptor set layout, pipeline layout and the two compute pipelines (the Gouraud
-//! vertex pass and the render kernel), specialised with the traversal stack size.
+//! The descriptor set layout, pipeline layout and the compute pipelines (the Gouraud
+//! vertex pass, the render kernel for the image and for the outputs beside it, and the
+//! trace kernel), specialised with the traversal stack size and the scene's features.
 
 use ash::vk;
 
@@ -64,13 +65,16 @@ impl Specialization {
         }
     }
 
-    fn data(&self) -> [u32; 5] {
+    /// The constants' values in `SPEC_*` id order; `aov` selects the render kernel's
+    /// outputs beside the image.
+    fn data(&self, aov: bool) -> [u32; 6] {
         [
             self.stack_size,
             self.whitted as u32,
             self.area_lights as u32,
             self.textures as u32,
             self.transparent_shadows as u32,
+            aov as u32,
         ]
     }
 }
@@ -79,7 +83,10 @@ impl Specialization {
 pub struct Pipelines {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
+    /// The render kernel for the image.
     pub render: vk::Pipeline,
+    /// The render kernel for the outputs beside the image (`AOV_*` but `AOV_COLOR`).
+    pub render_aov: vk::Pipeline,
     pub vertex: vk::Pipeline,
     pub trace: vk::Pipeline,
     pub specialization: Specialization,
@@ -119,28 +126,33 @@ impl Context {
                 return Err(vk_error("creating the pipeline layout")(e));
             }
         };
-        let render = self.create_compute_pipeline(layout, RENDER_SPV, specialization);
-        let vertex = self.create_compute_pipeline(layout, VERTEX_SPV, specialization);
-        let trace = self.create_compute_pipeline(layout, TRACE_SPV, specialization);
-        match (render, vertex, trace) {
-            (Ok(render), Ok(vertex), Ok(trace)) => Ok(Pipelines {
+        // lavapipe compiles a pipeline at its first dispatch: the one of the two render
+        // kernels a run does not use costs little more than its creation.
+        let render = self.create_compute_pipeline(layout, RENDER_SPV, specialization, false);
+        let render_aov = self.create_compute_pipeline(layout, RENDER_SPV, specialization, true);
+        let vertex = self.create_compute_pipeline(layout, VERTEX_SPV, specialization, false);
+        let trace = self.create_compute_pipeline(layout, TRACE_SPV, specialization, false);
+        match (render, render_aov, vertex, trace) {
+            (Ok(render), Ok(render_aov), Ok(vertex), Ok(trace)) => Ok(Pipelines {
                 set_layout,
                 layout,
                 render,
+                render_aov,
                 vertex,
                 trace,
                 specialization,
             }),
-            (render, vertex, trace) => {
+            (render, render_aov, vertex, trace) => {
+                let all = [render, render_aov, vertex, trace];
                 // SAFETY: none of these objects has been used.
                 unsafe {
-                    for p in [&render, &vertex, &trace].into_iter().flatten() {
+                    for p in all.iter().flatten() {
                         self.device.destroy_pipeline(*p, None);
                     }
                     self.device.destroy_pipeline_layout(layout, None);
                     self.device.destroy_descriptor_set_layout(set_layout, None);
                 }
-                let error = [render, vertex, trace].into_iter().find_map(Result::err);
+                let error = all.into_iter().find_map(Result::err);
                 Err(error.unwrap_or_else(|| Error::Gpu("creating the pipelines".into())))
             }
         }
@@ -151,6 +163,7 @@ impl Context {
         layout: vk::PipelineLayout,
         spv: &[u8],
         specialization: Specialization,
+        aov: bool,
     ) -> Result<vk::Pipeline, Error> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spv))
             .map_err(|e| Error::Gpu(format!("embedded SPIR-V is invalid: {e}")))?;
@@ -164,6 +177,7 @@ impl Context {
             SPEC_FEATURE_AREA_LIGHTS,
             SPEC_FEATURE_TEXTURES,
             SPEC_FEATURE_TRANSPARENT_SHADOWS,
+            SPEC_FEATURE_AOV,
         ];
         let entries: Vec<vk::SpecializationMapEntry> = ids
             .iter()
@@ -174,7 +188,7 @@ impl Context {
                 size: 4,
             })
             .collect();
-        let values = specialization.data();
+        let values = specialization.data(aov);
         let data: &[u8] = bytemuck::cast_slice(&values);
         let specialization = vk::SpecializationInfo::default()
             .map_entries(&entries)
@@ -204,6 +218,7 @@ impl Context {
         // SAFETY: called only when no submitted work uses these objects.
         unsafe {
             self.device.destroy_pipeline(p.render, None);
+            self.device.destroy_pipeline(p.render_aov, None);
             self.device.destroy_pipeline(p.vertex, None);
             self.device.destroy_pipeline(p.trace, None);
             self.device.destroy_pipeline_layout(p.layout, None);

@@ -723,7 +723,12 @@ impl Renderer {
             let first_row = crop.y0 + band * bands.rows;
             let last_row = (first_row + bands.rows).min(crop.y1);
             let output_offset = (band as u64 * bands.band_bytes) as u32;
-            self.bind(cb, set, p.render, [output_offset, 0, 0]);
+            let kernel = if aov == AOV_COLOR {
+                p.render
+            } else {
+                p.render_aov
+            };
+            self.bind(cb, set, kernel, [output_offset, 0, 0]);
             for tile_y in (first_row..last_row).step_by(TILE_SIZE as usize) {
                 for tile_x in (crop.x0..crop.x1).step_by(TILE_SIZE as usize) {
                     let tile = GpuTile {
