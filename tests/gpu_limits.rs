@@ -1,5 +1,5 @@
 //! The GPU backend at the edges of a device: buffers over `maxStorageBufferRange`, an
-//! image bound in bands, and no device at all.
+//! image bound in bands, uploads written in place or staged, and no device at all.
 
 mod common;
 
@@ -158,6 +158,51 @@ fn an_image_bound_in_bands_equals_the_cpu_image() {
         c.max_difference <= 2,
         "bands differ from the CPU image: {c:?}"
     );
+    assert!(specula::gpu::take_validation_messages().is_empty());
+}
+
+#[test]
+fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
+    let Some(mut in_place) = renderer(None) else {
+        return;
+    };
+    let Some(mut staged) = renderer_with(ContextOptions {
+        validation: true,
+        staged_upload: true,
+        ..ContextOptions::default()
+    }) else {
+        return;
+    };
+    assert!(!staged.context().uploads_in_place());
+    assert_eq!(
+        in_place.context().uploads_in_place(),
+        in_place.context().info.shares_host_memory(),
+        "a device in the host's memory is written in place"
+    );
+    let scene = small_scene();
+    let options = RenderOptions {
+        width: Some(64),
+        height: Some(48),
+        ..RenderOptions::default()
+    };
+    let prepared = prepare(&scene, &options).unwrap();
+    let (a, _) = in_place.render(&prepared).unwrap();
+    let (b, _) = staged.render(&prepared).unwrap();
+    assert_eq!(
+        a.pixels, b.pixels,
+        "the two uploads render different images"
+    );
+    assert!(
+        a.pixels.iter().any(|p| p.max_element() > 0.0),
+        "the image is black"
+    );
+    let b_ = scene.bounds();
+    let rays = specula::bench::BenchScene::new("small".into(), &prepared, (b_.min, b_.max), 500);
+    let mode = specula::layout::TRACE_CLOSEST;
+    let (a, _) = in_place.trace(&prepared, &rays.random, mode).unwrap();
+    let (b, _) = staged.trace(&prepared, &rays.random, mode).unwrap();
+    assert_eq!(a, b, "the two uploads trace different hits");
+    assert!(a.iter().any(|h| h.kind != 0), "no ray hits anything");
     assert!(specula::gpu::take_validation_messages().is_empty());
 }
 

@@ -55,6 +55,9 @@ pub struct ContextOptions {
     pub storage_buffer_limit: Option<u64>,
     /// Treat the device as having at most this many bytes of device-local memory.
     pub device_memory_limit: Option<u64>,
+    /// Upload through a staging buffer even where the device works in the host's memory,
+    /// as on a discrete GPU (to test that path on lavapipe).
+    pub staged_upload: bool,
 }
 
 /// What `specula devices` shows of a device.
@@ -82,6 +85,13 @@ impl DeviceInfo {
     /// The CPU backend outruns it on the same cores, so `auto` does not pick it.
     pub fn is_cpu(&self) -> bool {
         self.device_type == "CPU"
+    }
+
+    /// Whether the device works in the host's own memory (lavapipe, an integrated GPU):
+    /// the host then writes the scene's buffers in place rather than through a staging
+    /// copy, which would hold the scene in memory twice more.
+    pub fn shares_host_memory(&self) -> bool {
+        self.is_cpu() || self.device_type == "integrated GPU"
     }
 }
 
@@ -116,6 +126,9 @@ pub struct Context {
     pub(crate) allocator: ManuallyDrop<Allocator>,
     /// Whether validation was requested and the layer found.
     pub validation: bool,
+    /// Whether uploads write the scene's buffers in place
+    /// ([`DeviceInfo::shares_host_memory`]) rather than through a staging buffer.
+    upload_in_place: bool,
     /// Declared last: dropped after `Drop for Context` has destroyed the device.
     _owner: InstanceOwner,
 }
@@ -388,6 +401,7 @@ impl Context {
             }
         };
         Ok(Context {
+            upload_in_place: info.shares_host_memory() && !options.staged_upload,
             info,
             device,
             queue,
@@ -397,6 +411,15 @@ impl Context {
             validation,
             _owner: owner,
         })
+    }
+}
+
+impl Context {
+    /// Whether uploads write the scene's buffers in place rather than through a staging
+    /// buffer: where the device works in the host's memory, unless
+    /// [`ContextOptions::staged_upload`] asked otherwise.
+    pub fn uploads_in_place(&self) -> bool {
+        self.upload_in_place
     }
 }
 

@@ -362,49 +362,23 @@ impl Renderer {
             bytemuck::bytes_of(&scene.frame),
             vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
         ));
-        let total: u64 = uploads.iter().map(|(_, b, _)| b.len() as u64).sum();
-        let staging = ctx.create_buffer(
-            "staging",
-            total,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
-        )?;
-        made.buffers.push((TAG_STAGING, staging));
-        let mut regions = Vec::new();
-        let mut offset = 0u64;
-        for &(binding, bytes, usage) in &uploads {
-            let buffer = ctx.create_buffer(
-                binding_name(binding),
-                bytes.len() as u64,
-                usage,
-                MemoryLocation::GpuOnly,
-            )?;
-            if !bytes.is_empty() {
-                regions.push((
-                    buffer.buffer,
-                    vk::BufferCopy {
-                        src_offset: offset,
-                        dst_offset: 0,
-                        size: bytes.len() as u64,
-                    },
-                ));
+        if ctx.uploads_in_place() {
+            // Written in place; the submission of the first dispatch makes host writes
+            // to this (coherent) memory visible to the device.
+            for &(binding, bytes, usage) in &uploads {
+                let buffer = ctx.create_buffer(
+                    binding_name(binding),
+                    bytes.len() as u64,
+                    usage,
+                    MemoryLocation::CpuToGpu,
+                )?;
+                made.buffers.push((binding, buffer));
+                if let Some((_, buffer)) = made.buffers.last_mut() {
+                    buffer.mapped_mut()?[..bytes.len()].copy_from_slice(bytes);
+                }
             }
-            made.buffers.push((binding, buffer));
-            offset += bytes.len() as u64;
-        }
-        {
-            let staging = made
-                .buffers
-                .iter_mut()
-                .find(|(t, _)| *t == TAG_STAGING)
-                .map(|(_, b)| b)
-                .ok_or_else(|| Error::Gpu("staging buffer".into()))?;
-            let mapped = staging.mapped_mut()?;
-            let mut offset = 0usize;
-            for &(_, bytes, _) in &uploads {
-                mapped[offset..offset + bytes.len()].copy_from_slice(bytes);
-                offset += bytes.len();
-            }
+        } else {
+            upload_staged(ctx, &uploads, made)?;
         }
         let device_only = [
             (
@@ -435,25 +409,6 @@ impl Renderer {
             MemoryLocation::GpuToCpu,
         )?;
         made.buffers.push((TAG_READBACK, readback));
-        let staging_buffer = made.get(TAG_STAGING).buffer;
-        ctx.submit_and_wait(|device, cb| {
-            for (dst, region) in &regions {
-                // SAFETY: both buffers are alive and the region lies within them.
-                unsafe { device.cmd_copy_buffer(cb, staging_buffer, *dst, &[*region]) };
-            }
-            barrier(
-                device,
-                cb,
-                (
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                ),
-                (
-                    vk::PipelineStageFlags::COMPUTE_SHADER,
-                    vk::AccessFlags::SHADER_READ | vk::AccessFlags::UNIFORM_READ,
-                ),
-            );
-        })?;
         made.readback_from = run.readback_from;
         Ok(())
     }
@@ -992,4 +947,76 @@ pub fn human_bytes(bytes: u64) -> String {
     } else {
         format!("{value:.1} {}", UNITS[unit])
     }
+}
+
+/// Uploads `uploads` (binding, bytes, usage) into device-local buffers through one staging
+/// buffer, which [`Renderer::upload`] destroys afterwards.
+fn upload_staged(
+    ctx: &mut Context,
+    uploads: &[(u32, &[u8], vk::BufferUsageFlags)],
+    made: &mut SceneBuffers,
+) -> Result<(), Error> {
+    let total: u64 = uploads.iter().map(|(_, b, _)| b.len() as u64).sum();
+    let staging = ctx.create_buffer(
+        "staging",
+        total,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        MemoryLocation::CpuToGpu,
+    )?;
+    made.buffers.push((TAG_STAGING, staging));
+    let mut regions = Vec::new();
+    let mut offset = 0u64;
+    for &(binding, bytes, usage) in uploads {
+        let buffer = ctx.create_buffer(
+            binding_name(binding),
+            bytes.len() as u64,
+            usage,
+            MemoryLocation::GpuOnly,
+        )?;
+        if !bytes.is_empty() {
+            regions.push((
+                buffer.buffer,
+                vk::BufferCopy {
+                    src_offset: offset,
+                    dst_offset: 0,
+                    size: bytes.len() as u64,
+                },
+            ));
+        }
+        made.buffers.push((binding, buffer));
+        offset += bytes.len() as u64;
+    }
+    {
+        let staging = made
+            .buffers
+            .iter_mut()
+            .find(|(t, _)| *t == TAG_STAGING)
+            .map(|(_, b)| b)
+            .ok_or_else(|| Error::Gpu("staging buffer".into()))?;
+        let mapped = staging.mapped_mut()?;
+        let mut offset = 0usize;
+        for &(_, bytes, _) in uploads {
+            mapped[offset..offset + bytes.len()].copy_from_slice(bytes);
+            offset += bytes.len();
+        }
+    }
+    let staging_buffer = made.get(TAG_STAGING).buffer;
+    ctx.submit_and_wait(|device, cb| {
+        for (dst, region) in &regions {
+            // SAFETY: both buffers are alive and the region lies within them.
+            unsafe { device.cmd_copy_buffer(cb, staging_buffer, *dst, &[*region]) };
+        }
+        barrier(
+            device,
+            cb,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_READ | vk::AccessFlags::UNIFORM_READ,
+            ),
+        );
+    })
 }
