@@ -79,17 +79,34 @@ impl Specialization {
     }
 }
 
-/// Layouts and pipelines for one [`Specialization`].
+/// The compute kernels, a pipeline each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// The render kernel for the image.
+    Render,
+    /// The render kernel for the outputs beside the image (`AOV_*` but `AOV_COLOR`).
+    RenderAov,
+    /// The Gouraud vertex pass.
+    Vertex,
+    /// The trace kernel of the benchmark workloads.
+    Trace,
+}
+
+/// Layouts for one [`Specialization`], and the pipelines of the kernels made so far.
 pub struct Pipelines {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
-    /// The render kernel for the image.
-    pub render: vk::Pipeline,
-    /// The render kernel for the outputs beside the image (`AOV_*` but `AOV_COLOR`).
-    pub render_aov: vk::Pipeline,
-    pub vertex: vk::Pipeline,
-    pub trace: vk::Pipeline,
+    /// By [`Kernel`]. Each is made when a run first needs it ([`Context::create_kernel`]):
+    /// lavapipe takes about a tenth of a second to create one, even from its cache.
+    kernels: [Option<vk::Pipeline>; 4],
     pub specialization: Specialization,
+}
+
+impl Pipelines {
+    /// The kernel's pipeline, once made.
+    pub fn kernel(&self, kernel: Kernel) -> Option<vk::Pipeline> {
+        self.kernels[kernel as usize]
+    }
 }
 
 impl Context {
@@ -105,7 +122,7 @@ impl Context {
             .collect();
         let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create infos on a live device; each object is destroyed in
-        // `destroy_pipelines`, or here when a later step fails.
+        // `destroy_pipelines`, or here when the next step fails.
         let set_layout = unsafe { self.device.create_descriptor_set_layout(&set_info, None) }
             .map_err(vk_error("creating the descriptor set layout"))?;
         let push_range = vk::PushConstantRange {
@@ -126,36 +143,28 @@ impl Context {
                 return Err(vk_error("creating the pipeline layout")(e));
             }
         };
-        // lavapipe compiles a pipeline at its first dispatch: the one of the two render
-        // kernels a run does not use costs little more than its creation.
-        let render = self.create_compute_pipeline(layout, RENDER_SPV, specialization, false);
-        let render_aov = self.create_compute_pipeline(layout, RENDER_SPV, specialization, true);
-        let vertex = self.create_compute_pipeline(layout, VERTEX_SPV, specialization, false);
-        let trace = self.create_compute_pipeline(layout, TRACE_SPV, specialization, false);
-        match (render, render_aov, vertex, trace) {
-            (Ok(render), Ok(render_aov), Ok(vertex), Ok(trace)) => Ok(Pipelines {
-                set_layout,
-                layout,
-                render,
-                render_aov,
-                vertex,
-                trace,
-                specialization,
-            }),
-            (render, render_aov, vertex, trace) => {
-                let all = [render, render_aov, vertex, trace];
-                // SAFETY: none of these objects has been used.
-                unsafe {
-                    for p in all.iter().flatten() {
-                        self.device.destroy_pipeline(*p, None);
-                    }
-                    self.device.destroy_pipeline_layout(layout, None);
-                    self.device.destroy_descriptor_set_layout(set_layout, None);
-                }
-                let error = all.into_iter().find_map(Result::err);
-                Err(error.unwrap_or_else(|| Error::Gpu("creating the pipelines".into())))
-            }
+        Ok(Pipelines {
+            set_layout,
+            layout,
+            kernels: [None; 4],
+            specialization,
+        })
+    }
+
+    /// Makes the pipeline of `kernel` in `pipelines` unless it exists.
+    pub fn create_kernel(&self, pipelines: &mut Pipelines, kernel: Kernel) -> Result<(), Error> {
+        if pipelines.kernel(kernel).is_none() {
+            let (spv, aov) = match kernel {
+                Kernel::Render => (RENDER_SPV, false),
+                Kernel::RenderAov => (RENDER_SPV, true),
+                Kernel::Vertex => (VERTEX_SPV, false),
+                Kernel::Trace => (TRACE_SPV, false),
+            };
+            let pipeline =
+                self.create_compute_pipeline(pipelines.layout, spv, pipelines.specialization, aov)?;
+            pipelines.kernels[kernel as usize] = Some(pipeline);
         }
+        Ok(())
     }
 
     fn create_compute_pipeline(
@@ -217,10 +226,9 @@ impl Context {
     pub fn destroy_pipelines(&self, p: Pipelines) {
         // SAFETY: called only when no submitted work uses these objects.
         unsafe {
-            self.device.destroy_pipeline(p.render, None);
-            self.device.destroy_pipeline(p.render_aov, None);
-            self.device.destroy_pipeline(p.vertex, None);
-            self.device.destroy_pipeline(p.trace, None);
+            for pipeline in p.kernels.into_iter().flatten() {
+                self.device.destroy_pipeline(pipeline, None);
+            }
             self.device.destroy_pipeline_layout(p.layout, None);
             self.device
                 .destroy_descriptor_set_layout(p.set_layout, None);

@@ -11,7 +11,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::buffers::Buffer;
 use super::context::{Context, ContextOptions};
-use super::pipeline::{Pipelines, Specialization, descriptor_type, is_dynamic};
+use super::pipeline::{Kernel, Pipelines, Specialization, descriptor_type, is_dynamic};
 use super::vk_error;
 use crate::RenderStats;
 use crate::error::Error;
@@ -138,7 +138,20 @@ impl Renderer {
         self.check_ranges(scene)?;
         let bands = OutputBands::new(scene, &self.context)?;
         self.check_memory(scene, bands.buffer_bytes)?;
-        self.ensure_pipelines(scene)?;
+        let mut kernels: Vec<Kernel> = aovs
+            .iter()
+            .map(|&aov| {
+                if aov == AOV_COLOR {
+                    Kernel::Render
+                } else {
+                    Kernel::RenderAov
+                }
+            })
+            .collect();
+        if scene.has_gouraud() && aovs.contains(&AOV_COLOR) {
+            kernels.push(Kernel::Vertex);
+        }
+        self.ensure_pipelines(scene, &kernels)?;
         // The crop's rows are rendered and read back whole; the columns are cut out here.
         let image_bytes = crop_rows_bytes(scene);
         let buffers = self.upload(
@@ -215,7 +228,7 @@ impl Renderer {
         let ray_bytes = (rays.len() * (size_of::<GpuRay>() + size_of::<GpuRayHit>())) as u64;
         self.check_ranges(scene)?;
         self.check_memory(scene, 16 + ray_bytes)?;
-        self.ensure_pipelines(scene)?;
+        self.ensure_pipelines(scene, &[Kernel::Trace])?;
         let limit = self.context.info.max_storage_buffer_range as u64;
         let chunk = (limit / size_of::<GpuRay>() as u64) / RAY_CHUNK_ALIGN * RAY_CHUNK_ALIGN;
         let chunk = chunk.max(RAY_CHUNK_ALIGN) as usize;
@@ -278,13 +291,19 @@ impl Renderer {
             .sum()
     }
 
-    fn ensure_pipelines(&mut self, scene: &PreparedScene) -> Result<(), Error> {
+    /// Layouts for the scene's [`Specialization`] and the pipelines of `kernels`.
+    fn ensure_pipelines(&mut self, scene: &PreparedScene, kernels: &[Kernel]) -> Result<(), Error> {
         let specialization = Specialization::for_scene(scene);
         if self.pipelines.as_ref().map(|p| p.specialization) != Some(specialization) {
             if let Some(old) = self.pipelines.take() {
                 self.context.destroy_pipelines(old);
             }
             self.pipelines = Some(self.context.create_pipelines(specialization)?);
+        }
+        if let Some(pipelines) = self.pipelines.as_mut() {
+            for &kernel in kernels {
+                self.context.create_kernel(pipelines, kernel)?;
+            }
         }
         Ok(())
     }
@@ -644,7 +663,10 @@ impl Renderer {
         };
         let device = &self.context.device;
         if scene.has_gouraud() && aov == AOV_COLOR {
-            self.bind(cb, set, p.vertex, [0; 3]);
+            let Some(vertex) = p.kernel(Kernel::Vertex) else {
+                return;
+            };
+            self.bind(cb, set, vertex, [0; 3]);
             // One dispatch per slice of vertices that fits maxComputeWorkGroupCount; the
             // push constants' origin_x is the slice's first vertex.
             let slice = self.context.info.max_compute_work_group_count[0].min(65535)
@@ -679,9 +701,12 @@ impl Renderer {
             let last_row = (first_row + bands.rows).min(crop.y1);
             let output_offset = (band as u64 * bands.band_bytes) as u32;
             let kernel = if aov == AOV_COLOR {
-                p.render
+                Kernel::Render
             } else {
-                p.render_aov
+                Kernel::RenderAov
+            };
+            let Some(kernel) = p.kernel(kernel) else {
+                return;
             };
             self.bind(cb, set, kernel, [output_offset, 0, 0]);
             for tile_y in (first_row..last_row).step_by(TILE_SIZE as usize) {
@@ -715,7 +740,11 @@ impl Renderer {
         cb: vk::CommandBuffer,
         set: vk::DescriptorSet,
     ) {
-        let Some(p) = self.pipelines.as_ref() else {
+        let Some(trace) = self
+            .pipelines
+            .as_ref()
+            .and_then(|p| p.kernel(Kernel::Trace))
+        else {
             return;
         };
         let per_dispatch = 65535 * TRACE_WORKGROUP_SIZE as usize;
@@ -726,7 +755,7 @@ impl Renderer {
                 (chunk_start * size_of::<GpuRay>()) as u32,
                 (chunk_start * size_of::<GpuRayHit>()) as u32,
             ];
-            self.bind(cb, set, p.trace, offsets);
+            self.bind(cb, set, trace, offsets);
             for first in (0..chunk_len).step_by(per_dispatch) {
                 let count = per_dispatch.min(chunk_len - first) as u32;
                 let tile = GpuTile {
