@@ -363,13 +363,16 @@ fn render(args: RenderArgs) -> Result<()> {
         crop: args.crop,
         max_memory: args.max_memory,
         bvh_preset: args.bvh,
+        // A device is chosen after the BVH is built, so that the driver's memory does not
+        // add to the build's peak; only the GPU traces when one is asked for.
+        gpu_only: matches!(args.backend, Backend::Gpu) || args.device.is_some(),
     };
     if let Some((index, count)) = args.tile {
         let width = args.width.unwrap_or(scene.width);
         let height = args.height.unwrap_or(scene.height);
         options.crop = Some(Crop::tile(index, count, width, height)?);
     }
-    let prepared = prepare(&scene, &options)?;
+    let mut prepared = prepare(&scene, &options)?;
     let srgb = if args.srgb {
         true
     } else if args.linear {
@@ -393,6 +396,10 @@ fn render(args: RenderArgs) -> Result<()> {
             None
         }),
     };
+    if gpu.is_some() {
+        // `auto` chose a device: the CPU's tree is not needed during the upload.
+        prepared.bvh8 = None;
+    }
     let backend_kind = if gpu.is_some() { "gpu" } else { "cpu" };
     let mut outputs = vec![args.output.display().to_string()];
     let aov_path = |aov: Aov| {

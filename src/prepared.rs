@@ -65,6 +65,10 @@ pub struct RenderOptions {
     /// memory than this many bytes.
     pub max_memory: Option<u64>,
     pub bvh_preset: BvhPreset,
+    /// Only the GPU traces this scene: the CPU's eight-wide tree is not built, which
+    /// saves its memory (about 34 bytes a triangle) and its build. CPU traversals still
+    /// work, through the binary tree.
+    pub gpu_only: bool,
 }
 
 /// The scene as flat, GPU-ready arrays.
@@ -214,7 +218,11 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
 
     let flat = bvh::build(&positions, options.bvh_preset)?;
     let collapse_start = std::time::Instant::now();
-    let bvh8 = Bvh8::collapse(&flat.nodes);
+    let bvh8 = if options.gpu_only {
+        None
+    } else {
+        Bvh8::collapse(&flat.nodes)
+    };
     let bvh_build_time = flat.build_time + collapse_start.elapsed();
     let triangles = flat
         .primitive_order
