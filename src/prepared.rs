@@ -175,11 +175,35 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
             )));
         }
     }
-    let mut vertices = Vec::new();
-    let mut vertex_materials = Vec::new();
-    let mut triangle_indices = Vec::new();
-    let mut positions = Vec::new();
-    let mut tri_material_shading = Vec::new();
+    let vertex_count: usize = scene.meshes.iter().map(|m| m.positions.len()).sum();
+    let triangle_count = scene.triangle_count();
+    if vertex_count as u64 >= u32::MAX as u64 || triangle_count as u64 >= u32::MAX as u64 {
+        return Err(Error::Parameter(format!(
+            "the scene has {vertex_count} vertices and {triangle_count} triangles; at most 2^32 - 1 of each"
+        )));
+    }
+    // The BVH is built from the triangles' corners alone, before the other arrays exist:
+    // the builder's own memory is the peak of the whole preparation.
+    let mut positions = Vec::with_capacity(triangle_count);
+    for mesh in &scene.meshes {
+        positions.extend(
+            mesh.indices
+                .iter()
+                .map(|tri| tri.map(|i| mesh.positions[i as usize])),
+        );
+    }
+    let flat = bvh::build(&positions, options.bvh_preset)?;
+    let collapse_start = std::time::Instant::now();
+    let bvh8 = if options.gpu_only {
+        None
+    } else {
+        Bvh8::collapse(&flat.nodes)
+    };
+    let bvh_build_time = flat.build_time + collapse_start.elapsed();
+    let mut vertices = Vec::with_capacity(vertex_count);
+    let mut vertex_materials = Vec::with_capacity(vertex_count);
+    let mut triangle_indices = Vec::with_capacity(triangle_count);
+    let mut tri_material_shading = Vec::with_capacity(triangle_count);
     for mesh in &scene.meshes {
         let shading = options
             .shading
@@ -204,26 +228,9 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
             triangle_indices.push(GpuTriangleIndices {
                 vertices: tri.map(|i| base + i),
             });
-            positions.push(tri.map(|i| mesh.positions[i as usize]));
             tri_material_shading.push((mesh.material, shading_constant(shading)));
         }
     }
-    if vertices.len() as u64 >= u32::MAX as u64 || positions.len() as u64 >= u32::MAX as u64 {
-        return Err(Error::Parameter(format!(
-            "the scene has {} vertices and {} triangles; at most 2^32 - 1 of each",
-            vertices.len(),
-            positions.len()
-        )));
-    }
-
-    let flat = bvh::build(&positions, options.bvh_preset)?;
-    let collapse_start = std::time::Instant::now();
-    let bvh8 = if options.gpu_only {
-        None
-    } else {
-        Bvh8::collapse(&flat.nodes)
-    };
-    let bvh_build_time = flat.build_time + collapse_start.elapsed();
     let triangles = flat
         .primitive_order
         .iter()
