@@ -380,6 +380,9 @@ fn render(args: RenderArgs) -> Result<()> {
     } else {
         scene.render.srgb
     };
+    // The prepared arrays are all the render reads: the loaded meshes go before the
+    // upload, which holds the scene twice on a device in host memory.
+    drop(scene);
 
     let context_options = ContextOptions {
         device: args.device.clone(),
