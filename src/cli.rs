@@ -365,7 +365,11 @@ fn render(args: RenderArgs) -> Result<()> {
         bvh_preset: args.bvh,
         // A device is chosen after the BVH is built, so that the driver's memory does not
         // add to the build's peak; only the GPU traces when one is asked for.
-        gpu_only: matches!(args.backend, Backend::Gpu) || args.device.is_some(),
+        gpu_only: match args.backend {
+            Backend::Cpu => false,
+            Backend::Gpu => true,
+            Backend::Auto => args.device.is_some(),
+        },
     };
     if let Some((index, count)) = args.tile {
         let width = args.width.unwrap_or(scene.width);

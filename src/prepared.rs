@@ -76,7 +76,8 @@ pub struct RenderOptions {
 pub struct PreparedScene {
     pub frame: GpuFrame,
     pub nodes: Vec<GpuBvhNode>,
-    /// `nodes` collapsed to eight children a node, for single rays on the CPU.
+    /// `nodes` collapsed to eight children a node, for single rays on the CPU; `None`
+    /// where the tree does not collapse or was not wanted (`RenderOptions::gpu_only`).
     pub bvh8: Option<Bvh8>,
     /// In BVH leaf order: a leaf's `first` indexes this array.
     pub triangles: Vec<GpuTriangle>,
@@ -94,7 +95,8 @@ pub struct PreparedScene {
     pub texels: Vec<[f32; 4]>,
     /// Traversal stack entries the BVH needs.
     pub bvh_depth: u32,
-    /// Wall time of the BVH build, its flattening and its eight-wide collapse.
+    /// Wall time of the BVH build, its flattening and its eight-wide collapse (where
+    /// made).
     pub bvh_build_time: Duration,
     pub bvh_preset: BvhPreset,
     /// The part of the frame to render; the whole frame unless a crop was asked for.
@@ -104,10 +106,11 @@ pub struct PreparedScene {
 /// Host bytes a pixel of the frame takes: the linear buffer (12), the GPU read-back
 /// (16) and the encoded image (up to 8).
 pub const FRAME_BYTES_PER_PIXEL: u64 = 36;
-/// Host bytes a triangle takes while the BVH is built and flattened (obvhs's boxes,
-/// sort keys and nodes, then our triangle, index and node arrays), measured as the peak
-/// RSS growth of `specula info` on the million-triangle sample, rounded up.
-pub const BVH_BYTES_PER_TRIANGLE: u64 = 400;
+/// Host bytes a triangle takes while the BVH is built and flattened (the loaded mesh,
+/// obvhs's boxes, sort keys and nodes, then our triangle, index and node arrays),
+/// measured as the peak RSS growth of `specula info` on the million-triangle sample
+/// (272 bytes), rounded up.
+pub const BVH_BYTES_PER_TRIANGLE: u64 = 300;
 
 /// Largest frame buffer, in pixels, any backend accepts (a 32k × 32k image).
 pub const MAX_PIXELS: u64 = 1 << 30;

@@ -163,6 +163,8 @@ fn an_image_bound_in_bands_equals_the_cpu_image() {
 
 #[test]
 fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
+    // On lavapipe the default renderer writes in place and the other stages, as a
+    // discrete GPU does; on a discrete GPU both stage, and the test only checks that.
     let Some(mut in_place) = renderer(None) else {
         return;
     };
@@ -179,25 +181,33 @@ fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
         in_place.context().info.shares_host_memory(),
         "a device in the host's memory is written in place"
     );
-    let scene = small_scene();
+    // Every array the device reads: a textured mesh (BVH, triangles, vertices, texels)
+    // shaded Gouraud (vertex materials and the vertex pass), and an output beside the
+    // image from the second render kernel.
+    let scene = specula::Scene::load(std::path::Path::new("tests/data/Duck/Duck.gltf")).unwrap();
     let options = RenderOptions {
         width: Some(64),
         height: Some(48),
+        shading: Some(specula::scene::ShadingMode::Gouraud),
         ..RenderOptions::default()
     };
     let prepared = prepare(&scene, &options).unwrap();
-    let (a, _) = in_place.render(&prepared).unwrap();
-    let (b, _) = staged.render(&prepared).unwrap();
-    assert_eq!(
-        a.pixels, b.pixels,
-        "the two uploads render different images"
-    );
-    assert!(
-        a.pixels.iter().any(|p| p.max_element() > 0.0),
-        "the image is black"
-    );
-    let b_ = scene.bounds();
-    let rays = specula::bench::BenchScene::new("small".into(), &prepared, (b_.min, b_.max), 500);
+    assert!(!prepared.textures.is_empty() && prepared.has_gouraud());
+    for aov in [specula::layout::AOV_COLOR, specula::layout::AOV_NORMAL] {
+        let (a, _) = in_place.render_aov(&prepared, aov).unwrap();
+        let (b, _) = staged.render_aov(&prepared, aov).unwrap();
+        assert_eq!(
+            a.pixels, b.pixels,
+            "the two uploads render output {aov} differently"
+        );
+        assert!(
+            a.pixels.iter().any(|p| p.max_element() > 0.0),
+            "output {aov} is black"
+        );
+    }
+    let bounds = scene.bounds();
+    let rays =
+        specula::bench::BenchScene::new("Duck".into(), &prepared, (bounds.min, bounds.max), 500);
     let mode = specula::layout::TRACE_CLOSEST;
     let (a, _) = in_place.trace(&prepared, &rays.random, mode).unwrap();
     let (b, _) = staged.trace(&prepared, &rays.random, mode).unwrap();

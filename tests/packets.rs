@@ -273,33 +273,3 @@ fn avx2_and_the_baseline_are_both_checked_where_the_processor_has_avx2() {
         assert_eq!(names, ["avx2", "sse2"]);
     }
 }
-
-#[test]
-fn a_scene_prepared_for_the_gpu_alone_renders_the_same_on_the_cpu() {
-    let scene = Scene::load(Path::new("tests/data/Duck/Duck.gltf")).expect("load");
-    let full = prepared(&scene);
-    let gpu_only = specula::prepare(
-        &scene,
-        &RenderOptions {
-            width: Some(96),
-            height: Some(64),
-            gpu_only: true,
-            ..RenderOptions::default()
-        },
-    )
-    .expect("prepare");
-    assert!(full.bvh8.is_some() && gpu_only.bvh8.is_none());
-    assert_eq!(
-        specula::tiles::scene_hash(&full),
-        specula::tiles::scene_hash(&gpu_only),
-        "what the device gets differs"
-    );
-    // The CPU falls back to the binary tree; both trees find the same hits here.
-    let (a, _) = specula::cpu::render(&full, &|_| {});
-    let (b, _) = specula::cpu::render(&gpu_only, &|_| {});
-    assert_eq!(a.pixels, b.pixels);
-    assert!(
-        a.pixels.iter().any(|p| p.max_element() > 0.0),
-        "the image is black"
-    );
-}

@@ -91,6 +91,6 @@ impl Buffer {
     pub fn mapped_mut(&mut self) -> Result<&mut [u8], Error> {
         self.allocation
             .mapped_slice_mut()
-            .ok_or_else(|| Error::Gpu("a staging buffer is not host visible".into()))
+            .ok_or_else(|| Error::Gpu("a buffer the host writes is not host visible".into()))
     }
 }

@@ -87,11 +87,13 @@ impl DeviceInfo {
         self.device_type == "CPU"
     }
 
-    /// Whether the device works in the host's own memory (lavapipe, an integrated GPU):
-    /// the host then writes the scene's buffers in place rather than through a staging
-    /// copy, which would hold the scene in memory twice more.
+    /// Whether the device works in the host's own memory (lavapipe): the host then
+    /// writes the scene's buffers in place rather than through a staging copy, which
+    /// would hold the scene in memory twice more. Integrated GPUs may too, but where
+    /// their device-local heap is a small carve-out the allocator would fall back to
+    /// slower memory, so they keep the staging copy until measured.
     pub fn shares_host_memory(&self) -> bool {
-        self.is_cpu() || self.device_type == "integrated GPU"
+        self.is_cpu()
     }
 }
 

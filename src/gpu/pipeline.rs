@@ -93,19 +93,37 @@ pub enum Kernel {
 }
 
 /// Layouts for one [`Specialization`], and the pipelines of the kernels made so far.
+/// Each pipeline is made when a run first needs it ([`Context::create_kernel`]): lavapipe
+/// takes about a tenth of a second to create one, even from its cache.
 pub struct Pipelines {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
-    /// By [`Kernel`]. Each is made when a run first needs it ([`Context::create_kernel`]):
-    /// lavapipe takes about a tenth of a second to create one, even from its cache.
-    kernels: [Option<vk::Pipeline>; 4],
+    render: Option<vk::Pipeline>,
+    render_aov: Option<vk::Pipeline>,
+    vertex: Option<vk::Pipeline>,
+    trace: Option<vk::Pipeline>,
     pub specialization: Specialization,
 }
 
 impl Pipelines {
-    /// The kernel's pipeline, once made.
-    pub fn kernel(&self, kernel: Kernel) -> Option<vk::Pipeline> {
-        self.kernels[kernel as usize]
+    fn slot(&mut self, kernel: Kernel) -> &mut Option<vk::Pipeline> {
+        match kernel {
+            Kernel::Render => &mut self.render,
+            Kernel::RenderAov => &mut self.render_aov,
+            Kernel::Vertex => &mut self.vertex,
+            Kernel::Trace => &mut self.trace,
+        }
+    }
+
+    /// The kernel's pipeline; an error when it was not made for this run.
+    pub fn kernel(&self, kernel: Kernel) -> Result<vk::Pipeline, Error> {
+        let made = match kernel {
+            Kernel::Render => self.render,
+            Kernel::RenderAov => self.render_aov,
+            Kernel::Vertex => self.vertex,
+            Kernel::Trace => self.trace,
+        };
+        made.ok_or_else(|| Error::Gpu(format!("the {kernel:?} pipeline was not made")))
     }
 }
 
@@ -146,14 +164,17 @@ impl Context {
         Ok(Pipelines {
             set_layout,
             layout,
-            kernels: [None; 4],
+            render: None,
+            render_aov: None,
+            vertex: None,
+            trace: None,
             specialization,
         })
     }
 
     /// Makes the pipeline of `kernel` in `pipelines` unless it exists.
     pub fn create_kernel(&self, pipelines: &mut Pipelines, kernel: Kernel) -> Result<(), Error> {
-        if pipelines.kernel(kernel).is_none() {
+        if pipelines.slot(kernel).is_none() {
             let (spv, aov) = match kernel {
                 Kernel::Render => (RENDER_SPV, false),
                 Kernel::RenderAov => (RENDER_SPV, true),
@@ -162,7 +183,7 @@ impl Context {
             };
             let pipeline =
                 self.create_compute_pipeline(pipelines.layout, spv, pipelines.specialization, aov)?;
-            pipelines.kernels[kernel as usize] = Some(pipeline);
+            *pipelines.slot(kernel) = Some(pipeline);
         }
         Ok(())
     }
@@ -226,7 +247,10 @@ impl Context {
     pub fn destroy_pipelines(&self, p: Pipelines) {
         // SAFETY: called only when no submitted work uses these objects.
         unsafe {
-            for pipeline in p.kernels.into_iter().flatten() {
+            for pipeline in [p.render, p.render_aov, p.vertex, p.trace]
+                .into_iter()
+                .flatten()
+            {
                 self.device.destroy_pipeline(pipeline, None);
             }
             self.device.destroy_pipeline_layout(p.layout, None);

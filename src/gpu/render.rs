@@ -138,19 +138,13 @@ impl Renderer {
         self.check_ranges(scene)?;
         let bands = OutputBands::new(scene, &self.context)?;
         self.check_memory(scene, bands.buffer_bytes)?;
-        let mut kernels: Vec<Kernel> = aovs
+        let kernels: Vec<Kernel> = aovs
             .iter()
-            .map(|&aov| {
-                if aov == AOV_COLOR {
-                    Kernel::Render
-                } else {
-                    Kernel::RenderAov
-                }
+            .flat_map(|&aov| {
+                let vertex = needs_vertex_pass(scene, aov).then_some(Kernel::Vertex);
+                std::iter::once(render_kernel(aov)).chain(vertex)
             })
             .collect();
-        if scene.has_gouraud() && aovs.contains(&AOV_COLOR) {
-            kernels.push(Kernel::Vertex);
-        }
         self.ensure_pipelines(scene, &kernels)?;
         // The crop's rows are rendered and read back whole; the columns are cut out here.
         let image_bytes = crop_rows_bytes(scene);
@@ -193,8 +187,13 @@ impl Renderer {
             rays: 16,
             hits: 16,
         };
+        let pipelines = self.pipelines()?;
+        let kernel = pipelines.kernel(render_kernel(aov))?;
+        let vertex = needs_vertex_pass(scene, aov)
+            .then(|| pipelines.kernel(Kernel::Vertex))
+            .transpose()?;
         let gpu_seconds = self.run(buffers, ranges, |r, cb, set| {
-            r.record_render(scene, bands, aov, cb, set)
+            r.record_render(scene, bands, (kernel, vertex), aov, cb, set)
         })?;
         let mapped = buffers.get(TAG_READBACK).mapped()?;
         let floats: &[[f32; 4]] = bytemuck::cast_slice(&mapped[..image_bytes as usize]);
@@ -247,9 +246,14 @@ impl Renderer {
             rays: (chunk.min(rays.len().max(1)) * size_of::<GpuRay>()) as u64,
             hits: (chunk.min(rays.len().max(1)) * size_of::<GpuRayHit>()) as u64,
         };
-        let result = self.run(&buffers, ranges, |r, cb, set| {
-            r.record_trace(rays.len(), chunk, mode, cb, set)
-        });
+        let result = self
+            .pipelines()
+            .and_then(|p| p.kernel(Kernel::Trace))
+            .and_then(|trace| {
+                self.run(&buffers, ranges, |r, cb, set| {
+                    r.record_trace(trace, rays.len(), chunk, mode, cb, set)
+                })
+            });
         let hits = result.and_then(|gpu_seconds| {
             let mapped = buffers.get(TAG_READBACK).mapped()?;
             let hits: Vec<GpuRayHit> = bytemuck::cast_slice(&mapped[..hit_bytes as usize]).to_vec();
@@ -289,6 +293,12 @@ impl Renderer {
             .iter()
             .map(|(_, b)| b.len().max(16) as u64)
             .sum()
+    }
+
+    fn pipelines(&self) -> Result<&Pipelines, Error> {
+        self.pipelines
+            .as_ref()
+            .ok_or_else(|| Error::Gpu("no pipelines".into()))
     }
 
     /// Layouts for the scene's [`Specialization`] and the pipelines of `kernels`.
@@ -391,6 +401,7 @@ impl Renderer {
                     usage,
                     MemoryLocation::CpuToGpu,
                 )?;
+                // Kept before it is written, so that a failure below still frees it.
                 made.buffers.push((binding, buffer));
                 if let Some((_, buffer)) = made.buffers.last_mut() {
                     buffer.mapped_mut()?[..bytes.len()].copy_from_slice(bytes);
@@ -649,23 +660,20 @@ impl Renderer {
         }
     }
 
-    /// The Gouraud pass (when needed) and the render kernel, tile by tile, band by band.
+    /// The Gouraud pass (`kernels.1`, where the output needs it) and the render kernel
+    /// (`kernels.0`) for `aov`, tile by tile, band by band.
     fn record_render(
         &self,
         scene: &PreparedScene,
         bands: &OutputBands,
+        kernels: (vk::Pipeline, Option<vk::Pipeline>),
         aov: u32,
         cb: vk::CommandBuffer,
         set: vk::DescriptorSet,
     ) {
-        let Some(p) = self.pipelines.as_ref() else {
-            return;
-        };
+        let (kernel, vertex) = kernels;
         let device = &self.context.device;
-        if scene.has_gouraud() && aov == AOV_COLOR {
-            let Some(vertex) = p.kernel(Kernel::Vertex) else {
-                return;
-            };
+        if let Some(vertex) = vertex {
             self.bind(cb, set, vertex, [0; 3]);
             // One dispatch per slice of vertices that fits maxComputeWorkGroupCount; the
             // push constants' origin_x is the slice's first vertex.
@@ -700,14 +708,6 @@ impl Renderer {
             let first_row = crop.y0 + band * bands.rows;
             let last_row = (first_row + bands.rows).min(crop.y1);
             let output_offset = (band as u64 * bands.band_bytes) as u32;
-            let kernel = if aov == AOV_COLOR {
-                Kernel::Render
-            } else {
-                Kernel::RenderAov
-            };
-            let Some(kernel) = p.kernel(kernel) else {
-                return;
-            };
             self.bind(cb, set, kernel, [output_offset, 0, 0]);
             for tile_y in (first_row..last_row).step_by(TILE_SIZE as usize) {
                 for tile_x in (crop.x0..crop.x1).step_by(TILE_SIZE as usize) {
@@ -734,19 +734,13 @@ impl Renderer {
     /// own offset, in dispatches of at most 65535 workgroups.
     fn record_trace(
         &self,
+        trace: vk::Pipeline,
         ray_count: usize,
         chunk: usize,
         mode: u32,
         cb: vk::CommandBuffer,
         set: vk::DescriptorSet,
     ) {
-        let Some(trace) = self
-            .pipelines
-            .as_ref()
-            .and_then(|p| p.kernel(Kernel::Trace))
-        else {
-            return;
-        };
         let per_dispatch = 65535 * TRACE_WORKGROUP_SIZE as usize;
         for chunk_start in (0..ray_count).step_by(chunk) {
             let chunk_len = chunk.min(ray_count - chunk_start);
@@ -1048,4 +1042,18 @@ fn upload_staged(
             ),
         );
     })
+}
+
+/// The render kernel that writes `aov`.
+fn render_kernel(aov: u32) -> Kernel {
+    if aov == AOV_COLOR {
+        Kernel::Render
+    } else {
+        Kernel::RenderAov
+    }
+}
+
+/// Whether a render of `aov` runs the Gouraud pass over the vertices first.
+fn needs_vertex_pass(scene: &PreparedScene, aov: u32) -> bool {
+    scene.has_gouraud() && aov == AOV_COLOR
 }
