@@ -303,6 +303,27 @@ fn check_closest(
     }
 }
 
+/// Each lane's closest hit from a packet traversal (`what`) against the brute force.
+fn check_lanes(
+    prepared: &PreparedScene,
+    scene: &[GpuTriangle],
+    queries: &[Query],
+    hits: &[Hit; LANES],
+    what: &str,
+    tally: &mut Tally,
+) {
+    for (lane, query) in queries.iter().enumerate() {
+        let what = format!(
+            "preset {:?}, {what} of {}, lane {lane}, ray {:?}, t_max {}",
+            prepared.bvh_preset,
+            queries.len(),
+            query.ray,
+            query.t_max
+        );
+        check_closest(prepared, scene, query, &hits[lane], &what, tally);
+    }
+}
+
 /// The packet traversals on `queries` (at most [`LANES`]), lane by lane against the brute
 /// force: closest hit, and any hit before each lane's `t_max` and before its second limit.
 fn check_packet(
@@ -312,9 +333,12 @@ fn check_packet(
     tally: &mut Tally,
 ) {
     let rays: Vec<Ray> = queries.iter().map(|q| q.ray).collect();
+    // Each lane's limit; lanes without a ray get none.
+    let no_hits = || -> [Hit; LANES] {
+        std::array::from_fn(|i| Hit::none(queries.get(i).map_or(f32::INFINITY, |q| q.t_max)))
+    };
     let closest = |level| {
-        let mut hits: [Hit; LANES] =
-            std::array::from_fn(|i| Hit::none(queries.get(i).map_or(f32::INFINITY, |q| q.t_max)));
+        let mut hits = no_hits();
         packet::traverse_closest(
             level,
             &prepared.nodes,
@@ -338,9 +362,7 @@ fn check_packet(
         .filter(|w| coherent && bvh8::packet_is_narrow(w, &rays))
     {
         let closest = |level| {
-            let mut hits: [Hit; LANES] = std::array::from_fn(|i| {
-                Hit::none(queries.get(i).map_or(f32::INFINITY, |q| q.t_max))
-            });
+            let mut hits = no_hits();
             bvh8::traverse_packet_closest(level, wide, &prepared.triangles, &rays, &mut hits);
             hits
         };
@@ -355,28 +377,10 @@ fn check_packet(
         for (lane, hit) in wide_hits.iter().enumerate().skip(queries.len()) {
             assert_eq!(*hit, Hit::none(f32::INFINITY), "lane {lane} without a ray");
         }
-        for (lane, query) in queries.iter().enumerate() {
-            let what = format!(
-                "preset {:?}, wide packet of {}, lane {lane}, ray {:?}, t_max {}",
-                prepared.bvh_preset,
-                queries.len(),
-                query.ray,
-                query.t_max
-            );
-            check_closest(prepared, scene, query, &wide_hits[lane], &what, tally);
-        }
+        check_lanes(prepared, scene, queries, &wide_hits, "wide packet", tally);
         tally.wide_packets += 1;
     }
-    for (lane, query) in queries.iter().enumerate() {
-        let what = format!(
-            "preset {:?}, packet of {}, lane {lane}, ray {:?}, t_max {}",
-            prepared.bvh_preset,
-            queries.len(),
-            query.ray,
-            query.t_max
-        );
-        check_closest(prepared, scene, query, &hits[lane], &what, tally);
-    }
+    check_lanes(prepared, scene, queries, &hits, "packet", tally);
     let second: Vec<f32> = queries
         .iter()
         .map(|q| brute_closest(scene, &q.ray, q.t_max).map_or(q.t_max, |(t, _)| t * q.fraction))
