@@ -18,6 +18,7 @@ const SHADERS: &[(&str, &str)] = &[
     ("render.comp", "render.spv"),
     ("vertex.comp", "vertex.spv"),
     ("trace.comp", "trace.spv"),
+    ("layout.comp", "layout.spv"),
 ];
 
 fn main() {

@@ -113,18 +113,124 @@ layout(set = 0, binding = BINDING_FRAME, std140) uniform FrameBlock {
     uint _pad;
 } frame;
 
-layout(set = 0, binding = BINDING_NODES, std430) readonly buffer NodeBuffer { GpuBvhNode nodes[]; };
-layout(set = 0, binding = BINDING_TRIANGLES, std430) readonly buffer TriangleBuffer { GpuTriangle triangles[]; };
-layout(set = 0, binding = BINDING_TRIANGLE_INDICES, std430) readonly buffer TriangleIndexBuffer { GpuTriangleIndices triangle_indices[]; };
-layout(set = 0, binding = BINDING_VERTICES, std430) readonly buffer VertexBuffer { GpuVertex vertices[]; };
-layout(set = 0, binding = BINDING_VERTEX_MATERIALS, std430) readonly buffer VertexMaterialBuffer { uint vertex_materials[]; };
-layout(set = 0, binding = BINDING_MATERIALS, std430) readonly buffer MaterialBuffer { GpuMaterial materials[]; };
-layout(set = 0, binding = BINDING_LIGHTS, std430) readonly buffer LightBuffer { GpuLight lights[]; };
-layout(set = 0, binding = BINDING_SPHERES, std430) readonly buffer SphereBuffer { GpuSphere spheres[]; };
-layout(set = 0, binding = BINDING_PLANES, std430) readonly buffer PlaneBuffer { GpuPlane planes[]; };
+// The scene's read-only arrays, bound as texel buffers of 32-bit words and read by one
+// load_* function per struct. lavapipe gathers a texel buffer's words in straight-line
+// SIMD code, where it reads a storage buffer lane by lane with a branch per word.
+layout(set = 0, binding = BINDING_NODES) uniform usamplerBuffer node_words;
+layout(set = 0, binding = BINDING_TRIANGLES) uniform usamplerBuffer triangle_words;
+layout(set = 0, binding = BINDING_TRIANGLE_INDICES) uniform usamplerBuffer triangle_index_words;
+layout(set = 0, binding = BINDING_VERTICES) uniform usamplerBuffer vertex_words;
+layout(set = 0, binding = BINDING_VERTEX_MATERIALS) uniform usamplerBuffer vertex_material_words;
+layout(set = 0, binding = BINDING_MATERIALS) uniform usamplerBuffer material_words;
+layout(set = 0, binding = BINDING_LIGHTS) uniform usamplerBuffer light_words;
+layout(set = 0, binding = BINDING_SPHERES) uniform usamplerBuffer sphere_words;
+layout(set = 0, binding = BINDING_PLANES) uniform usamplerBuffer plane_words;
+layout(set = 0, binding = BINDING_TEXTURES) uniform usamplerBuffer texture_words;
+layout(set = 0, binding = BINDING_TEXELS) uniform usamplerBuffer texel_words;
 
-layout(set = 0, binding = BINDING_TEXTURES, std430) readonly buffer TextureBuffer { GpuTexture textures[]; };
-layout(set = 0, binding = BINDING_TEXELS, std430) readonly buffer TexelBuffer { vec4 texels[]; };
+// Four words (a texel of the RGBA32UI views) and one word (the R32UI views).
+uvec4 words4(usamplerBuffer b, uint texel) {
+    return texelFetch(b, int(texel));
+}
+
+vec3 xyz(uvec4 w) {
+    return uintBitsToFloat(w.xyz);
+}
+
+float wf(uint w) {
+    return uintBitsToFloat(w);
+}
+
+GpuBvhNode load_node(uint i) {
+    uvec4 a = words4(node_words, 2u * i);
+    uvec4 b = words4(node_words, 2u * i + 1u);
+    return GpuBvhNode(xyz(a), a.w, xyz(b), b.w);
+}
+
+GpuTriangle load_triangle(uint i) {
+    uvec4 a = words4(triangle_words, 3u * i);
+    uvec4 b = words4(triangle_words, 3u * i + 1u);
+    uvec4 c = words4(triangle_words, 3u * i + 2u);
+    return GpuTriangle(xyz(a), a.w, xyz(b), b.w, xyz(c), c.w);
+}
+
+GpuTriangleIndices load_triangle_indices(uint i) {
+    GpuTriangleIndices t;
+    for (uint k = 0u; k < 3u; ++k) {
+        t.vertices[k] = texelFetch(triangle_index_words, int(3u * i + k)).x;
+    }
+    return t;
+}
+
+GpuVertex load_vertex(uint i) {
+    uvec4 a = words4(vertex_words, 2u * i);
+    uvec4 b = words4(vertex_words, 2u * i + 1u);
+    return GpuVertex(xyz(a), wf(a.w), xyz(b), wf(b.w));
+}
+
+uint load_vertex_material(uint i) {
+    return texelFetch(vertex_material_words, int(i)).x;
+}
+
+GpuMaterial load_material(uint i) {
+    uvec4 w[6];
+    for (uint k = 0u; k < 6u; ++k) {
+        w[k] = words4(material_words, 6u * i + k);
+    }
+    return GpuMaterial(xyz(w[0]), wf(w[0].w), xyz(w[1]), wf(w[1].w), xyz(w[2]), w[2].w, xyz(w[3]), w[3].w,
+                       xyz(w[4]), w[4].w, xyz(w[5]), w[5].w);
+}
+
+GpuLight load_light(uint i) {
+    uvec4 w[9];
+    for (uint k = 0u; k < 9u; ++k) {
+        w[k] = words4(light_words, 9u * i + k);
+    }
+    GpuLight l;
+    l.position = xyz(w[0]);
+    l.kind = w[0].w;
+    l.ambient = xyz(w[1]);
+    l.constant_attenuation = wf(w[1].w);
+    l.diffuse = xyz(w[2]);
+    l.linear_attenuation = wf(w[2].w);
+    l.specular = xyz(w[3]);
+    l.quadratic_attenuation = wf(w[3].w);
+    l.spot_direction = xyz(w[4]);
+    l.spot_cos_cutoff = wf(w[4].w);
+    l.spot_exponent = wf(w[5].x);
+    l.range = wf(w[5].y);
+    l.cone_scale = wf(w[5].z);
+    l.cone_offset = wf(w[5].w);
+    l.spot_cutoff_is_180 = w[6].x;
+    l._pad = uint[3](w[6].y, w[6].z, w[6].w);
+    l.area_u = xyz(w[7]);
+    l.samples = w[7].w;
+    l.area_v = xyz(w[8]);
+    l.radius = wf(w[8].w);
+    return l;
+}
+
+GpuSphere load_sphere(uint i) {
+    uvec4 a = words4(sphere_words, 2u * i);
+    uvec4 b = words4(sphere_words, 2u * i + 1u);
+    return GpuSphere(xyz(a), wf(a.w), b.x, uint[3](b.y, b.z, b.w));
+}
+
+GpuPlane load_plane(uint i) {
+    uvec4 a = words4(plane_words, 2u * i);
+    uvec4 b = words4(plane_words, 2u * i + 1u);
+    return GpuPlane(xyz(a), wf(a.w), b.x, uint[3](b.y, b.z, b.w));
+}
+
+GpuTexture load_texture(uint i) {
+    uvec4 a = words4(texture_words, 2u * i);
+    uvec4 b = words4(texture_words, 2u * i + 1u);
+    return GpuTexture(a.x, a.y, a.z, a.w, b.x, uint[3](b.y, b.z, b.w));
+}
+
+vec4 load_texel(uint i) {
+    return uintBitsToFloat(words4(texel_words, i));
+}
 
 // Front and back Gouraud colours per vertex, written by vertex.comp, read by render.comp.
 layout(set = 0, binding = BINDING_VERTEX_COLORS, std430) buffer VertexColorBuffer { vec4 vertex_colors[]; };

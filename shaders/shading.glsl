@@ -122,12 +122,12 @@ float max_component(vec3 v) {
 
 uint hit_material(Hit hit) {
     if (hit.kind == HIT_SPHERE) {
-        return spheres[hit.index].material;
+        return load_sphere(hit.index).material;
     }
     if (hit.kind == HIT_PLANE) {
-        return planes[hit.index].material;
+        return load_plane(hit.index).material;
     }
-    return triangles[hit.index].material;
+    return load_triangle(hit.index).material;
 }
 
 vec3 shadow_transmittance(Ray ray, float t_max) {
@@ -141,7 +141,7 @@ vec3 shadow_transmittance(Ray ray, float t_max) {
         if (hit.kind == HIT_NONE) {
             return transmittance;
         }
-        transmittance *= materials[hit_material(hit)].transparency;
+        transmittance *= load_material(hit_material(hit)).transparency;
         if (max_component(transmittance) <= 0.0) {
             return vec3(0.0);
         }
@@ -157,7 +157,7 @@ vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material
     vec3 color = material.emission + material.ambient * frame.global_ambient;
     vec3 shadow_origin = p + offset_normal * shadow_offset(p);
     for (uint i = 0u; i < frame.light_count; ++i) {
-      GpuLight light = lights[i];
+      GpuLight light = load_light(i);
       uint samples = FEATURE_AREA_LIGHTS ? light.samples : 1u;
       for (uint sample_index = 0u; sample_index < samples; ++sample_index) {
         vec3 l;
@@ -207,14 +207,14 @@ struct Surface {
 };
 
 Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
-    GpuTriangle tri = triangles[hit.index];
-    GpuTriangleIndices ti = triangle_indices[tri.scene_index];
+    GpuTriangle tri = load_triangle(hit.index);
+    GpuTriangleIndices ti = load_triangle_indices(tri.scene_index);
     uint i0 = ti.vertices[0];
     uint i1 = ti.vertices[1];
     uint i2 = ti.vertices[2];
-    GpuVertex a = vertices[i0];
-    GpuVertex b = vertices[i1];
-    GpuVertex c = vertices[i2];
+    GpuVertex a = load_vertex(i0);
+    GpuVertex b = load_vertex(i1);
+    GpuVertex c = load_vertex(i2);
     vec3 face_normal = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
     vec3 normal_sum = a.normal + b.normal + c.normal;
     if (dot(face_normal, normal_sum) < 0.0) {
@@ -225,10 +225,10 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
     float w = 1.0 - hit.u - hit.v;
     Surface surface = Surface(p, front, p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0),
                               vec3(1.0), SEED_FROM_PIXEL);
-    uint texture_index = materials[tri.material].texture;
+    uint texture_index = load_material(tri.material).texture;
     if (FEATURE_TEXTURES && texture_index != NO_TEXTURE) {
         vec2 uv = w * vec2(a.u, a.v) + hit.u * vec2(b.u, b.v) + hit.v * vec2(c.u, c.v);
-        surface.tint = sample_texture(textures[texture_index], uv);
+        surface.tint = sample_texture(load_texture(texture_index), uv);
     }
     if (tri.shading == SHADING_FLAT) {
         vec3 tri_centroid = (tri.v0 + tri.v1 + tri.v2) / 3.0;
@@ -258,11 +258,11 @@ Surface surface_at(Ray ray, Hit hit, bool skip_gouraud) {
     vec3 n;
     uint material;
     if (hit.kind == HIT_SPHERE) {
-        GpuSphere sphere = spheres[hit.index];
+        GpuSphere sphere = load_sphere(hit.index);
         n = (p - sphere.center) / sphere.radius;
         material = sphere.material;
     } else if (hit.kind == HIT_PLANE) {
-        GpuPlane plane = planes[hit.index];
+        GpuPlane plane = load_plane(hit.index);
         n = plane.normal;
         material = plane.material;
     } else {
@@ -320,7 +320,7 @@ vec3 local_color(Ray ray, Hit hit, uint node_seed, out Surface s) {
     if (s.has_color) {
         return s.color * s.tint;
     }
-    GpuMaterial textured = materials[s.material];
+    GpuMaterial textured = load_material(s.material);
     textured.ambient *= s.tint;
     textured.diffuse *= s.tint;
     uint seed = s.seed_key == SEED_FROM_PIXEL ? node_seed : s.seed_key;
@@ -358,7 +358,7 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
         if (pending.depth >= frame.max_depth) {
             continue;
         }
-        GpuMaterial material = materials[s.material];
+        GpuMaterial material = load_material(s.material);
         vec3 reflected_weight;
         vec3 refracted_weight;
         vec3 refracted;
@@ -392,7 +392,7 @@ vec3 aov_value(Ray ray, uint aov, uint pixel) {
         return vec3(hit.t);
     }
     if (aov == AOV_PRIMITIVE) {
-        uint index = hit.kind == HIT_TRIANGLE ? triangles[hit.index].scene_index : hit.index;
+        uint index = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
         return vec3(float(hit.kind), float(index), 0.0);
     }
     Surface s = surface_at(ray, hit, true);
@@ -400,14 +400,14 @@ vec3 aov_value(Ray ray, uint aov, uint pixel) {
         return s.n;
     }
     if (aov == AOV_ALBEDO) {
-        return materials[s.material].diffuse * s.tint;
+        return load_material(s.material).diffuse * s.tint;
     }
     uint seed = s.seed_key == SEED_FROM_PIXEL ? shading_seed(pixel, 0u, 0u) : s.seed_key;
     vec3 origin = s.p + s.offset_normal * shadow_offset(s.p);
     vec3 visible = vec3(0.0);
     uint count = 0u;
     for (uint i = 0u; i < frame.light_count; ++i) {
-        GpuLight light = lights[i];
+        GpuLight light = load_light(i);
         uint samples = FEATURE_AREA_LIGHTS ? light.samples : 1u;
         for (uint sample_index = 0u; sample_index < samples; ++sample_index) {
             vec3 l;

@@ -26,7 +26,7 @@ vec3 texel_at(GpuTexture tex, int i, int j) {
     int w = int(tex.width);
     i = wrap_index(i, w, tex.wrap_s);
     j = wrap_index(j, int(tex.height), tex.wrap_t);
-    return texels[tex.first_texel + uint(j * w + i)].rgb;
+    return load_texel(tex.first_texel + uint(j * w + i)).rgb;
 }
 
 vec3 sample_texture(GpuTexture tex, vec2 uv) {

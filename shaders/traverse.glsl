@@ -109,20 +109,20 @@ void traverse_closest(Ray ray, inout Hit hit) {
         return;
     }
     vec3 inv_dir = safe_inverse(ray.direction);
-    if (intersect_aabb(ray.origin, inv_dir, nodes[0], hit.t) == INFINITY) {
+    if (intersect_aabb(ray.origin, inv_dir, load_node(0), hit.t) == INFINITY) {
         return;
     }
     uint stack[STACK_SIZE];
     uint stack_size = 0u;
     uint current = 0u;
     for (;;) {
-        GpuBvhNode node = nodes[current];
+        GpuBvhNode node = load_node(current);
         bool exhausted = false;
         while (node.count == 0u) {
             uint left = node.first;
             uint right = node.first + 1u;
-            float t_left = intersect_aabb(ray.origin, inv_dir, nodes[left], hit.t);
-            float t_right = intersect_aabb(ray.origin, inv_dir, nodes[right], hit.t);
+            float t_left = intersect_aabb(ray.origin, inv_dir, load_node(left), hit.t);
+            float t_right = intersect_aabb(ray.origin, inv_dir, load_node(right), hit.t);
             if (t_left == INFINITY && t_right == INFINITY) {
                 if (stack_size == 0u) {
                     exhausted = true;
@@ -140,14 +140,14 @@ void traverse_closest(Ray ray, inout Hit hit) {
                 stack[stack_size++] = left;
                 current = right;
             }
-            node = nodes[current];
+            node = load_node(current);
         }
         if (exhausted) {
             return;
         }
         for (uint i = node.first; i < node.first + node.count; ++i) {
             vec3 tuv;
-            if (intersect_triangle(ray, triangles[i], hit.t, tuv)) {
+            if (intersect_triangle(ray, load_triangle(i), hit.t, tuv)) {
                 hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
             }
         }
@@ -163,20 +163,20 @@ bool traverse_any(Ray ray, float t_max) {
         return false;
     }
     vec3 inv_dir = safe_inverse(ray.direction);
-    if (intersect_aabb(ray.origin, inv_dir, nodes[0], t_max) == INFINITY) {
+    if (intersect_aabb(ray.origin, inv_dir, load_node(0), t_max) == INFINITY) {
         return false;
     }
     uint stack[STACK_SIZE];
     uint stack_size = 0u;
     uint current = 0u;
     for (;;) {
-        GpuBvhNode node = nodes[current];
+        GpuBvhNode node = load_node(current);
         bool exhausted = false;
         while (node.count == 0u) {
             uint left = node.first;
             uint right = node.first + 1u;
-            bool hit_left = intersect_aabb(ray.origin, inv_dir, nodes[left], t_max) != INFINITY;
-            bool hit_right = intersect_aabb(ray.origin, inv_dir, nodes[right], t_max) != INFINITY;
+            bool hit_left = intersect_aabb(ray.origin, inv_dir, load_node(left), t_max) != INFINITY;
+            bool hit_right = intersect_aabb(ray.origin, inv_dir, load_node(right), t_max) != INFINITY;
             if (hit_left || hit_right) {
                 current = hit_left ? left : right;
                 if (hit_left && hit_right) {
@@ -189,14 +189,14 @@ bool traverse_any(Ray ray, float t_max) {
                 }
                 current = stack[--stack_size];
             }
-            node = nodes[current];
+            node = load_node(current);
         }
         if (exhausted) {
             return false;
         }
         for (uint i = node.first; i < node.first + node.count; ++i) {
             vec3 tuv;
-            if (intersect_triangle(ray, triangles[i], t_max, tuv)) {
+            if (intersect_triangle(ray, load_triangle(i), t_max, tuv)) {
                 return true;
             }
         }
@@ -211,13 +211,13 @@ Hit closest_hit(Ray ray, float t_max) {
     Hit hit = hit_none(t_max);
     for (uint i = 0u; i < frame.plane_count; ++i) {
         float t;
-        if (intersect_plane(ray, planes[i], hit.t, t)) {
+        if (intersect_plane(ray, load_plane(i), hit.t, t)) {
             hit = Hit(t, HIT_PLANE, i, 0.0, 0.0);
         }
     }
     for (uint i = 0u; i < frame.sphere_count; ++i) {
         float t;
-        if (intersect_sphere(ray, spheres[i], hit.t, t)) {
+        if (intersect_sphere(ray, load_sphere(i), hit.t, t)) {
             hit = Hit(t, HIT_SPHERE, i, 0.0, 0.0);
         }
     }
@@ -228,13 +228,13 @@ Hit closest_hit(Ray ray, float t_max) {
 bool any_hit(Ray ray, float t_max) {
     for (uint i = 0u; i < frame.plane_count; ++i) {
         float t;
-        if (intersect_plane(ray, planes[i], t_max, t)) {
+        if (intersect_plane(ray, load_plane(i), t_max, t)) {
             return true;
         }
     }
     for (uint i = 0u; i < frame.sphere_count; ++i) {
         float t;
-        if (intersect_sphere(ray, spheres[i], t_max, t)) {
+        if (intersect_sphere(ray, load_sphere(i), t_max, t)) {
             return true;
         }
     }

@@ -17,14 +17,14 @@ void main() {
     if (index >= frame.vertex_count) {
         return;
     }
-    uint material_index = vertex_materials[index];
+    uint material_index = load_vertex_material(index);
     if (material_index == NO_MATERIAL) {
         vertex_colors[2u * index] = vec4(0.0);
         vertex_colors[2u * index + 1u] = vec4(0.0);
         return;
     }
-    GpuVertex vertex = vertices[index];
-    GpuMaterial material = materials[material_index];
+    GpuVertex vertex = load_vertex(index);
+    GpuMaterial material = load_material(material_index);
     vec3 v = view_direction(vertex.position);
     // One call site of illuminate, for the front (side 0) and back (side 1) colours.
     for (uint side = 0u; side < 2u; ++side) {

@@ -560,8 +560,9 @@ fn devices() -> Result<()> {
             d.driver
         );
         outln!(
-            "   maxStorageBufferRange {} MiB, maxComputeWorkGroupCount {:?}, maxComputeWorkGroupInvocations {}, maxPushConstantsSize {}, subgroup size {}, timestamp period {} ns, device-local memory {} MiB",
+            "   maxStorageBufferRange {} MiB, maxTexelBufferElements {}, maxComputeWorkGroupCount {:?}, maxComputeWorkGroupInvocations {}, maxPushConstantsSize {}, subgroup size {}, timestamp period {} ns, device-local memory {} MiB",
             d.max_storage_buffer_range >> 20,
+            d.max_texel_buffer_elements,
             d.max_compute_work_group_count,
             d.max_compute_work_group_invocations,
             d.max_push_constants_size,

@@ -1,5 +1,6 @@
-//! The GPU backend at the edges of a device: buffers over `maxStorageBufferRange`, an
-//! image bound in bands, uploads written in place or staged, and no device at all.
+//! The GPU backend at the edges of a device: buffers over `maxStorageBufferRange` or
+//! `maxTexelBufferElements`, an image bound in bands, uploads written in place or staged,
+//! and no device at all.
 
 mod common;
 
@@ -20,7 +21,9 @@ fn renderer_with(options: ContextOptions) -> Option<Renderer> {
 }
 
 #[test]
-fn a_buffer_over_the_limit_is_refused_with_the_numbers() {
+fn a_storage_buffer_over_the_limit_is_refused_with_the_numbers() {
+    // The default scene's Gouraud mesh has 14.1 KiB of vertex colours, the one array of
+    // its scene still bound as a storage buffer.
     let Some(mut renderer) = renderer(Some(4096)) else {
         return;
     };
@@ -29,7 +32,31 @@ fn a_buffer_over_the_limit_is_refused_with_the_numbers() {
     let message = renderer.render(&prepared).unwrap_err().to_string();
     assert!(message.contains("too large"), "{message}");
     assert!(message.contains("maxStorageBufferRange"), "{message}");
-    assert!(message.contains("BVH nodes buffer needs"), "{message}");
+    assert!(message.contains("vertex colours buffer needs"), "{message}");
+}
+
+#[test]
+fn a_texel_buffer_over_the_limit_is_refused_with_the_numbers() {
+    let Some(mut renderer) = renderer_with(ContextOptions {
+        texel_buffer_limit: Some(64),
+        ..ContextOptions::default()
+    }) else {
+        return;
+    };
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
+    let texels = 2 * prepared.nodes.len();
+    assert!(
+        texels > 64,
+        "the default scene's tree needs more than 64 texels"
+    );
+    let message = renderer.render(&prepared).unwrap_err().to_string();
+    assert!(message.contains("too large"), "{message}");
+    assert!(message.contains("maxTexelBufferElements"), "{message}");
+    assert!(
+        message.contains(&format!("BVH nodes buffer needs {texels} texels")),
+        "{message}"
+    );
 }
 
 #[test]

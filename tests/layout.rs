@@ -1,11 +1,12 @@
 //! The Rust structs of `src/layout.rs` against the GLSL structs of `shaders/common.glsl`,
 //! as glslang laid them out: member names and offsets and array strides are read from the
-//! SPIR-V of the render kernel (build.rs compiles it unoptimised, so every name is kept).
+//! SPIR-V of the layout kernel, which declares every scene struct in a storage buffer
+//! (build.rs compiles it unoptimised, so every name is kept).
 
 use std::collections::HashMap;
 use std::mem::offset_of;
 
-use specula::gpu::pipeline::{RENDER_SPV, TRACE_SPV};
+use specula::gpu::pipeline::{LAYOUT_SPV, TRACE_SPV};
 use specula::layout::*;
 
 const OP_NAME: u32 = 5;
@@ -31,7 +32,7 @@ fn literal_string(words: &[u32]) -> String {
 }
 
 fn reflect() -> HashMap<String, Reflected> {
-    let mut all = reflect_module(RENDER_SPV);
+    let mut all = reflect_module(LAYOUT_SPV);
     all.extend(
         reflect_module(TRACE_SPV)
             .into_iter()

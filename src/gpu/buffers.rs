@@ -70,6 +70,31 @@ impl Context {
         Ok(result)
     }
 
+    /// A view of the whole of `buffer` as texels of `format`, for a texel-buffer binding.
+    pub fn create_texel_view(
+        &self,
+        buffer: &Buffer,
+        format: vk::Format,
+    ) -> Result<vk::BufferView, Error> {
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.buffer)
+            .format(format)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: `buffer` is alive, made with texel-buffer usage, and its size (at least
+        // 16 bytes, a multiple of the struct sizes) is within maxTexelBufferElements, as
+        // `Renderer::check_ranges` checked.
+        unsafe { self.device.create_buffer_view(&info, None) }
+            .map_err(vk_error("creating a texel-buffer view"))
+    }
+
+    /// Destroys a view made by [`Context::create_texel_view`]. The device must be done
+    /// with it.
+    pub fn destroy_texel_view(&self, view: vk::BufferView) {
+        // SAFETY: callers only destroy views after the work using them has completed.
+        unsafe { self.device.destroy_buffer_view(view, None) };
+    }
+
     /// Destroys a buffer and frees its memory. The device must be done with it.
     pub fn destroy_buffer(&mut self, buffer: Buffer) {
         // SAFETY: callers only destroy buffers after the work using them has completed.

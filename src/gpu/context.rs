@@ -53,6 +53,8 @@ pub struct ContextOptions {
     /// Treat the device's `maxStorageBufferRange` as at most this many bytes: renders as a
     /// smaller device would, to check that a scene fits one (and to test the limits).
     pub storage_buffer_limit: Option<u64>,
+    /// Treat the device's `maxTexelBufferElements` as at most this many texels, likewise.
+    pub texel_buffer_limit: Option<u64>,
     /// Treat the device as having at most this many bytes of device-local memory.
     pub device_memory_limit: Option<u64>,
     /// Upload through a staging buffer even where the device works in the host's memory,
@@ -69,6 +71,7 @@ pub struct DeviceInfo {
     pub driver: String,
     pub api_version: String,
     pub max_storage_buffer_range: u32,
+    pub max_texel_buffer_elements: u32,
     pub max_compute_work_group_count: [u32; 3],
     pub max_compute_work_group_invocations: u32,
     pub max_push_constants_size: u32,
@@ -246,6 +249,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             vk::api_version_patch(v)
         ),
         max_storage_buffer_range: props.limits.max_storage_buffer_range,
+        max_texel_buffer_elements: props.limits.max_texel_buffer_elements,
         max_compute_work_group_count: props.limits.max_compute_work_group_count,
         max_compute_work_group_invocations: props.limits.max_compute_work_group_invocations,
         max_push_constants_size: props.limits.max_push_constants_size,
@@ -373,6 +377,11 @@ impl Context {
         if let Some(limit) = options.storage_buffer_limit {
             info.max_storage_buffer_range = info
                 .max_storage_buffer_range
+                .min(limit.min(u32::MAX as u64) as u32);
+        }
+        if let Some(limit) = options.texel_buffer_limit {
+            info.max_texel_buffer_elements = info
+                .max_texel_buffer_elements
                 .min(limit.min(u32::MAX as u64) as u32);
         }
         let priorities = [1.0];

@@ -10,11 +10,15 @@ use crate::error::Error;
 use crate::layout::*;
 use crate::prepared::PreparedScene;
 
-/// The render kernel's SPIR-V (unoptimised, names kept: tests/layout.rs reflects on it).
+/// The render kernel's SPIR-V (unoptimised, names kept).
 pub const RENDER_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/render.spv"));
 const VERTEX_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/vertex.spv"));
-/// The trace kernel's SPIR-V (the benchmark workloads), likewise reflected on.
+/// The trace kernel's SPIR-V (the benchmark workloads); tests/layout.rs reflects on its
+/// ray structs.
 pub const TRACE_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/trace.spv"));
+/// The layout kernel's SPIR-V, which declares every scene struct in a storage buffer:
+/// tests/layout.rs reflects on it.
+pub const LAYOUT_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/layout.spv"));
 
 /// Whether a binding is bound at a dynamic offset: the outputs and the ray input, which
 /// may exceed `maxStorageBufferRange` and are bound a window at a time. Their dynamic
@@ -23,10 +27,37 @@ pub fn is_dynamic(binding: u32) -> bool {
     matches!(binding, BINDING_OUTPUT | BINDING_RAYS | BINDING_RAY_HITS)
 }
 
+/// The format of the texel-buffer view the kernels read a binding through: the scene's
+/// read-only arrays, as 32-bit words, four to a texel where the struct is a multiple of 16
+/// bytes. lavapipe gathers a texel buffer's words in straight-line SIMD code, where it
+/// reads a storage buffer lane by lane with a branch per word: on FlightHelmet that made
+/// camera rays 1.6 to 1.8× faster and random rays 1.4 to 1.5×. `None` for the other
+/// bindings.
+pub fn texel_format(binding: u32) -> Option<vk::Format> {
+    match binding {
+        BINDING_TRIANGLE_INDICES | BINDING_VERTEX_MATERIALS => Some(vk::Format::R32_UINT),
+        BINDING_NODES | BINDING_TRIANGLES | BINDING_VERTICES | BINDING_MATERIALS
+        | BINDING_LIGHTS | BINDING_SPHERES | BINDING_PLANES | BINDING_TEXTURES | BINDING_TEXELS => {
+            Some(vk::Format::R32G32B32A32_UINT)
+        }
+        _ => None,
+    }
+}
+
+/// Bytes of one texel of `format` (one of [`texel_format`]'s).
+pub fn texel_bytes(format: vk::Format) -> u64 {
+    if format == vk::Format::R32_UINT {
+        4
+    } else {
+        16
+    }
+}
+
 /// The descriptor type of each binding.
 pub fn descriptor_type(binding: u32) -> vk::DescriptorType {
     match binding {
         BINDING_FRAME => vk::DescriptorType::UNIFORM_BUFFER,
+        b if texel_format(b).is_some() => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
         b if is_dynamic(b) => vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         _ => vk::DescriptorType::STORAGE_BUFFER,
     }
@@ -90,6 +121,9 @@ pub enum Kernel {
     Vertex,
     /// The trace kernel of the benchmark workloads.
     Trace,
+    /// The layout kernel: a scene array copied through the kernels' load functions, for
+    /// the tests ([`super::Renderer::copy_through_loaders`]).
+    Layout,
 }
 
 /// Layouts for one [`Specialization`], and the pipelines of the kernels made so far.
@@ -102,6 +136,7 @@ pub struct Pipelines {
     render_aov: Option<vk::Pipeline>,
     vertex: Option<vk::Pipeline>,
     trace: Option<vk::Pipeline>,
+    layout_copy: Option<vk::Pipeline>,
     pub specialization: Specialization,
 }
 
@@ -112,6 +147,7 @@ impl Pipelines {
             Kernel::RenderAov => &mut self.render_aov,
             Kernel::Vertex => &mut self.vertex,
             Kernel::Trace => &mut self.trace,
+            Kernel::Layout => &mut self.layout_copy,
         }
     }
 
@@ -122,6 +158,7 @@ impl Pipelines {
             Kernel::RenderAov => self.render_aov,
             Kernel::Vertex => self.vertex,
             Kernel::Trace => self.trace,
+            Kernel::Layout => self.layout_copy,
         };
         made.ok_or_else(|| Error::Gpu(format!("the {kernel:?} pipeline was not made")))
     }
@@ -168,6 +205,7 @@ impl Context {
             render_aov: None,
             vertex: None,
             trace: None,
+            layout_copy: None,
             specialization,
         })
     }
@@ -180,6 +218,7 @@ impl Context {
                 Kernel::RenderAov => (RENDER_SPV, true),
                 Kernel::Vertex => (VERTEX_SPV, false),
                 Kernel::Trace => (TRACE_SPV, false),
+                Kernel::Layout => (LAYOUT_SPV, false),
             };
             let pipeline =
                 self.create_compute_pipeline(pipelines.layout, spv, pipelines.specialization, aov)?;
@@ -247,7 +286,7 @@ impl Context {
     pub fn destroy_pipelines(&self, p: Pipelines) {
         // SAFETY: called only when no submitted work uses these objects.
         unsafe {
-            for pipeline in [p.render, p.render_aov, p.vertex, p.trace]
+            for pipeline in [p.render, p.render_aov, p.vertex, p.trace, p.layout_copy]
                 .into_iter()
                 .flatten()
             {

@@ -11,7 +11,9 @@ use gpu_allocator::MemoryLocation;
 
 use super::buffers::Buffer;
 use super::context::{Context, ContextOptions};
-use super::pipeline::{Kernel, Pipelines, Specialization, descriptor_type, is_dynamic};
+use super::pipeline::{
+    Kernel, Pipelines, Specialization, descriptor_type, is_dynamic, texel_bytes, texel_format,
+};
 use super::vk_error;
 use crate::RenderStats;
 use crate::error::Error;
@@ -56,6 +58,8 @@ pub struct Renderer {
 #[derive(Default)]
 struct SceneBuffers {
     buffers: Vec<(u32, Buffer)>,
+    /// The texel-buffer views of the bindings read through one ([`texel_format`]).
+    views: Vec<(u32, vk::BufferView)>,
     /// The binding whose buffer the read-back copy reads.
     readback_from: u32,
 }
@@ -78,6 +82,8 @@ struct RunBuffers<'a> {
     output_bytes: u64,
     /// Rays for the trace kernel (empty for renders).
     rays: &'a [GpuRay],
+    /// Bytes of the ray-hit buffer, where the layout kernel writes too (16 when unused).
+    hits_bytes: u64,
     /// Which buffer the read-back copies, and how many bytes.
     readback_from: u32,
     readback_bytes: u64,
@@ -153,6 +159,7 @@ impl Renderer {
             &RunBuffers {
                 output_bytes: bands.buffer_bytes,
                 rays: &[],
+                hits_bytes: 16,
                 readback_from: BINDING_OUTPUT,
                 readback_bytes: image_bytes,
             },
@@ -237,6 +244,7 @@ impl Renderer {
             &RunBuffers {
                 output_bytes: 16,
                 rays,
+                hits_bytes: hit_bytes,
                 readback_from: BINDING_RAY_HITS,
                 readback_bytes: hit_bytes,
             },
@@ -270,6 +278,77 @@ impl Renderer {
         ))
     }
 
+    /// The scene's array at `binding` (one of [`texel_format`]'s) as the kernels read it:
+    /// each element copied through its `load_*` function in shaders/common.glsl by the
+    /// layout kernel, and read back. The tests compare it with the array's bytes.
+    pub fn copy_through_loaders(
+        &mut self,
+        scene: &PreparedScene,
+        binding: u32,
+    ) -> Result<Vec<u8>, Error> {
+        let bytes = scene_array(scene, binding);
+        let element_bytes = match binding {
+            BINDING_NODES => size_of::<GpuBvhNode>(),
+            BINDING_TRIANGLES => size_of::<GpuTriangle>(),
+            BINDING_TRIANGLE_INDICES => size_of::<GpuTriangleIndices>(),
+            BINDING_VERTICES => size_of::<GpuVertex>(),
+            BINDING_VERTEX_MATERIALS => size_of::<u32>(),
+            BINDING_MATERIALS => size_of::<GpuMaterial>(),
+            BINDING_LIGHTS => size_of::<GpuLight>(),
+            BINDING_SPHERES => size_of::<GpuSphere>(),
+            BINDING_PLANES => size_of::<GpuPlane>(),
+            BINDING_TEXTURES => size_of::<GpuTexture>(),
+            _ => size_of::<[f32; 4]>(),
+        };
+        let count = (bytes.len() / element_bytes) as u32;
+        let copy_bytes = bytes.len() as u64;
+        self.check_ranges(scene)?;
+        if copy_bytes > self.context.info.max_storage_buffer_range as u64 {
+            return Err(Error::Gpu(format!(
+                "the {} copy exceeds maxStorageBufferRange",
+                binding_name(binding)
+            )));
+        }
+        self.ensure_pipelines(scene, &[Kernel::Layout])?;
+        let buffers = self.upload(
+            scene,
+            &RunBuffers {
+                output_bytes: 16,
+                rays: &[],
+                hits_bytes: copy_bytes,
+                readback_from: BINDING_RAY_HITS,
+                readback_bytes: copy_bytes,
+            },
+        )?;
+        let ranges = DynamicRanges {
+            output: 16,
+            rays: 16,
+            hits: copy_bytes.max(16),
+        };
+        let copied = self
+            .pipelines()
+            .and_then(|p| p.kernel(Kernel::Layout))
+            .and_then(|kernel| {
+                self.run(&buffers, ranges, |r, cb, set| {
+                    r.bind(cb, set, kernel, [0, 0, 0]);
+                    let per_dispatch = 65535 * TRACE_WORKGROUP_SIZE;
+                    for first in (0..count).step_by(per_dispatch as usize) {
+                        let width = per_dispatch.min(count - first);
+                        let tile = GpuTile {
+                            origin_x: first,
+                            width,
+                            height: binding,
+                            ..GpuTile::default()
+                        };
+                        r.push_and_dispatch(cb, &tile, [width.div_ceil(TRACE_WORKGROUP_SIZE), 1]);
+                    }
+                })
+            })
+            .and_then(|_| Ok(buffers.get(TAG_READBACK).mapped()?[..bytes.len()].to_vec()));
+        self.destroy_scene_buffers(buffers);
+        copied
+    }
+
     /// Bytes of device memory a render of the scene allocates: the scene's buffers and
     /// the output rows of its crop (a tile needs only its own rows). An image too large
     /// for one storage buffer is bound in bands of rows, and its output is rounded up to
@@ -289,7 +368,7 @@ impl Renderer {
     /// Bytes of the scene's storage buffers on the device (BVH, triangles, vertices,
     /// materials, lights, textures...), without the frame buffers.
     pub fn scene_buffer_bytes(scene: &PreparedScene) -> u64 {
-        storage_arrays(scene)
+        scene_arrays(scene)
             .iter()
             .map(|(_, b)| b.len().max(16) as u64)
             .sum()
@@ -318,16 +397,29 @@ impl Renderer {
         Ok(())
     }
 
-    /// Refuses a scene with a storage array over `maxStorageBufferRange`, naming it.
+    /// Refuses a scene with an array over `maxTexelBufferElements` (the arrays read
+    /// through texel buffers) or `maxStorageBufferRange` (the others), naming it.
     fn check_ranges(&self, scene: &PreparedScene) -> Result<(), Error> {
-        let limit = self.context.info.max_storage_buffer_range as u64;
-        let mut arrays: Vec<(&str, u64)> = storage_arrays(scene)
+        let info = &self.context.info;
+        let limit = info.max_storage_buffer_range as u64;
+        let mut arrays: Vec<(u32, u64)> = scene_arrays(scene)
             .iter()
-            .map(|(b, bytes)| (binding_name(*b), bytes.len() as u64))
+            .map(|(b, bytes)| (*b, bytes.len() as u64))
             .collect();
-        arrays.push(("vertex colours", vertex_colors_bytes(scene)));
-        for (name, bytes) in arrays {
-            if bytes > limit {
+        arrays.push((BINDING_VERTEX_COLORS, vertex_colors_bytes(scene)));
+        for (binding, bytes) in arrays {
+            let name = binding_name(binding);
+            if let Some(format) = texel_format(binding) {
+                let texels = bytes.div_ceil(texel_bytes(format));
+                let texel_limit = info.max_texel_buffer_elements as u64;
+                if texels > texel_limit {
+                    return Err(Error::Gpu(format!(
+                        "the scene is too large for {}: its {name} buffer needs {texels} texels ({}), the device allows {texel_limit} per texel buffer (maxTexelBufferElements); use --backend cpu",
+                        info.name,
+                        human_bytes(bytes)
+                    )));
+                }
+            } else if bytes > limit {
                 return Err(Error::Gpu(format!(
                     "the scene is too large for {}: its {name} buffer needs {}, the device allows {} per storage buffer (maxStorageBufferRange); use --backend cpu",
                     self.context.info.name,
@@ -381,9 +473,18 @@ impl Renderer {
         let ctx = &mut self.context;
         let storage_usage =
             vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
-        let mut uploads: Vec<(u32, &[u8], vk::BufferUsageFlags)> = storage_arrays(scene)
+        let mut uploads: Vec<(u32, &[u8], vk::BufferUsageFlags)> = scene_arrays(scene)
             .into_iter()
-            .map(|(b, bytes)| (b, bytes, storage_usage))
+            .map(|(b, bytes)| {
+                let usage = match texel_format(b) {
+                    Some(_) => {
+                        vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
+                            | vk::BufferUsageFlags::TRANSFER_DST
+                    }
+                    None => storage_usage,
+                };
+                (b, bytes, usage)
+            })
             .collect();
         uploads.push((BINDING_RAYS, as_bytes(run.rays), storage_usage));
         uploads.push((
@@ -423,7 +524,7 @@ impl Renderer {
             ),
             (
                 BINDING_RAY_HITS,
-                (run.rays.len() * size_of::<GpuRayHit>()) as u64,
+                run.hits_bytes,
                 vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
             ),
         ];
@@ -440,10 +541,19 @@ impl Renderer {
         )?;
         made.buffers.push((TAG_READBACK, readback));
         made.readback_from = run.readback_from;
+        for (binding, buffer) in &made.buffers {
+            if let Some(format) = texel_format(*binding) {
+                let view = ctx.create_texel_view(buffer, format)?;
+                made.views.push((*binding, view));
+            }
+        }
         Ok(())
     }
 
     fn destroy_scene_buffers(&mut self, buffers: SceneBuffers) {
+        for (_, view) in buffers.views {
+            self.context.destroy_texel_view(view);
+        }
         for (_, b) in buffers.buffers {
             self.context.destroy_buffer(b);
         }
@@ -466,6 +576,7 @@ impl Renderer {
             .ok_or_else(|| Error::Gpu("no pipelines".into()))?;
         let sizes: Vec<vk::DescriptorPoolSize> = [
             vk::DescriptorType::UNIFORM_BUFFER,
+            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
             vk::DescriptorType::STORAGE_BUFFER,
             vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         ]
@@ -528,11 +639,14 @@ impl Renderer {
             let writes: Vec<vk::WriteDescriptorSet> = infos
                 .iter()
                 .map(|(binding, info)| {
-                    vk::WriteDescriptorSet::default()
+                    let write = vk::WriteDescriptorSet::default()
                         .dst_set(set)
                         .dst_binding(*binding)
-                        .descriptor_type(descriptor_type(*binding))
-                        .buffer_info(std::slice::from_ref(info))
+                        .descriptor_type(descriptor_type(*binding));
+                    match buffers.views.iter().find(|(b, _)| b == binding) {
+                        Some((_, view)) => write.texel_buffer_view(std::slice::from_ref(view)),
+                        None => write.buffer_info(std::slice::from_ref(info)),
+                    }
                 })
                 .collect();
             // SAFETY: every buffer in `writes` is alive; the set is not in use.
@@ -910,8 +1024,16 @@ fn as_bytes<T: Pod>(items: &[T]) -> &[u8] {
     bytemuck::cast_slice(items)
 }
 
-/// The scene's storage arrays with their bindings.
-fn storage_arrays(scene: &PreparedScene) -> Vec<(u32, &[u8])> {
+/// The bytes of the scene's array at `binding` (empty for a binding that is none).
+pub fn scene_array(scene: &PreparedScene, binding: u32) -> &[u8] {
+    scene_arrays(scene)
+        .into_iter()
+        .find(|(b, _)| *b == binding)
+        .map_or(&[], |(_, bytes)| bytes)
+}
+
+/// The scene's arrays with their bindings.
+fn scene_arrays(scene: &PreparedScene) -> Vec<(u32, &[u8])> {
     vec![
         (BINDING_NODES, as_bytes(&scene.nodes)),
         (BINDING_TRIANGLES, as_bytes(&scene.triangles)),
