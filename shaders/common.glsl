@@ -113,6 +113,15 @@ layout(set = 0, binding = BINDING_FRAME, std140) uniform FrameBlock {
     uint _pad;
 } frame;
 
+// A push constant or frame value as a condition reads it. lavapipe (Mesa 22.3) looks for
+// such values in a kernel's branches and loop bounds and, at its first dispatches, tries
+// the kernel with them inlined and compiles it once more: half a second of a first frame
+// with an empty shader cache. Adding gl_NumWorkGroups.z - 1, zero since every dispatch
+// here is one workgroup deep, hides the value from that search for one addition.
+uint not_inlined(uint value) {
+    return value + gl_NumWorkGroups.z - 1u;
+}
+
 // The scene's read-only arrays, bound as texel buffers of 32-bit words and read by one
 // load_* function per struct. lavapipe gathers a texel buffer's words in straight-line
 // SIMD code, where it reads a storage buffer lane by lane with a branch per word.

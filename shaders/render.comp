@@ -17,7 +17,7 @@ Ray primary_ray(uint x, uint y, vec2 offset) {
     float px = 2.0 * (float(x) + offset.x) / float(frame.width) - 1.0;
     float py = 1.0 - 2.0 * (float(y) + offset.y) / float(frame.height);
     vec3 image_offset = px * frame.right + py * frame.up;
-    if (frame.projection == PROJECTION_ORTHOGRAPHIC) {
+    if (not_inlined(frame.projection) == PROJECTION_ORTHOGRAPHIC) {
         return Ray(frame.eye + image_offset, frame.forward);
     }
     return Ray(frame.eye, normalize(frame.forward + image_offset));
@@ -29,20 +29,21 @@ void main() {
     uint i = gl_LocalInvocationIndex;
     uvec2 in_group = uvec2((i >> 3u & 1u) * 4u + (i & 3u), (i >> 4u) * 2u + (i >> 2u & 1u));
     uvec2 local = gl_WorkGroupID.xy * gl_WorkGroupSize.xy + in_group;
-    if (local.x >= tile.width || local.y >= tile.height) {
+    if (local.x >= not_inlined(tile.width) || local.y >= not_inlined(tile.height)) {
         return;
     }
     uint x = tile.origin_x + local.x;
     uint y = tile.origin_y + local.y;
     uint pixel_index = y * frame.width + x;
     if (FEATURE_AOV) {
-        vec4 value = vec4(aov_value(primary_ray(x, y, vec2(0.5)), tile.aov, pixel_index), 1.0);
+        vec4 value = vec4(aov_value(primary_ray(x, y, vec2(0.5)), not_inlined(tile.aov), pixel_index), 1.0);
         pixels[pixel_index - tile.output_first_pixel] = value;
         return;
     }
     vec3 sum = vec3(0.0);
-    for (uint s = 0u; s < frame.spp; ++s) {
-        sum += trace(primary_ray(x, y, pixel_sample_offset(pixel_index, s, frame.spp)), pixel_index, s);
+    uint spp = not_inlined(frame.spp);
+    for (uint s = 0u; s < spp; ++s) {
+        sum += trace(primary_ray(x, y, pixel_sample_offset(pixel_index, s, spp)), pixel_index, s);
     }
-    pixels[pixel_index - tile.output_first_pixel] = vec4(sum / float(frame.spp), 1.0);
+    pixels[pixel_index - tile.output_first_pixel] = vec4(sum / float(spp), 1.0);
 }

@@ -131,7 +131,7 @@ uint hit_material(Hit hit) {
 }
 
 vec3 shadow_transmittance(Ray ray, float t_max) {
-    if (!FEATURE_TRANSPARENT_SHADOWS || frame.transparent_shadows == 0u) {
+    if (!FEATURE_TRANSPARENT_SHADOWS || not_inlined(frame.transparent_shadows) == 0u) {
         return any_hit(ray, t_max) ? vec3(0.0) : vec3(1.0);
     }
     vec3 transmittance = vec3(1.0);
@@ -156,7 +156,7 @@ vec3 shadow_transmittance(Ray ray, float t_max) {
 vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material, uint seed) {
     vec3 color = material.emission + material.ambient * frame.global_ambient;
     vec3 shadow_origin = p + offset_normal * shadow_offset(p);
-    for (uint i = 0u; i < frame.light_count; ++i) {
+    for (uint i = 0u; i < not_inlined(frame.light_count); ++i) {
       GpuLight light = load_light(i);
       uint samples = FEATURE_AREA_LIGHTS ? light.samples : 1u;
       for (uint sample_index = 0u; sample_index < samples; ++sample_index) {
@@ -170,11 +170,11 @@ vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material
         vec3 term = material.ambient * light.ambient;
         float n_dot_l = dot(n, l);
         if (n_dot_l > 0.0) {
-            vec3 visibility = frame.shadows == 0u
+            vec3 visibility = not_inlined(frame.shadows) == 0u
                 ? vec3(1.0)
                 : shadow_transmittance(Ray(shadow_origin, l), distance_to_light);
             if (max(max(visibility.x, visibility.y), visibility.z) > 0.0) {
-                float spec = pow_gl(specular_base(frame.specular_model, n, l, v), material.shininess);
+                float spec = pow_gl(specular_base(not_inlined(frame.specular_model), n, l, v), material.shininess);
                 term += visibility
                     * (n_dot_l * material.diffuse * light.diffuse + spec * material.specular * light.specular);
             }
@@ -186,7 +186,7 @@ vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material
 }
 
 vec3 view_direction(vec3 p) {
-    if (frame.projection == PROJECTION_ORTHOGRAPHIC) {
+    if (not_inlined(frame.projection) == PROJECTION_ORTHOGRAPHIC) {
         return -frame.forward;
     }
     return normalize(frame.eye - p);
@@ -355,7 +355,7 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
         }
         Surface s;
         color += pending.weight * local_color(ray, hit, node_seed, s);
-        if (pending.depth >= frame.max_depth) {
+        if (pending.depth >= not_inlined(frame.max_depth)) {
             continue;
         }
         GpuMaterial material = load_material(s.material);
@@ -406,7 +406,7 @@ vec3 aov_value(Ray ray, uint aov, uint pixel) {
     vec3 origin = s.p + s.offset_normal * shadow_offset(s.p);
     vec3 visible = vec3(0.0);
     uint count = 0u;
-    for (uint i = 0u; i < frame.light_count; ++i) {
+    for (uint i = 0u; i < not_inlined(frame.light_count); ++i) {
         GpuLight light = load_light(i);
         uint samples = FEATURE_AREA_LIGHTS ? light.samples : 1u;
         for (uint sample_index = 0u; sample_index < samples; ++sample_index) {

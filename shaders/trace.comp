@@ -27,13 +27,13 @@ layout(set = 0, binding = BINDING_RAYS, std430) readonly buffer RayBuffer { GpuR
 layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer RayHitBuffer { GpuRayHit ray_hits[]; };
 
 void main() {
-    if (gl_GlobalInvocationID.x >= tile.width) {
+    if (gl_GlobalInvocationID.x >= not_inlined(tile.width)) {
         return;
     }
     uint index = tile.origin_x + gl_GlobalInvocationID.x;
     GpuRay r = rays[index];
     Ray ray = Ray(r.origin, r.direction);
-    if (tile.height == TRACE_ANY) {
+    if (not_inlined(tile.height) == TRACE_ANY) {
         ray_hits[index] = GpuRayHit(0.0, any_hit(ray, r.t_max) ? 1u : 0u, 0u, 0u);
     } else {
         Hit hit = closest_hit(ray, r.t_max);

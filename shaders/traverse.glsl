@@ -105,7 +105,7 @@ bool intersect_plane(Ray ray, GpuPlane plane, float t_max, out float t) {
 // leaf, then the leaf's triangles are tested. The visiting order is that of the CPU's
 // single loop; the split only keeps the SIMD lanes of a batch in the same phase.
 void traverse_closest(Ray ray, inout Hit hit) {
-    if (frame.node_count == 0u) {
+    if (not_inlined(frame.node_count) == 0u) {
         return;
     }
     vec3 inv_dir = safe_inverse(ray.direction);
@@ -159,7 +159,7 @@ void traverse_closest(Ray ray, inout Hit hit) {
 }
 
 bool traverse_any(Ray ray, float t_max) {
-    if (frame.node_count == 0u) {
+    if (not_inlined(frame.node_count) == 0u) {
         return false;
     }
     vec3 inv_dir = safe_inverse(ray.direction);
@@ -209,13 +209,13 @@ bool traverse_any(Ray ray, float t_max) {
 
 Hit closest_hit(Ray ray, float t_max) {
     Hit hit = hit_none(t_max);
-    for (uint i = 0u; i < frame.plane_count; ++i) {
+    for (uint i = 0u; i < not_inlined(frame.plane_count); ++i) {
         float t;
         if (intersect_plane(ray, load_plane(i), hit.t, t)) {
             hit = Hit(t, HIT_PLANE, i, 0.0, 0.0);
         }
     }
-    for (uint i = 0u; i < frame.sphere_count; ++i) {
+    for (uint i = 0u; i < not_inlined(frame.sphere_count); ++i) {
         float t;
         if (intersect_sphere(ray, load_sphere(i), hit.t, t)) {
             hit = Hit(t, HIT_SPHERE, i, 0.0, 0.0);
@@ -226,13 +226,13 @@ Hit closest_hit(Ray ray, float t_max) {
 }
 
 bool any_hit(Ray ray, float t_max) {
-    for (uint i = 0u; i < frame.plane_count; ++i) {
+    for (uint i = 0u; i < not_inlined(frame.plane_count); ++i) {
         float t;
         if (intersect_plane(ray, load_plane(i), t_max, t)) {
             return true;
         }
     }
-    for (uint i = 0u; i < frame.sphere_count; ++i) {
+    for (uint i = 0u; i < not_inlined(frame.sphere_count); ++i) {
         float t;
         if (intersect_sphere(ray, load_sphere(i), t_max, t)) {
             return true;

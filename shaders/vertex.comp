@@ -10,11 +10,11 @@ layout(local_size_x = VERTEX_WORKGROUP_SIZE) in;
 #include "shading.glsl"
 
 void main() {
-    if (gl_GlobalInvocationID.x >= tile.width) {
+    if (gl_GlobalInvocationID.x >= not_inlined(tile.width)) {
         return;
     }
     uint index = tile.origin_x + gl_GlobalInvocationID.x;
-    if (index >= frame.vertex_count) {
+    if (index >= not_inlined(frame.vertex_count)) {
         return;
     }
     uint material_index = load_vertex_material(index);

@@ -755,6 +755,8 @@ impl Renderer {
         }
     }
 
+    /// Pushes `tile` and dispatches `groups` workgroups, one deep: the kernels'
+    /// `not_inlined` (shaders/common.glsl) counts on a depth of one.
     fn push_and_dispatch(&self, cb: vk::CommandBuffer, tile: &GpuTile, groups: [u32; 2]) {
         let Some(p) = self.pipelines.as_ref() else {
             return;
