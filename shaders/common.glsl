@@ -137,108 +137,109 @@ layout(set = 0, binding = BINDING_PLANES) uniform usamplerBuffer plane_words;
 layout(set = 0, binding = BINDING_TEXTURES) uniform usamplerBuffer texture_words;
 layout(set = 0, binding = BINDING_TEXELS) uniform usamplerBuffer texel_words;
 
-// Four words (a texel of the RGBA32UI views) and one word (the R32UI views).
-uvec4 words4(usamplerBuffer b, uint texel) {
-    return texelFetch(b, int(texel));
+// Texel `texel` of a view: four words of an RGBA32UI view, the first of an R32UI one.
+uvec4 fetch_words(usamplerBuffer view, uint texel) {
+    return texelFetch(view, int(texel));
 }
 
-vec3 xyz(uvec4 w) {
-    return uintBitsToFloat(w.xyz);
+// The first three words of a texel as a vec3, and one word as a float.
+vec3 words_as_vec3(uvec4 words) {
+    return uintBitsToFloat(words.xyz);
 }
 
-float wf(uint w) {
-    return uintBitsToFloat(w);
+float word_as_float(uint word) {
+    return uintBitsToFloat(word);
 }
 
 GpuBvhNode load_node(uint i) {
-    uvec4 a = words4(node_words, 2u * i);
-    uvec4 b = words4(node_words, 2u * i + 1u);
-    return GpuBvhNode(xyz(a), a.w, xyz(b), b.w);
+    uvec4 a = fetch_words(node_words, 2u * i);
+    uvec4 b = fetch_words(node_words, 2u * i + 1u);
+    return GpuBvhNode(words_as_vec3(a), a.w, words_as_vec3(b), b.w);
 }
 
 GpuTriangle load_triangle(uint i) {
-    uvec4 a = words4(triangle_words, 3u * i);
-    uvec4 b = words4(triangle_words, 3u * i + 1u);
-    uvec4 c = words4(triangle_words, 3u * i + 2u);
-    return GpuTriangle(xyz(a), a.w, xyz(b), b.w, xyz(c), c.w);
+    uvec4 a = fetch_words(triangle_words, 3u * i);
+    uvec4 b = fetch_words(triangle_words, 3u * i + 1u);
+    uvec4 c = fetch_words(triangle_words, 3u * i + 2u);
+    return GpuTriangle(words_as_vec3(a), a.w, words_as_vec3(b), b.w, words_as_vec3(c), c.w);
 }
 
 GpuTriangleIndices load_triangle_indices(uint i) {
     GpuTriangleIndices t;
     for (uint k = 0u; k < 3u; ++k) {
-        t.vertices[k] = texelFetch(triangle_index_words, int(3u * i + k)).x;
+        t.vertices[k] = fetch_words(triangle_index_words, 3u * i + k).x;
     }
     return t;
 }
 
 GpuVertex load_vertex(uint i) {
-    uvec4 a = words4(vertex_words, 2u * i);
-    uvec4 b = words4(vertex_words, 2u * i + 1u);
-    return GpuVertex(xyz(a), wf(a.w), xyz(b), wf(b.w));
+    uvec4 a = fetch_words(vertex_words, 2u * i);
+    uvec4 b = fetch_words(vertex_words, 2u * i + 1u);
+    return GpuVertex(words_as_vec3(a), word_as_float(a.w), words_as_vec3(b), word_as_float(b.w));
 }
 
 uint load_vertex_material(uint i) {
-    return texelFetch(vertex_material_words, int(i)).x;
+    return fetch_words(vertex_material_words, i).x;
 }
 
 GpuMaterial load_material(uint i) {
     uvec4 w[6];
     for (uint k = 0u; k < 6u; ++k) {
-        w[k] = words4(material_words, 6u * i + k);
+        w[k] = fetch_words(material_words, 6u * i + k);
     }
-    return GpuMaterial(xyz(w[0]), wf(w[0].w), xyz(w[1]), wf(w[1].w), xyz(w[2]), w[2].w, xyz(w[3]), w[3].w,
-                       xyz(w[4]), w[4].w, xyz(w[5]), w[5].w);
+    return GpuMaterial(words_as_vec3(w[0]), word_as_float(w[0].w), words_as_vec3(w[1]), word_as_float(w[1].w), words_as_vec3(w[2]), w[2].w, words_as_vec3(w[3]), w[3].w,
+                       words_as_vec3(w[4]), w[4].w, words_as_vec3(w[5]), w[5].w);
 }
 
 GpuLight load_light(uint i) {
     uvec4 w[9];
     for (uint k = 0u; k < 9u; ++k) {
-        w[k] = words4(light_words, 9u * i + k);
+        w[k] = fetch_words(light_words, 9u * i + k);
     }
     GpuLight l;
-    l.position = xyz(w[0]);
+    l.position = words_as_vec3(w[0]);
     l.kind = w[0].w;
-    l.ambient = xyz(w[1]);
-    l.constant_attenuation = wf(w[1].w);
-    l.diffuse = xyz(w[2]);
-    l.linear_attenuation = wf(w[2].w);
-    l.specular = xyz(w[3]);
-    l.quadratic_attenuation = wf(w[3].w);
-    l.spot_direction = xyz(w[4]);
-    l.spot_cos_cutoff = wf(w[4].w);
-    l.spot_exponent = wf(w[5].x);
-    l.range = wf(w[5].y);
-    l.cone_scale = wf(w[5].z);
-    l.cone_offset = wf(w[5].w);
+    l.ambient = words_as_vec3(w[1]);
+    l.constant_attenuation = word_as_float(w[1].w);
+    l.diffuse = words_as_vec3(w[2]);
+    l.linear_attenuation = word_as_float(w[2].w);
+    l.specular = words_as_vec3(w[3]);
+    l.quadratic_attenuation = word_as_float(w[3].w);
+    l.spot_direction = words_as_vec3(w[4]);
+    l.spot_cos_cutoff = word_as_float(w[4].w);
+    l.spot_exponent = word_as_float(w[5].x);
+    l.range = word_as_float(w[5].y);
+    l.cone_scale = word_as_float(w[5].z);
+    l.cone_offset = word_as_float(w[5].w);
     l.spot_cutoff_is_180 = w[6].x;
     l._pad = uint[3](w[6].y, w[6].z, w[6].w);
-    l.area_u = xyz(w[7]);
+    l.area_u = words_as_vec3(w[7]);
     l.samples = w[7].w;
-    l.area_v = xyz(w[8]);
-    l.radius = wf(w[8].w);
+    l.area_v = words_as_vec3(w[8]);
+    l.radius = word_as_float(w[8].w);
     return l;
 }
 
 GpuSphere load_sphere(uint i) {
-    uvec4 a = words4(sphere_words, 2u * i);
-    uvec4 b = words4(sphere_words, 2u * i + 1u);
-    return GpuSphere(xyz(a), wf(a.w), b.x, uint[3](b.y, b.z, b.w));
+    uvec4 a = fetch_words(sphere_words, 2u * i);
+    uvec4 b = fetch_words(sphere_words, 2u * i + 1u);
+    return GpuSphere(words_as_vec3(a), word_as_float(a.w), b.x, uint[3](b.y, b.z, b.w));
 }
 
 GpuPlane load_plane(uint i) {
-    uvec4 a = words4(plane_words, 2u * i);
-    uvec4 b = words4(plane_words, 2u * i + 1u);
-    return GpuPlane(xyz(a), wf(a.w), b.x, uint[3](b.y, b.z, b.w));
+    uvec4 a = fetch_words(plane_words, 2u * i);
+    uvec4 b = fetch_words(plane_words, 2u * i + 1u);
+    return GpuPlane(words_as_vec3(a), word_as_float(a.w), b.x, uint[3](b.y, b.z, b.w));
 }
 
 GpuTexture load_texture(uint i) {
-    uvec4 a = words4(texture_words, 2u * i);
-    uvec4 b = words4(texture_words, 2u * i + 1u);
+    uvec4 a = fetch_words(texture_words, 2u * i);
+    uvec4 b = fetch_words(texture_words, 2u * i + 1u);
     return GpuTexture(a.x, a.y, a.z, a.w, b.x, uint[3](b.y, b.z, b.w));
 }
 
 vec4 load_texel(uint i) {
-    return uintBitsToFloat(words4(texel_words, i));
+    return uintBitsToFloat(fetch_words(texel_words, i));
 }
 
 // Front and back Gouraud colours per vertex, written by vertex.comp, read by render.comp.

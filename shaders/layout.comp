@@ -1,6 +1,6 @@
 #version 460
 // Copies one of the scene's arrays, element by element, through its load_* function into
-// the output at BINDING_RAY_HITS, for the tests: tests/gpu_vs_cpu.rs compares the copy
+// the output at BINDING_RAY_HITS, for the tests: tests/gpu_loaders.rs compares the copy
 // with the bytes uploaded, and tests/layout.rs reads glslang's std430 offsets of every
 // struct from the output blocks declared here. The array's binding is in tile.height, the
 // first element in tile.origin_x and the count in tile.width. Renders never run it.

@@ -25,7 +25,8 @@ Ray primary_ray(uint x, uint y, vec2 offset) {
 
 void main() {
     // Eight consecutive invocations (one SIMD row on lavapipe) cover a 4 x 2 block of
-    // pixels rather than a row of eight: their rays stay closer together.
+    // pixels rather than a row of eight: their rays stay closer together. The bit
+    // arithmetic is that of an 8 x 8 workgroup (src/layout.rs asserts it).
     uint i = gl_LocalInvocationIndex;
     uvec2 in_group = uvec2((i >> 3u & 1u) * 4u + (i & 3u), (i >> 4u) * 2u + (i >> 2u & 1u));
     uvec2 local = gl_WorkGroupID.xy * gl_WorkGroupSize.xy + in_group;

@@ -13,23 +13,25 @@ use bytemuck::{Pod, Zeroable};
 
 /// Descriptor binding of the uniform [`GpuFrame`].
 pub const BINDING_FRAME: u32 = 0;
-/// Descriptor binding of the `[GpuBvhNode]` storage buffer.
+/// Descriptor binding of the `[GpuBvhNode]` texel buffer. The scene's read-only arrays
+/// are texel buffers ([`crate::gpu::pipeline::texel_format`]); the outputs, the rays and
+/// the vertex colours storage buffers.
 pub const BINDING_NODES: u32 = 1;
-/// Descriptor binding of the `[GpuTriangle]` storage buffer (in BVH leaf order).
+/// Descriptor binding of the `[GpuTriangle]` texel buffer (in BVH leaf order).
 pub const BINDING_TRIANGLES: u32 = 2;
-/// Descriptor binding of the `[GpuTriangleIndices]` storage buffer (in scene order).
+/// Descriptor binding of the `[GpuTriangleIndices]` texel buffer (in scene order).
 pub const BINDING_TRIANGLE_INDICES: u32 = 3;
-/// Descriptor binding of the `[GpuVertex]` storage buffer.
+/// Descriptor binding of the `[GpuVertex]` texel buffer.
 pub const BINDING_VERTICES: u32 = 4;
 /// Descriptor binding of the `[u32]` per-vertex material buffer of the Gouraud pass.
 pub const BINDING_VERTEX_MATERIALS: u32 = 5;
-/// Descriptor binding of the `[GpuMaterial]` storage buffer.
+/// Descriptor binding of the `[GpuMaterial]` texel buffer.
 pub const BINDING_MATERIALS: u32 = 6;
-/// Descriptor binding of the `[GpuLight]` storage buffer.
+/// Descriptor binding of the `[GpuLight]` texel buffer.
 pub const BINDING_LIGHTS: u32 = 7;
-/// Descriptor binding of the `[GpuSphere]` storage buffer.
+/// Descriptor binding of the `[GpuSphere]` texel buffer.
 pub const BINDING_SPHERES: u32 = 8;
-/// Descriptor binding of the `[GpuPlane]` storage buffer.
+/// Descriptor binding of the `[GpuPlane]` texel buffer.
 pub const BINDING_PLANES: u32 = 9;
 /// Descriptor binding of the per-vertex Gouraud colours, `[vec4; 2]` (front, back) per vertex.
 pub const BINDING_VERTEX_COLORS: u32 = 10;
@@ -39,7 +41,7 @@ pub const BINDING_OUTPUT: u32 = 11;
 pub const BINDING_RAYS: u32 = 12;
 /// Descriptor binding of the `[GpuRayHit]` output of the trace kernel.
 pub const BINDING_RAY_HITS: u32 = 13;
-/// Descriptor binding of the `[GpuTexture]` storage buffer.
+/// Descriptor binding of the `[GpuTexture]` texel buffer.
 pub const BINDING_TEXTURES: u32 = 14;
 /// Descriptor binding of every texture's texels, one linear RGBA `vec4` each (lavapipe
 /// has no descriptor indexing, so all textures share one buffer and are filtered by hand).
@@ -47,11 +49,16 @@ pub const BINDING_TEXELS: u32 = 15;
 /// Number of descriptor bindings in the one descriptor set.
 pub const BINDING_COUNT: u32 = 16;
 
-/// Workgroup width of the render kernel: lavapipe's subgroup size of 8, so one SIMD batch
-/// is a row of 8 neighbouring pixels.
+/// Workgroup width of the render kernel: lavapipe's subgroup size of 8. render.comp maps
+/// each SIMD batch of eight invocations to a 4 × 2 block of pixels, for an 8 × 8
+/// workgroup only.
 pub const RENDER_WORKGROUP_WIDTH: u32 = 8;
 /// Workgroup height of the render kernel.
 pub const RENDER_WORKGROUP_HEIGHT: u32 = 8;
+const _: () = assert!(
+    RENDER_WORKGROUP_WIDTH == 8 && RENDER_WORKGROUP_HEIGHT == 8,
+    "render.comp maps 4 x 2 pixel blocks within an 8 x 8 workgroup"
+);
 /// Workgroup size of the per-vertex Gouraud pass.
 pub const VERTEX_WORKGROUP_SIZE: u32 = 64;
 /// Workgroup size of the trace kernel (one invocation per ray).

@@ -1,6 +1,6 @@
 //! Bilinear texture sampling with glTF's wrap modes, done by hand so that both backends
 //! filter identically (lavapipe has no descriptor indexing, so the GPU keeps every
-//! texture's texels in one storage buffer). Mirrors `shaders/texture.glsl`.
+//! texture's texels in one texel buffer). Mirrors `shaders/texture.glsl`.
 
 use glam::{Vec2, Vec3};
 

@@ -1,5 +1,5 @@
-//! The Vulkan compute backend: the same prepared arrays as the CPU reference, uploaded to
-//! storage buffers and shaded by `shaders/render.comp`.
+//! The Vulkan compute backend: the same prepared arrays as the CPU reference, uploaded and
+//! read through texel buffers, and shaded by `shaders/render.comp`.
 //!
 //! All of the crate's `unsafe` lives in this module, in small blocks with a `SAFETY` line.
 

@@ -30,9 +30,9 @@ pub fn is_dynamic(binding: u32) -> bool {
 /// The format of the texel-buffer view the kernels read a binding through: the scene's
 /// read-only arrays, as 32-bit words, four to a texel where the struct is a multiple of 16
 /// bytes. lavapipe gathers a texel buffer's words in straight-line SIMD code, where it
-/// reads a storage buffer lane by lane with a branch per word: on FlightHelmet that made
-/// camera rays 1.6 to 1.8× faster and random rays 1.4 to 1.5×. `None` for the other
-/// bindings.
+/// reads a storage buffer lane by lane with a branch per word (the README gives the
+/// gain). `None` for the other bindings. The eleven views count against
+/// `maxPerStageDescriptorSampledImages`, which Vulkan guarantees to be at least 16.
 pub fn texel_format(binding: u32) -> Option<vk::Format> {
     match binding {
         BINDING_TRIANGLE_INDICES | BINDING_VERTEX_MATERIALS => Some(vk::Format::R32_UINT),

@@ -280,7 +280,8 @@ impl Renderer {
 
     /// The scene's array at `binding` (one of [`texel_format`]'s) as the kernels read it:
     /// each element copied through its `load_*` function in shaders/common.glsl by the
-    /// layout kernel, and read back. The tests compare it with the array's bytes.
+    /// layout kernel, and read back. For the tests, which compare it with the array's
+    /// bytes; renders never run the layout kernel.
     pub fn copy_through_loaders(
         &mut self,
         scene: &PreparedScene,
@@ -298,15 +299,24 @@ impl Renderer {
             BINDING_SPHERES => size_of::<GpuSphere>(),
             BINDING_PLANES => size_of::<GpuPlane>(),
             BINDING_TEXTURES => size_of::<GpuTexture>(),
-            _ => size_of::<[f32; 4]>(),
+            BINDING_TEXELS => size_of::<[f32; 4]>(),
+            _ => {
+                return Err(Error::Gpu(format!(
+                    "binding {binding} is no array read through a texel buffer"
+                )));
+            }
         };
         let count = (bytes.len() / element_bytes) as u32;
         let copy_bytes = bytes.len() as u64;
         self.check_ranges(scene)?;
-        if copy_bytes > self.context.info.max_storage_buffer_range as u64 {
+        self.check_memory(scene, copy_bytes)?;
+        let limit = self.context.info.max_storage_buffer_range as u64;
+        if copy_bytes > limit {
             return Err(Error::Gpu(format!(
-                "the {} copy exceeds maxStorageBufferRange",
-                binding_name(binding)
+                "the {} copy needs {}, more than maxStorageBufferRange ({})",
+                binding_name(binding),
+                human_bytes(copy_bytes),
+                human_bytes(limit)
             )));
         }
         self.ensure_pipelines(scene, &[Kernel::Layout])?;
@@ -358,14 +368,14 @@ impl Renderer {
     }
 
     /// Bytes of device memory every run on the scene allocates besides its output: the
-    /// scene's storage buffers, the frame and the Gouraud pass's vertex colours.
+    /// scene's arrays, the frame and the Gouraud pass's vertex colours.
     fn scene_device_bytes(scene: &PreparedScene) -> u64 {
         Renderer::scene_buffer_bytes(scene)
             + size_of::<GpuFrame>() as u64
             + vertex_colors_bytes(scene)
     }
 
-    /// Bytes of the scene's storage buffers on the device (BVH, triangles, vertices,
+    /// Bytes of the scene's arrays on the device (BVH, triangles, vertices,
     /// materials, lights, textures...), without the frame buffers.
     pub fn scene_buffer_bytes(scene: &PreparedScene) -> u64 {
         scene_arrays(scene)
@@ -636,19 +646,25 @@ impl Renderer {
                     )
                 })
                 .collect();
-            let writes: Vec<vk::WriteDescriptorSet> = infos
+            let writes = infos
                 .iter()
                 .map(|(binding, info)| {
                     let write = vk::WriteDescriptorSet::default()
                         .dst_set(set)
                         .dst_binding(*binding)
                         .descriptor_type(descriptor_type(*binding));
-                    match buffers.views.iter().find(|(b, _)| b == binding) {
-                        Some((_, view)) => write.texel_buffer_view(std::slice::from_ref(view)),
-                        None => write.buffer_info(std::slice::from_ref(info)),
+                    if texel_format(*binding).is_none() {
+                        return Ok(write.buffer_info(std::slice::from_ref(info)));
                     }
+                    // `try_upload` makes a view for every texel binding; a miss is a bug.
+                    let (_, view) = buffers
+                        .views
+                        .iter()
+                        .find(|(b, _)| b == binding)
+                        .ok_or_else(|| Error::Gpu(format!("binding {binding} has no view")))?;
+                    Ok(write.texel_buffer_view(std::slice::from_ref(view)))
                 })
-                .collect();
+                .collect::<Result<Vec<vk::WriteDescriptorSet>, Error>>()?;
             // SAFETY: every buffer in `writes` is alive; the set is not in use.
             unsafe { device.update_descriptor_sets(&writes, &[]) };
             let copy_bytes = buffers.get(TAG_READBACK).size;
