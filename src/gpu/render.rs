@@ -25,6 +25,10 @@ use crate::prepared::PreparedScene;
 /// GPU's watchdog, and far below `maxComputeWorkGroupCount` (65535 workgroups).
 pub const TILE_SIZE: u32 = 256;
 
+/// Workgroups a one-dimensional dispatch covers at most: Vulkan's guaranteed minimum of
+/// `maxComputeWorkGroupCount[0]`.
+const MAX_DISPATCH_GROUPS: u32 = 65535;
+
 /// Bytes of one output pixel (linear RGBA, f32).
 const PIXEL_BYTES: u64 = 16;
 /// Output bands are a multiple of this many rows: 16 rows of 16-byte pixels are a multiple
@@ -341,7 +345,7 @@ impl Renderer {
             .and_then(|kernel| {
                 self.run(&buffers, ranges, |r, cb, set| {
                     r.bind(cb, set, kernel, [0, 0, 0]);
-                    let per_dispatch = 65535 * TRACE_WORKGROUP_SIZE;
+                    let per_dispatch = MAX_DISPATCH_GROUPS * TRACE_WORKGROUP_SIZE;
                     for first in (0..count).step_by(per_dispatch as usize) {
                         let width = per_dispatch.min(count - first);
                         let tile = GpuTile {
@@ -809,7 +813,7 @@ impl Renderer {
             self.bind(cb, set, vertex, [0; 3]);
             // One dispatch per slice of vertices that fits maxComputeWorkGroupCount; the
             // push constants' origin_x is the slice's first vertex.
-            let slice = self.context.info.max_compute_work_group_count[0].min(65535)
+            let slice = self.context.info.max_compute_work_group_count[0].min(MAX_DISPATCH_GROUPS)
                 * VERTEX_WORKGROUP_SIZE;
             let vertex_count = scene.vertices.len() as u32;
             for first in (0..vertex_count).step_by(slice as usize) {
@@ -863,7 +867,7 @@ impl Renderer {
     }
 
     /// The trace kernel over `ray_count` rays, in chunks of `chunk` rays each bound at its
-    /// own offset, in dispatches of at most 65535 workgroups.
+    /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups.
     fn record_trace(
         &self,
         trace: vk::Pipeline,
@@ -873,7 +877,7 @@ impl Renderer {
         cb: vk::CommandBuffer,
         set: vk::DescriptorSet,
     ) {
-        let per_dispatch = 65535 * TRACE_WORKGROUP_SIZE as usize;
+        let per_dispatch = (MAX_DISPATCH_GROUPS * TRACE_WORKGROUP_SIZE) as usize;
         for chunk_start in (0..ray_count).step_by(chunk) {
             let chunk_len = chunk.min(ray_count - chunk_start);
             let offsets = [
