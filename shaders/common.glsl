@@ -263,11 +263,14 @@ layout(constant_id = SPEC_STACK_SIZE) const uint STACK_SIZE = 64;
 
 // Features the scene uses, set at pipeline creation (gpu/pipeline.rs): the driver's
 // compiler drops the code of the others, which keeps the SIMD kernel of a simple scene
-// small. Each guards code that would do nothing for such a scene anyway.
+// small. Each guards code that would do nothing for such a scene anyway; lavapipe runs
+// every branch of the code it keeps, taken or not.
 layout(constant_id = SPEC_FEATURE_WHITTED) const bool FEATURE_WHITTED = true;
 layout(constant_id = SPEC_FEATURE_AREA_LIGHTS) const bool FEATURE_AREA_LIGHTS = true;
 layout(constant_id = SPEC_FEATURE_TEXTURES) const bool FEATURE_TEXTURES = true;
 layout(constant_id = SPEC_FEATURE_TRANSPARENT_SHADOWS) const bool FEATURE_TRANSPARENT_SHADOWS = true;
+layout(constant_id = SPEC_FEATURE_GOURAUD) const bool FEATURE_GOURAUD = true;
+layout(constant_id = SPEC_FEATURE_ANALYTIC) const bool FEATURE_ANALYTIC = true;
 // The render kernel comes in two pipelines, one for the image and one for the outputs
 // beside it: each alone is what lavapipe compiles at the first frame.
 layout(constant_id = SPEC_FEATURE_AOV) const bool FEATURE_AOV = false;

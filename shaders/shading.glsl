@@ -121,10 +121,10 @@ float max_component(vec3 v) {
 }
 
 uint hit_material(Hit hit) {
-    if (hit.kind == HIT_SPHERE) {
+    if (FEATURE_ANALYTIC && hit.kind == HIT_SPHERE) {
         return load_sphere(hit.index).material;
     }
-    if (hit.kind == HIT_PLANE) {
+    if (FEATURE_ANALYTIC && hit.kind == HIT_PLANE) {
         return load_plane(hit.index).material;
     }
     return load_triangle(hit.index).material;
@@ -239,7 +239,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
         surface.v = v;
         surface.offset_normal = n;
         surface.seed_key = triangle_seed(tri.scene_index);
-    } else if (tri.shading == SHADING_GOURAUD && !skip_gouraud) {
+    } else if (FEATURE_GOURAUD && tri.shading == SHADING_GOURAUD && !skip_gouraud) {
         uint side = front ? 0u : 1u;
         surface.has_color = true;
         surface.color = w * vertex_colors[2u * i0 + side].rgb + hit.u * vertex_colors[2u * i1 + side].rgb
@@ -257,11 +257,11 @@ Surface surface_at(Ray ray, Hit hit, bool skip_gouraud) {
     vec3 v = -ray.direction;
     vec3 n;
     uint material;
-    if (hit.kind == HIT_SPHERE) {
+    if (FEATURE_ANALYTIC && hit.kind == HIT_SPHERE) {
         GpuSphere sphere = load_sphere(hit.index);
         n = (p - sphere.center) / sphere.radius;
         material = sphere.material;
-    } else if (hit.kind == HIT_PLANE) {
+    } else if (FEATURE_ANALYTIC && hit.kind == HIT_PLANE) {
         GpuPlane plane = load_plane(hit.index);
         n = plane.normal;
         material = plane.material;

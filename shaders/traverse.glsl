@@ -209,16 +209,18 @@ bool traverse_any(Ray ray, float t_max) {
 
 Hit closest_hit(Ray ray, float t_max) {
     Hit hit = hit_none(t_max);
-    for (uint i = 0u; i < not_inlined(frame.plane_count); ++i) {
-        float t;
-        if (intersect_plane(ray, load_plane(i), hit.t, t)) {
-            hit = Hit(t, HIT_PLANE, i, 0.0, 0.0);
+    if (FEATURE_ANALYTIC) {
+        for (uint i = 0u; i < not_inlined(frame.plane_count); ++i) {
+            float t;
+            if (intersect_plane(ray, load_plane(i), hit.t, t)) {
+                hit = Hit(t, HIT_PLANE, i, 0.0, 0.0);
+            }
         }
-    }
-    for (uint i = 0u; i < not_inlined(frame.sphere_count); ++i) {
-        float t;
-        if (intersect_sphere(ray, load_sphere(i), hit.t, t)) {
-            hit = Hit(t, HIT_SPHERE, i, 0.0, 0.0);
+        for (uint i = 0u; i < not_inlined(frame.sphere_count); ++i) {
+            float t;
+            if (intersect_sphere(ray, load_sphere(i), hit.t, t)) {
+                hit = Hit(t, HIT_SPHERE, i, 0.0, 0.0);
+            }
         }
     }
     traverse_closest(ray, hit);
@@ -226,16 +228,18 @@ Hit closest_hit(Ray ray, float t_max) {
 }
 
 bool any_hit(Ray ray, float t_max) {
-    for (uint i = 0u; i < not_inlined(frame.plane_count); ++i) {
-        float t;
-        if (intersect_plane(ray, load_plane(i), t_max, t)) {
-            return true;
+    if (FEATURE_ANALYTIC) {
+        for (uint i = 0u; i < not_inlined(frame.plane_count); ++i) {
+            float t;
+            if (intersect_plane(ray, load_plane(i), t_max, t)) {
+                return true;
+            }
         }
-    }
-    for (uint i = 0u; i < not_inlined(frame.sphere_count); ++i) {
-        float t;
-        if (intersect_sphere(ray, load_sphere(i), t_max, t)) {
-            return true;
+        for (uint i = 0u; i < not_inlined(frame.sphere_count); ++i) {
+            float t;
+            if (intersect_sphere(ray, load_sphere(i), t_max, t)) {
+                return true;
+            }
         }
     }
     return traverse_any(ray, t_max);

@@ -80,6 +80,10 @@ pub const SPEC_FEATURE_TRANSPARENT_SHADOWS: u32 = 4;
 /// Specialization constant id: whether the render kernel writes an output beside the
 /// image (`GpuTile::aov`) rather than the image itself.
 pub const SPEC_FEATURE_AOV: u32 = 5;
+/// Specialization constant id: whether any mesh is shaded Gouraud (the vertex colours).
+pub const SPEC_FEATURE_GOURAUD: u32 = 6;
+/// Specialization constant id: whether the scene has spheres or planes.
+pub const SPEC_FEATURE_ANALYTIC: u32 = 7;
 /// Deepest BVH either traversal accepts; the GPU stack is sized from the real depth, the CPU
 /// keeps a fixed array of this size.
 pub const MAX_BVH_DEPTH: usize = 256;
@@ -434,6 +438,8 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
             u(SPEC_FEATURE_TRANSPARENT_SHADOWS),
         ),
         ("SPEC_FEATURE_AOV", u(SPEC_FEATURE_AOV)),
+        ("SPEC_FEATURE_GOURAUD", u(SPEC_FEATURE_GOURAUD)),
+        ("SPEC_FEATURE_ANALYTIC", u(SPEC_FEATURE_ANALYTIC)),
         ("PROJECTION_PERSPECTIVE", u(PROJECTION_PERSPECTIVE)),
         ("PROJECTION_ORTHOGRAPHIC", u(PROJECTION_ORTHOGRAPHIC)),
         ("SHADING_FLAT", u(SHADING_FLAT)),

@@ -72,6 +72,8 @@ pub struct Specialization {
     pub area_lights: bool,
     pub textures: bool,
     pub transparent_shadows: bool,
+    pub gouraud: bool,
+    pub analytic: bool,
 }
 
 impl Specialization {
@@ -93,12 +95,14 @@ impl Specialization {
                 .any(|l| l.kind == LIGHT_AREA_RECT || l.kind == LIGHT_AREA_SPHERE),
             textures: scene.materials.iter().any(|m| m.texture != NO_TEXTURE),
             transparent_shadows: scene.frame.transparent_shadows != 0,
+            gouraud: scene.has_gouraud(),
+            analytic: !scene.spheres.is_empty() || !scene.planes.is_empty(),
         }
     }
 
     /// The constants' values in `SPEC_*` id order; `aov` selects the render kernel's
     /// outputs beside the image.
-    fn data(&self, aov: bool) -> [u32; 6] {
+    fn data(&self, aov: bool) -> [u32; 8] {
         [
             self.stack_size,
             self.whitted as u32,
@@ -106,6 +110,8 @@ impl Specialization {
             self.textures as u32,
             self.transparent_shadows as u32,
             aov as u32,
+            self.gouraud as u32,
+            self.analytic as u32,
         ]
     }
 }
@@ -247,6 +253,8 @@ impl Context {
             SPEC_FEATURE_TEXTURES,
             SPEC_FEATURE_TRANSPARENT_SHADOWS,
             SPEC_FEATURE_AOV,
+            SPEC_FEATURE_GOURAUD,
+            SPEC_FEATURE_ANALYTIC,
         ];
         let entries: Vec<vk::SpecializationMapEntry> = ids
             .iter()
