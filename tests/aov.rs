@@ -86,11 +86,7 @@ fn known_answers_from_above() {
 
 #[test]
 fn gpu_aovs_match_the_cpu() {
-    let options = specula::gpu::ContextOptions {
-        validation: true,
-        ..Default::default()
-    };
-    let Some(mut gpu) = common::gpu_renderer(&options, "the GPU AOV test") else {
+    let Some(mut gpu) = common::validated_gpu_renderer("the GPU AOV test") else {
         return;
     };
     let default = specula::scene::builtin::default_scene().unwrap();

@@ -5,7 +5,6 @@
 mod common;
 
 use bytemuck::{Pod, Zeroable};
-use specula::gpu::ContextOptions;
 use specula::gpu::pipeline::texel_format;
 use specula::gpu::render::scene_array;
 use specula::layout::*;
@@ -25,11 +24,7 @@ fn fill<T: Pod + Zeroable>(array: &mut Vec<T>, first_word: &mut u32) {
 
 #[test]
 fn every_load_function_reads_back_the_bytes_uploaded() {
-    let options = ContextOptions {
-        validation: true,
-        ..ContextOptions::default()
-    };
-    let Some(mut renderer) = common::gpu_renderer(&options, "the load-function test") else {
+    let Some(mut renderer) = common::validated_gpu_renderer("the load-function test") else {
         return;
     };
     let scene = specula::scene::builtin::default_scene().unwrap();

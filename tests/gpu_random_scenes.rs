@@ -9,7 +9,7 @@ mod common;
 
 use glam::Vec3;
 use specula::compare::compare;
-use specula::gpu::{ContextOptions, take_validation_messages};
+use specula::gpu::take_validation_messages;
 use specula::scene::{
     AreaShape, Light, LightKind, Material, Mesh, Plane, Projection, Scene, Sphere, Spot,
 };
@@ -168,11 +168,7 @@ fn random_scene(seed: u64) -> Scene {
 
 #[test]
 fn random_scenes_agree_between_backends() {
-    let options = ContextOptions {
-        validation: true,
-        ..ContextOptions::default()
-    };
-    let Some(mut renderer) = common::gpu_renderer(&options, "the random-scene GPU test") else {
+    let Some(mut renderer) = common::validated_gpu_renderer("the random-scene GPU test") else {
         return;
     };
     for case in 0..24 {

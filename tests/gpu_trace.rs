@@ -8,16 +8,12 @@ mod common;
 use std::path::Path;
 
 use specula::bench::{BenchScene, cpu_trace};
-use specula::gpu::{ContextOptions, Renderer, take_validation_messages};
+use specula::gpu::{Renderer, take_validation_messages};
 use specula::layout::{TRACE_ANY, TRACE_CLOSEST};
 use specula::{RenderOptions, Scene, prepare};
 
 fn renderer() -> Option<Renderer> {
-    let options = ContextOptions {
-        validation: true,
-        ..ContextOptions::default()
-    };
-    common::gpu_renderer(&options, "the GPU trace test")
+    common::validated_gpu_renderer("the GPU trace test")
 }
 
 fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {

@@ -27,7 +27,7 @@ use common::{load_scene, toml_scene};
 use glam::Vec3;
 use specula::compare::compare;
 use specula::cpu::traverse::{self, HIT_NONE, Ray};
-use specula::gpu::{ContextOptions, Renderer, take_validation_messages};
+use specula::gpu::{Renderer, take_validation_messages};
 use specula::layout::NO_MATERIAL;
 use specula::scene::{Scene, ShadingMode};
 use specula::{PreparedScene, RenderOptions, prepare, shading};
@@ -41,13 +41,7 @@ const HEIGHT: u32 = 120;
 
 fn with_renderer(f: impl FnOnce(&mut Renderer)) {
     let mut guard = RENDERER.lock().unwrap_or_else(|e| e.into_inner());
-    let slot = guard.get_or_insert_with(|| {
-        let options = ContextOptions {
-            validation: true,
-            ..ContextOptions::default()
-        };
-        common::gpu_renderer(&options, "the GPU-vs-CPU tests")
-    });
+    let slot = guard.get_or_insert_with(|| common::validated_gpu_renderer("the GPU-vs-CPU tests"));
     if let Some(renderer) = slot {
         if std::env::var_os("CI").is_some() {
             assert!(

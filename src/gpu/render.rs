@@ -291,26 +291,20 @@ impl Renderer {
         scene: &PreparedScene,
         binding: u32,
     ) -> Result<Vec<u8>, Error> {
-        let bytes = scene_array(scene, binding);
-        let element_bytes = match binding {
-            BINDING_NODES => size_of::<GpuBvhNode>(),
-            BINDING_TRIANGLES => size_of::<GpuTriangle>(),
-            BINDING_TRIANGLE_INDICES => size_of::<GpuTriangleIndices>(),
-            BINDING_VERTICES => size_of::<GpuVertex>(),
-            BINDING_VERTEX_MATERIALS => size_of::<u32>(),
-            BINDING_MATERIALS => size_of::<GpuMaterial>(),
-            BINDING_LIGHTS => size_of::<GpuLight>(),
-            BINDING_SPHERES => size_of::<GpuSphere>(),
-            BINDING_PLANES => size_of::<GpuPlane>(),
-            BINDING_TEXTURES => size_of::<GpuTexture>(),
-            BINDING_TEXELS => size_of::<[f32; 4]>(),
-            _ => {
-                return Err(Error::Gpu(format!(
-                    "binding {binding} is no array read through a texel buffer"
-                )));
-            }
+        let array = scene_arrays(scene)
+            .into_iter()
+            .find(|a| a.binding == binding && texel_format(binding).is_some());
+        let Some(SceneArray {
+            bytes,
+            element_bytes,
+            ..
+        }) = array
+        else {
+            return Err(Error::Gpu(format!(
+                "binding {binding} is no array read through a texel buffer"
+            )));
         };
-        let count = (bytes.len() / element_bytes) as u32;
+        let count = bytes.len() / element_bytes;
         let copy_bytes = bytes.len() as u64;
         self.check_ranges(scene)?;
         self.check_memory(scene, copy_bytes)?;
@@ -339,23 +333,13 @@ impl Renderer {
             rays: 16,
             hits: copy_bytes.max(16),
         };
+        // Dispatched as the trace kernel is, in one chunk, the binding in place of the mode.
         let copied = self
             .pipelines()
             .and_then(|p| p.kernel(Kernel::Layout))
             .and_then(|kernel| {
                 self.run(&buffers, ranges, |r, cb, set| {
-                    r.bind(cb, set, kernel, [0, 0, 0]);
-                    let per_dispatch = MAX_DISPATCH_GROUPS * TRACE_WORKGROUP_SIZE;
-                    for first in (0..count).step_by(per_dispatch as usize) {
-                        let width = per_dispatch.min(count - first);
-                        let tile = GpuTile {
-                            origin_x: first,
-                            width,
-                            height: binding,
-                            ..GpuTile::default()
-                        };
-                        r.push_and_dispatch(cb, &tile, [width.div_ceil(TRACE_WORKGROUP_SIZE), 1]);
-                    }
+                    r.record_trace(kernel, count, count.max(1), binding, cb, set)
                 })
             })
             .and_then(|_| Ok(buffers.get(TAG_READBACK).mapped()?[..bytes.len()].to_vec()));
@@ -384,7 +368,7 @@ impl Renderer {
     pub fn scene_buffer_bytes(scene: &PreparedScene) -> u64 {
         scene_arrays(scene)
             .iter()
-            .map(|(_, b)| b.len().max(16) as u64)
+            .map(|a| a.bytes.len().max(16) as u64)
             .sum()
     }
 
@@ -418,7 +402,7 @@ impl Renderer {
         let limit = info.max_storage_buffer_range as u64;
         let mut arrays: Vec<(u32, u64)> = scene_arrays(scene)
             .iter()
-            .map(|(b, bytes)| (*b, bytes.len() as u64))
+            .map(|a| (a.binding, a.bytes.len() as u64))
             .collect();
         arrays.push((BINDING_VERTEX_COLORS, vertex_colors_bytes(scene)));
         for (binding, bytes) in arrays {
@@ -436,7 +420,7 @@ impl Renderer {
             } else if bytes > limit {
                 return Err(Error::Gpu(format!(
                     "the scene is too large for {}: its {name} buffer needs {}, the device allows {} per storage buffer (maxStorageBufferRange); use --backend cpu",
-                    self.context.info.name,
+                    info.name,
                     human_bytes(bytes),
                     human_bytes(limit)
                 )));
@@ -489,16 +473,20 @@ impl Renderer {
             vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         let mut uploads: Vec<(u32, &[u8], vk::BufferUsageFlags)> = scene_arrays(scene)
             .into_iter()
-            .map(|(b, bytes)| {
-                let usage = match texel_format(b) {
-                    Some(_) => {
-                        vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
-                            | vk::BufferUsageFlags::TRANSFER_DST
-                    }
-                    None => storage_usage,
-                };
-                (b, bytes, usage)
-            })
+            .map(
+                |SceneArray {
+                     binding: b, bytes, ..
+                 }| {
+                    let usage = match texel_format(b) {
+                        Some(_) => {
+                            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
+                                | vk::BufferUsageFlags::TRANSFER_DST
+                        }
+                        None => storage_usage,
+                    };
+                    (b, bytes, usage)
+                },
+            )
             .collect();
         uploads.push((BINDING_RAYS, as_bytes(run.rays), storage_usage));
         uploads.push((
@@ -867,7 +855,8 @@ impl Renderer {
     }
 
     /// The trace kernel over `ray_count` rays, in chunks of `chunk` rays each bound at its
-    /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups.
+    /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups. The layout
+    /// kernel is recorded the same way, over a scene array's elements in one chunk.
     fn record_trace(
         &self,
         trace: vk::Pipeline,
@@ -1050,24 +1039,41 @@ fn as_bytes<T: Pod>(items: &[T]) -> &[u8] {
 pub fn scene_array(scene: &PreparedScene, binding: u32) -> &[u8] {
     scene_arrays(scene)
         .into_iter()
-        .find(|(b, _)| *b == binding)
-        .map_or(&[], |(_, bytes)| bytes)
+        .find(|a| a.binding == binding)
+        .map_or(&[], |a| a.bytes)
 }
 
-/// The scene's arrays with their bindings.
-fn scene_arrays(scene: &PreparedScene) -> Vec<(u32, &[u8])> {
+/// One of the scene's arrays: its binding, its bytes and the size of one element.
+struct SceneArray<'a> {
+    binding: u32,
+    bytes: &'a [u8],
+    element_bytes: usize,
+}
+
+impl SceneArray<'_> {
+    fn new<T: Pod>(binding: u32, items: &[T]) -> SceneArray<'_> {
+        SceneArray {
+            binding,
+            bytes: as_bytes(items),
+            element_bytes: size_of::<T>(),
+        }
+    }
+}
+
+/// The scene's arrays.
+fn scene_arrays(scene: &PreparedScene) -> Vec<SceneArray<'_>> {
     vec![
-        (BINDING_NODES, as_bytes(&scene.nodes)),
-        (BINDING_TRIANGLES, as_bytes(&scene.triangles)),
-        (BINDING_TRIANGLE_INDICES, as_bytes(&scene.triangle_indices)),
-        (BINDING_VERTICES, as_bytes(&scene.vertices)),
-        (BINDING_VERTEX_MATERIALS, as_bytes(&scene.vertex_materials)),
-        (BINDING_MATERIALS, as_bytes(&scene.materials)),
-        (BINDING_LIGHTS, as_bytes(&scene.lights)),
-        (BINDING_SPHERES, as_bytes(&scene.spheres)),
-        (BINDING_PLANES, as_bytes(&scene.planes)),
-        (BINDING_TEXTURES, as_bytes(&scene.textures)),
-        (BINDING_TEXELS, as_bytes(&scene.texels)),
+        SceneArray::new(BINDING_NODES, &scene.nodes),
+        SceneArray::new(BINDING_TRIANGLES, &scene.triangles),
+        SceneArray::new(BINDING_TRIANGLE_INDICES, &scene.triangle_indices),
+        SceneArray::new(BINDING_VERTICES, &scene.vertices),
+        SceneArray::new(BINDING_VERTEX_MATERIALS, &scene.vertex_materials),
+        SceneArray::new(BINDING_MATERIALS, &scene.materials),
+        SceneArray::new(BINDING_LIGHTS, &scene.lights),
+        SceneArray::new(BINDING_SPHERES, &scene.spheres),
+        SceneArray::new(BINDING_PLANES, &scene.planes),
+        SceneArray::new(BINDING_TEXTURES, &scene.textures),
+        SceneArray::new(BINDING_TEXELS, &scene.texels),
     ]
 }
 

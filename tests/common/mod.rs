@@ -81,6 +81,15 @@ pub fn toml_scene(text: &str) -> Scene {
 
 /// A renderer, or `None` after a loud skip message where there is no Vulkan device;
 /// under CI a missing device fails the test. `what` names the tests for the message.
+/// [`gpu_renderer`] with the Khronos validation layer enabled where it is installed.
+pub fn validated_gpu_renderer(what: &str) -> Option<Renderer> {
+    let options = ContextOptions {
+        validation: true,
+        ..ContextOptions::default()
+    };
+    gpu_renderer(&options, what)
+}
+
 pub fn gpu_renderer(options: &ContextOptions, what: &str) -> Option<Renderer> {
     match Renderer::new(options) {
         Ok(r) => Some(r),
