@@ -100,18 +100,21 @@ impl Specialization {
         }
     }
 
-    /// The constants' values in `SPEC_*` id order; `aov` selects the render kernel's
-    /// outputs beside the image.
-    fn data(&self, aov: bool) -> [u32; 8] {
+    /// Each constant's `SPEC_*` id and value; `aov` selects the render kernel's outputs
+    /// beside the image.
+    fn constants(&self, aov: bool) -> [(u32, u32); 8] {
         [
-            self.stack_size,
-            self.whitted as u32,
-            self.area_lights as u32,
-            self.textures as u32,
-            self.transparent_shadows as u32,
-            aov as u32,
-            self.gouraud as u32,
-            self.analytic as u32,
+            (SPEC_STACK_SIZE, self.stack_size),
+            (SPEC_FEATURE_WHITTED, self.whitted as u32),
+            (SPEC_FEATURE_AREA_LIGHTS, self.area_lights as u32),
+            (SPEC_FEATURE_TEXTURES, self.textures as u32),
+            (
+                SPEC_FEATURE_TRANSPARENT_SHADOWS,
+                self.transparent_shadows as u32,
+            ),
+            (SPEC_FEATURE_AOV, aov as u32),
+            (SPEC_FEATURE_GOURAUD, self.gouraud as u32),
+            (SPEC_FEATURE_ANALYTIC, self.analytic as u32),
         ]
     }
 }
@@ -132,41 +135,31 @@ pub enum Kernel {
     Layout,
 }
 
+impl Kernel {
+    /// Number of kernels: one past the last variant.
+    const COUNT: usize = Kernel::Layout as usize + 1;
+}
+
 /// Layouts for one [`Specialization`], and the pipelines of the kernels made so far.
 /// Each pipeline is made when a run first needs it ([`Context::create_kernel`]): lavapipe
 /// takes about a tenth of a second to create one, even from its cache.
 pub struct Pipelines {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
-    render: Option<vk::Pipeline>,
-    render_aov: Option<vk::Pipeline>,
-    vertex: Option<vk::Pipeline>,
-    trace: Option<vk::Pipeline>,
-    layout_copy: Option<vk::Pipeline>,
+    /// Indexed by `Kernel as usize`.
+    kernels: [Option<vk::Pipeline>; Kernel::COUNT],
     pub specialization: Specialization,
 }
 
 impl Pipelines {
     fn slot(&mut self, kernel: Kernel) -> &mut Option<vk::Pipeline> {
-        match kernel {
-            Kernel::Render => &mut self.render,
-            Kernel::RenderAov => &mut self.render_aov,
-            Kernel::Vertex => &mut self.vertex,
-            Kernel::Trace => &mut self.trace,
-            Kernel::Layout => &mut self.layout_copy,
-        }
+        &mut self.kernels[kernel as usize]
     }
 
     /// The kernel's pipeline; an error when it was not made for this run.
     pub fn kernel(&self, kernel: Kernel) -> Result<vk::Pipeline, Error> {
-        let made = match kernel {
-            Kernel::Render => self.render,
-            Kernel::RenderAov => self.render_aov,
-            Kernel::Vertex => self.vertex,
-            Kernel::Trace => self.trace,
-            Kernel::Layout => self.layout_copy,
-        };
-        made.ok_or_else(|| Error::Gpu(format!("the {kernel:?} pipeline was not made")))
+        self.kernels[kernel as usize]
+            .ok_or_else(|| Error::Gpu(format!("the {kernel:?} pipeline was not made")))
     }
 }
 
@@ -207,11 +200,7 @@ impl Context {
         Ok(Pipelines {
             set_layout,
             layout,
-            render: None,
-            render_aov: None,
-            vertex: None,
-            trace: None,
-            layout_copy: None,
+            kernels: [None; Kernel::COUNT],
             specialization,
         })
     }
@@ -246,26 +235,17 @@ impl Context {
         // SAFETY: the SPIR-V was produced by glslang at build time.
         let module = unsafe { self.device.create_shader_module(&module_info, None) }
             .map_err(vk_error("creating a shader module"))?;
-        let ids = [
-            SPEC_STACK_SIZE,
-            SPEC_FEATURE_WHITTED,
-            SPEC_FEATURE_AREA_LIGHTS,
-            SPEC_FEATURE_TEXTURES,
-            SPEC_FEATURE_TRANSPARENT_SHADOWS,
-            SPEC_FEATURE_AOV,
-            SPEC_FEATURE_GOURAUD,
-            SPEC_FEATURE_ANALYTIC,
-        ];
-        let entries: Vec<vk::SpecializationMapEntry> = ids
+        let constants = specialization.constants(aov);
+        let entries: Vec<vk::SpecializationMapEntry> = constants
             .iter()
             .enumerate()
-            .map(|(i, &constant_id)| vk::SpecializationMapEntry {
+            .map(|(i, &(constant_id, _))| vk::SpecializationMapEntry {
                 constant_id,
                 offset: 4 * i as u32,
                 size: 4,
             })
             .collect();
-        let values = specialization.data(aov);
+        let values = constants.map(|(_, value)| value);
         let data: &[u8] = bytemuck::cast_slice(&values);
         let specialization = vk::SpecializationInfo::default()
             .map_entries(&entries)
@@ -294,10 +274,7 @@ impl Context {
     pub fn destroy_pipelines(&self, p: Pipelines) {
         // SAFETY: called only when no submitted work uses these objects.
         unsafe {
-            for pipeline in [p.render, p.render_aov, p.vertex, p.trace, p.layout_copy]
-                .into_iter()
-                .flatten()
-            {
+            for pipeline in p.kernels.into_iter().flatten() {
                 self.device.destroy_pipeline(pipeline, None);
             }
             self.device.destroy_pipeline_layout(p.layout, None);
