@@ -124,21 +124,23 @@ uint not_inlined(uint value) {
 
 // The scene's read-only arrays, bound as texel buffers of 32-bit words and read by one
 // load_* function per struct. lavapipe gathers a texel buffer's words in straight-line
-// SIMD code, where it reads a storage buffer lane by lane with a branch per word.
-layout(set = 0, binding = BINDING_NODES) uniform usamplerBuffer node_words;
-layout(set = 0, binding = BINDING_TRIANGLES) uniform usamplerBuffer triangle_words;
-layout(set = 0, binding = BINDING_TRIANGLE_INDICES) uniform usamplerBuffer triangle_index_words;
-layout(set = 0, binding = BINDING_VERTICES) uniform usamplerBuffer vertex_words;
-layout(set = 0, binding = BINDING_VERTEX_MATERIALS) uniform usamplerBuffer vertex_material_words;
-layout(set = 0, binding = BINDING_MATERIALS) uniform usamplerBuffer material_words;
-layout(set = 0, binding = BINDING_LIGHTS) uniform usamplerBuffer light_words;
-layout(set = 0, binding = BINDING_SPHERES) uniform usamplerBuffer sphere_words;
-layout(set = 0, binding = BINDING_PLANES) uniform usamplerBuffer plane_words;
-layout(set = 0, binding = BINDING_TEXTURES) uniform usamplerBuffer texture_words;
-layout(set = 0, binding = BINDING_TEXELS) uniform usamplerBuffer texel_words;
+// SIMD code, where it reads a storage buffer lane by lane with a branch per word. They
+// are declared as textures without a sampler (GL_EXT_samplerless_texture_functions):
+// a sampled image of buffer dimension is not valid SPIR-V, and Mesa 25 says so.
+layout(set = 0, binding = BINDING_NODES) uniform utextureBuffer node_words;
+layout(set = 0, binding = BINDING_TRIANGLES) uniform utextureBuffer triangle_words;
+layout(set = 0, binding = BINDING_TRIANGLE_INDICES) uniform utextureBuffer triangle_index_words;
+layout(set = 0, binding = BINDING_VERTICES) uniform utextureBuffer vertex_words;
+layout(set = 0, binding = BINDING_VERTEX_MATERIALS) uniform utextureBuffer vertex_material_words;
+layout(set = 0, binding = BINDING_MATERIALS) uniform utextureBuffer material_words;
+layout(set = 0, binding = BINDING_LIGHTS) uniform utextureBuffer light_words;
+layout(set = 0, binding = BINDING_SPHERES) uniform utextureBuffer sphere_words;
+layout(set = 0, binding = BINDING_PLANES) uniform utextureBuffer plane_words;
+layout(set = 0, binding = BINDING_TEXTURES) uniform utextureBuffer texture_words;
+layout(set = 0, binding = BINDING_TEXELS) uniform utextureBuffer texel_words;
 
 // Texel `texel` of a view: four words of an RGBA32UI view, the first of an R32UI one.
-uvec4 fetch_words(usamplerBuffer view, uint texel) {
+uvec4 fetch_words(utextureBuffer view, uint texel) {
     return texelFetch(view, int(texel));
 }
 

@@ -1,4 +1,5 @@
 #version 460
+#extension GL_EXT_samplerless_texture_functions : require
 // Copies one of the scene's arrays, element by element, through its load_* function into
 // the output at BINDING_RAY_HITS, for the tests: tests/gpu_loaders.rs compares the copy
 // with the bytes uploaded, and tests/layout.rs reads glslang's std430 offsets of every

@@ -1,4 +1,5 @@
 #version 460
+#extension GL_EXT_samplerless_texture_functions : require
 // One invocation per pixel of the tile in the push constants: the Whitted ray tree of
 // each camera ray (shading with shadow rays at every hit), the mean over the samples. Mirrors src/cpu/mod.rs.
 

@@ -1,4 +1,5 @@
 #version 460
+#extension GL_EXT_samplerless_texture_functions : require
 // Ray queries without shading, for the benchmark workloads: one invocation per ray of
 // the input buffer, closest hit or any hit (mode in tile.height), the first ray of this
 // dispatch in tile.origin_x and the count in tile.width. Mirrors the CPU side in

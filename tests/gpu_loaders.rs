@@ -58,5 +58,5 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
             "binding {binding} reads differently from its bytes"
         );
     }
-    assert!(specula::gpu::take_validation_messages().is_empty());
+    common::assert_no_validation_messages();
 }

@@ -8,7 +8,7 @@ mod common;
 use std::path::Path;
 
 use specula::bench::{BenchScene, cpu_trace};
-use specula::gpu::{Renderer, take_validation_messages};
+use specula::gpu::Renderer;
 use specula::layout::{TRACE_ANY, TRACE_CLOSEST};
 use specula::{RenderOptions, Scene, prepare};
 
@@ -60,8 +60,7 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             list.len()
         );
     }
-    let messages = take_validation_messages();
-    assert!(messages.is_empty(), "{}", messages.join("\n"));
+    common::assert_no_validation_messages();
 }
 
 #[test]

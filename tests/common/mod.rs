@@ -100,3 +100,13 @@ pub fn gpu_renderer(options: &ContextOptions, what: &str) -> Option<Renderer> {
         Err(e) => panic!("CI needs a Vulkan device (lavapipe) for {what}: {e}"),
     }
 }
+
+/// Fails with the validation layer's messages, if it sent any since the last call.
+pub fn assert_no_validation_messages() {
+    let messages = specula::gpu::take_validation_messages();
+    assert!(
+        messages.is_empty(),
+        "validation messages:\n{}",
+        messages.join("\n")
+    );
+}
