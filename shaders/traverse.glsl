@@ -34,13 +34,33 @@ vec3 safe_inverse(vec3 d) {
     return vec3(safe_inverse_component(d.x), safe_inverse_component(d.y), safe_inverse_component(d.z));
 }
 
+// min and max written as comparisons. GLSL's min and max return the other operand where
+// one is NaN, which lavapipe pays for with two more instructions each; no operand of the
+// slab test is NaN (safe_inverse keeps the inverse direction finite), and for all others
+// the comparison gives the same value.
+float min_of(float a, float b) {
+    return a < b ? a : b;
+}
+
+float max_of(float a, float b) {
+    return a > b ? a : b;
+}
+
+vec3 min_of(vec3 a, vec3 b) {
+    return mix(b, a, lessThan(a, b));
+}
+
+vec3 max_of(vec3 a, vec3 b) {
+    return mix(b, a, greaterThan(a, b));
+}
+
 float intersect_aabb(vec3 origin, vec3 inv_dir, GpuBvhNode node, float t_max) {
     vec3 t0 = (node.aabb_min - origin) * inv_dir;
     vec3 t1 = (node.aabb_max - origin) * inv_dir;
-    vec3 lo = min(t0, t1);
-    vec3 hi = max(t0, t1);
-    float t_near = max(max(max(lo.x, lo.y), lo.z), 0.0);
-    float t_far = min(min(min(hi.x, hi.y), hi.z), t_max);
+    vec3 lo = min_of(t0, t1);
+    vec3 hi = max_of(t0, t1);
+    float t_near = max_of(max_of(max_of(lo.x, lo.y), lo.z), 0.0);
+    float t_far = min_of(min_of(min_of(hi.x, hi.y), hi.z), t_max);
     return t_near <= t_far ? t_near : INFINITY;
 }
 
