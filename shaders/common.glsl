@@ -111,6 +111,10 @@ layout(set = 0, binding = BINDING_FRAME, std140) uniform FrameBlock {
     uint max_depth;
     uint transparent_shadows;
     uint _pad;
+    vec3 bvh_origin;
+    uint _pad_origin;
+    vec3 bvh_cell;
+    uint _pad_cell;
 } frame;
 
 // A push constant or frame value as a condition reads it. lavapipe (Mesa 22.3) looks for
@@ -153,10 +157,17 @@ float word_as_float(uint word) {
     return uintBitsToFloat(word);
 }
 
+// A node is one texel (GpuNode in src/layout.rs): its box as six 16-bit coordinates on
+// the grid of frame.bvh_origin and frame.bvh_cell, then first | count << NODE_COUNT_SHIFT.
+// dequantize_node in src/layout.rs does the same arithmetic, unfused (precise).
 GpuBvhNode load_node(uint i) {
-    uvec4 a = fetch_words(node_words, 2u * i);
-    uvec4 b = fetch_words(node_words, 2u * i + 1u);
-    return GpuBvhNode(words_as_vec3(a), a.w, words_as_vec3(b), b.w);
+    uvec4 a = fetch_words(node_words, i);
+    vec3 lo = vec3(float(a.x & 0xffffu), float(a.x >> 16u), float(a.y & 0xffffu));
+    vec3 hi = vec3(float(a.y >> 16u), float(a.z & 0xffffu), float(a.z >> 16u));
+    precise vec3 aabb_min = frame.bvh_origin + lo * frame.bvh_cell;
+    precise vec3 aabb_max = frame.bvh_origin + hi * frame.bvh_cell;
+    uint first = a.w & ((1u << NODE_COUNT_SHIFT) - 1u);
+    return GpuBvhNode(aabb_min, first, aabb_max, a.w >> NODE_COUNT_SHIFT);
 }
 
 GpuTriangle load_triangle(uint i) {

@@ -9,8 +9,12 @@ use obvhs::bvh2::builder::{build_bvh2, build_bvh2_from_tris};
 use obvhs::triangle::Triangle;
 use obvhs::{Boundable, BvhBuildParams};
 
+use glam::Vec3;
+
 use crate::error::Error;
-use crate::layout::{GpuBvhNode, MAX_BVH_DEPTH};
+use crate::layout::{
+    GpuBvhNode, GpuNode, MAX_BVH_DEPTH, NODE_COUNT_SHIFT, NODE_FIRST_LIMIT, NODE_GRID_CELLS,
+};
 
 /// obvhs's build presets, from fastest build to best traversal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -150,4 +154,51 @@ fn inner_depth(nodes: &[GpuBvhNode]) -> u32 {
         }
     }
     deepest
+}
+
+/// The grid of the GPU nodes of a tree with root `root`: its origin and cell size. The
+/// root spans two cells fewer than the grid, so that a box rounded outward by a cell
+/// past its rounding still fits on it without clamping at the top; at the bottom the
+/// clamp is at the origin, below every box.
+pub fn node_grid(root: &GpuBvhNode) -> ([f32; 3], [f32; 3]) {
+    let origin = Vec3::from(root.aabb_min);
+    let extent = Vec3::from(root.aabb_max) - origin;
+    // A flat axis still gets a positive cell, so that no division is by zero.
+    let cell = (extent / (NODE_GRID_CELLS - 2.0)).max(Vec3::splat(f32::MIN_POSITIVE));
+    (origin.into(), cell.into())
+}
+
+/// `node` on the grid `(origin, cell)` of its tree's root ([`node_grid`]), its box rounded
+/// outward and one cell more, so that it holds the exact box whatever the rounding. Its
+/// `count` must be at most `NODE_MAX_COUNT` and its `first` below [`NODE_FIRST_LIMIT`]
+/// (the GPU backend checks both first).
+pub fn quantize_node(node: &GpuBvhNode, (origin, cell): ([f32; 3], [f32; 3])) -> GpuNode {
+    let (origin, cell) = (Vec3::from(origin), Vec3::from(cell));
+    let lo = ((Vec3::from(node.aabb_min) - origin) / cell).floor() - Vec3::ONE;
+    let hi = ((Vec3::from(node.aabb_max) - origin) / cell).ceil() + Vec3::ONE;
+    let q = |v: f32| v.clamp(0.0, NODE_GRID_CELLS) as u32;
+    GpuNode {
+        corners: [
+            q(lo.x) | q(lo.y) << 16,
+            q(lo.z) | q(hi.x) << 16,
+            q(hi.y) | q(hi.z) << 16,
+        ],
+        first_count: node.first | node.count << NODE_COUNT_SHIFT,
+    }
+}
+
+/// The box, first and count the GPU's `load_node` reads from `node` (its arithmetic, in
+/// the same order).
+pub fn dequantize_node(node: &GpuNode, (origin, cell): ([f32; 3], [f32; 3])) -> GpuBvhNode {
+    let [a, b, c] = node.corners;
+    let half = |w: u32, high: bool| (if high { w >> 16 } else { w & 0xffff }) as f32;
+    let lo = Vec3::new(half(a, false), half(a, true), half(b, false));
+    let hi = Vec3::new(half(b, true), half(c, false), half(c, true));
+    let (origin, cell) = (Vec3::from(origin), Vec3::from(cell));
+    GpuBvhNode {
+        aabb_min: (origin + lo * cell).into(),
+        first: node.first_count & (NODE_FIRST_LIMIT - 1),
+        aabb_max: (origin + hi * cell).into(),
+        count: node.first_count >> NODE_COUNT_SHIFT,
+    }
 }

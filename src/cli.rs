@@ -661,7 +661,7 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         prepared.bvh_build_time.as_secs_f64(),
         prepare_time.as_secs_f64()
     );
-    let bvh_bytes = size_of_val(prepared.nodes.as_slice()) as u64;
+    let bvh_bytes = size_of_val(prepared.gpu_nodes()) as u64;
     let triangle_bytes = size_of_val(prepared.triangles.as_slice()) as u64;
     let buffer_bytes = gpu::Renderer::scene_buffer_bytes(&prepared);
     let per_triangle = |bytes: u64| bytes as f64 / prepared.triangles.len().max(1) as f64;

@@ -171,6 +171,30 @@ pub struct GpuBvhNode {
     pub count: u32,
 }
 
+/// Cells a GPU node's box has on each axis of its grid (see [`GpuNode`]).
+pub const NODE_GRID_CELLS: f32 = 65535.0;
+/// `GpuNode::first_count` holds `first | count << NODE_COUNT_SHIFT`.
+pub const NODE_COUNT_SHIFT: u32 = 27;
+/// The largest leaf a [`GpuNode`] holds, and one past the largest `first`.
+pub const NODE_MAX_COUNT: u32 = (1 << (32 - NODE_COUNT_SHIFT)) - 1;
+pub const NODE_FIRST_LIMIT: u32 = 1 << NODE_COUNT_SHIFT;
+
+/// A node of the binary BVH as the GPU reads it, 16 bytes: one texel, where a
+/// [`GpuBvhNode`] takes two (lavapipe 25 calls a function for each texel fetch).
+///
+/// The box is on a grid of [`NODE_GRID_CELLS`] cells an axis over the root's box
+/// (`GpuFrame::bvh_origin`, `bvh_cell`; `bvh::quantize_node`), rounded outward by a cell more than its
+/// rounding needs, so that it holds the exact box: the GPU's box tests may enter a
+/// little more, and its triangle tests, exact, find the same hits. `corners` packs the
+/// six 16-bit coordinates, min x, y, z then max x, y, z, two a word, low half first.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct GpuNode {
+    pub corners: [u32; 3],
+    /// `first | count << NODE_COUNT_SHIFT`, as in [`GpuBvhNode`].
+    pub first_count: u32,
+}
+
 /// One triangle in BVH leaf order, 48 bytes: the positions the ray test reads, plus what
 /// the hit needs to find its vertices and material.
 #[repr(C)]
@@ -289,7 +313,7 @@ pub struct GpuPlane {
     pub _pad: [u32; 3],
 }
 
-/// Camera and frame parameters, the uniform buffer, 128 bytes.
+/// Camera and frame parameters, the uniform buffer, 160 bytes.
 ///
 /// The primary ray through pixel `(x, y)` at sub-pixel offset `(sx, sy)` in `[0, 1)` is
 /// built from `px = 2 (x + sx) / width - 1`, `py = 1 - 2 (y + sy) / height`:
@@ -327,6 +351,11 @@ pub struct GpuFrame {
     /// occluders, tinted by their transparency.
     pub transparent_shadows: u32,
     pub _pad: u32,
+    /// The grid of the GPU's BVH nodes (`bvh::node_grid`): its origin and cell size.
+    pub bvh_origin: [f32; 3],
+    pub _pad_origin: u32,
+    pub bvh_cell: [f32; 3],
+    pub _pad_cell: u32,
 }
 
 /// One texture, 32 bytes: its texels are `texels[first_texel ..][.. width * height]`,
@@ -384,6 +413,7 @@ pub struct GpuTile {
 
 const _: () = {
     assert!(size_of::<GpuBvhNode>() == 32);
+    assert!(size_of::<GpuNode>() == 16);
     assert!(size_of::<GpuTriangle>() == 48);
     assert!(size_of::<GpuTriangleIndices>() == 12);
     assert!(size_of::<GpuVertex>() == 32);
@@ -391,7 +421,7 @@ const _: () = {
     assert!(size_of::<GpuLight>() == 144);
     assert!(size_of::<GpuSphere>() == 32);
     assert!(size_of::<GpuPlane>() == 32);
-    assert!(size_of::<GpuFrame>() == 128);
+    assert!(size_of::<GpuFrame>() == 160);
     assert!(size_of::<GpuTile>() == 32);
     assert!(size_of::<GpuRay>() == 32);
     assert!(size_of::<GpuTexture>() == 32);
@@ -420,6 +450,7 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("BINDING_TEXTURES", u(BINDING_TEXTURES)),
         ("BINDING_TEXELS", u(BINDING_TEXELS)),
         ("NO_TEXTURE", u(NO_TEXTURE)),
+        ("NODE_COUNT_SHIFT", u(NODE_COUNT_SHIFT)),
         ("WRAP_REPEAT", u(WRAP_REPEAT)),
         ("WRAP_CLAMP_TO_EDGE", u(WRAP_CLAMP_TO_EDGE)),
         ("WRAP_MIRRORED_REPEAT", u(WRAP_MIRRORED_REPEAT)),

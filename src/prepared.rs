@@ -1,8 +1,12 @@
 //! A [`Scene`] turned into the flat arrays both renderers read: exactly the buffers the
 //! GPU backend uploads, so that the CPU reference traverses and shades the same data.
+//! The one exception is the tree's nodes, which the GPU reads with their boxes on a grid,
+//! half the size ([`PreparedScene::gpu_nodes`]); their boxes hold the exact ones.
 
+use std::sync::OnceLock;
 use std::time::Duration;
 
+use crate::bvh::node_grid;
 use crate::bvh::{self, BvhPreset};
 use crate::cpu::bvh8::Bvh8;
 use crate::error::Error;
@@ -76,6 +80,8 @@ pub struct RenderOptions {
 pub struct PreparedScene {
     pub frame: GpuFrame,
     pub nodes: Vec<GpuBvhNode>,
+    /// `nodes` as the GPU reads them, made at the first upload ([`PreparedScene::gpu_nodes`]).
+    gpu_nodes: OnceLock<Vec<GpuNode>>,
     /// `nodes` collapsed to eight children a node, for single rays on the CPU; `None`
     /// where the tree does not collapse or was not wanted (`RenderOptions::gpu_only`).
     pub bvh8: Option<Bvh8>,
@@ -124,6 +130,19 @@ impl PreparedScene {
 
     pub fn height(&self) -> u32 {
         self.frame.height
+    }
+
+    /// `nodes` as the GPU reads them ([`GpuNode`], on the grid of `frame.bvh_origin` and
+    /// `frame.bvh_cell`), made at the first call and kept: a render on the CPU alone
+    /// never holds them.
+    pub fn gpu_nodes(&self) -> &[GpuNode] {
+        self.gpu_nodes.get_or_init(|| {
+            let grid = (self.frame.bvh_origin, self.frame.bvh_cell);
+            self.nodes
+                .iter()
+                .map(|n| bvh::quantize_node(n, grid))
+                .collect()
+        })
     }
 
     /// Whether any vertex needs the Gouraud pass.
@@ -262,6 +281,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
             ..frame(scene, width, height, spp, &flat.nodes, vertices.len())
         },
         bvh8,
+        gpu_nodes: OnceLock::new(),
         nodes: flat.nodes,
         triangles,
         triangle_indices,
@@ -405,6 +425,7 @@ fn frame(
         Projection::Orthographic { half_height } => (PROJECTION_ORTHOGRAPHIC, half_height),
     };
     let r = &scene.render;
+    let grid = nodes.first().map_or(([0.0; 3], [1.0; 3]), node_grid);
     GpuFrame {
         eye: c.eye.into(),
         projection,
@@ -429,6 +450,10 @@ fn frame(
         max_depth: 0,
         transparent_shadows: 0,
         _pad: 0,
+        bvh_origin: grid.0,
+        _pad_origin: 0,
+        bvh_cell: grid.1,
+        _pad_cell: 0,
     }
 }
 

@@ -45,7 +45,8 @@ fn a_texel_buffer_over_the_limit_is_refused_with_the_numbers() {
     };
     let scene = specula::scene::builtin::default_scene().unwrap();
     let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
-    let texels = 2 * prepared.nodes.len();
+    // One texel a node (GpuNode).
+    let texels = prepared.nodes.len();
     assert!(
         texels > 64,
         "the default scene's tree needs more than 64 texels"

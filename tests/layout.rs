@@ -180,7 +180,7 @@ fn rust_and_glsl_layouts_agree() {
             fields!(GpuFrame: eye, projection, forward, width, right, height, up, spp,
                 global_ambient, shadows, background, specular_model, light_count,
                 sphere_count, plane_count, node_count, vertex_count, max_depth,
-                transparent_shadows),
+                transparent_shadows, bvh_origin, bvh_cell),
         ),
         ("GpuRay", fields!(GpuRay: origin, t_max, direction)),
         ("GpuRayHit", fields!(GpuRayHit: t, kind, index)),
@@ -207,4 +207,42 @@ fn reflection_sees_a_deliberate_mismatch() {
         );
     });
     assert!(result.is_err());
+}
+
+/// The GPU's nodes keep the tree: each box, put on the grid and read back as `load_node`
+/// reads it, holds the exact box and exceeds it by at most two cells and a half on each
+/// side, and `first` and `count` come back unchanged.
+#[test]
+fn gpu_nodes_hold_their_exact_boxes() {
+    for path in [
+        "tests/data/Duck/Duck.gltf",
+        "tests/data/FlightHelmet/FlightHelmet.gltf",
+    ] {
+        let scene = specula::scene::Scene::load(std::path::Path::new(path)).unwrap();
+        let prepared = specula::prepare(&scene, &specula::RenderOptions::default()).unwrap();
+        let grid = (prepared.frame.bvh_origin, prepared.frame.bvh_cell);
+        assert_eq!(prepared.gpu_nodes().len(), prepared.nodes.len());
+        for (i, (exact, gpu)) in prepared.nodes.iter().zip(prepared.gpu_nodes()).enumerate() {
+            let read = specula::bvh::dequantize_node(gpu, grid);
+            assert_eq!(
+                (read.first, read.count),
+                (exact.first, exact.count),
+                "{path} node {i}"
+            );
+            for axis in 0..3 {
+                let slack = 2.5 * grid.1[axis];
+                let (lo, hi) = (exact.aabb_min[axis], exact.aabb_max[axis]);
+                assert!(
+                    read.aabb_min[axis] <= lo && read.aabb_min[axis] >= lo - slack,
+                    "{path} node {i} axis {axis}: min {} for {lo}",
+                    read.aabb_min[axis]
+                );
+                assert!(
+                    read.aabb_max[axis] >= hi && read.aabb_max[axis] <= hi + slack,
+                    "{path} node {i} axis {axis}: max {} for {hi}",
+                    read.aabb_max[axis]
+                );
+            }
+        }
+    }
 }
