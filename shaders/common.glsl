@@ -159,7 +159,7 @@ float word_as_float(uint word) {
 
 // A node is one texel (GpuNode in src/layout.rs): its box as six 16-bit coordinates on
 // the grid of frame.bvh_origin and frame.bvh_cell, then first | count << NODE_COUNT_SHIFT.
-// dequantize_node in src/layout.rs does the same arithmetic, unfused (precise).
+// dequantize_node in src/bvh.rs does the same arithmetic, unfused (precise).
 GpuBvhNode load_node(uint i) {
     uvec4 a = fetch_words(node_words, i);
     vec3 lo = vec3(float(a.x & 0xffffu), float(a.x >> 16u), float(a.y & 0xffffu));

@@ -1,15 +1,15 @@
 //! The one place obvhs is called: build a binary BVH over every triangle of the scene and
-//! flatten it into our own [`GpuBvhNode`] array, with the triangles gathered in leaf order.
+//! flatten it into our own [`GpuBvhNode`] array, with the triangles gathered in leaf order;
+//! and the nodes put on the grid the GPU reads them from ([`GpuNode`]).
 
 use std::time::{Duration, Instant};
 
 use bytemuck::TransparentWrapper;
+use glam::Vec3;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::builder::{build_bvh2, build_bvh2_from_tris};
 use obvhs::triangle::Triangle;
 use obvhs::{Boundable, BvhBuildParams};
-
-use glam::Vec3;
 
 use crate::error::Error;
 use crate::layout::{
@@ -66,7 +66,7 @@ impl BvhPreset {
 /// A triangle's positions seen as the primitive obvhs boxes.
 #[derive(bytemuck::TransparentWrapper)]
 #[repr(transparent)]
-struct TriangleBox([glam::Vec3; 3]);
+struct TriangleBox([Vec3; 3]);
 
 impl Boundable for TriangleBox {
     fn aabb(&self) -> Aabb {
@@ -90,7 +90,7 @@ pub struct FlatBvh {
 }
 
 /// Builds the BVH of `triangles` (positions, world space) with `preset`.
-pub fn build(triangles: &[[glam::Vec3; 3]], preset: BvhPreset) -> Result<FlatBvh, Error> {
+pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset) -> Result<FlatBvh, Error> {
     let start = Instant::now();
     if triangles.is_empty() {
         return Ok(FlatBvh::default());

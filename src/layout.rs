@@ -171,20 +171,23 @@ pub struct GpuBvhNode {
     pub count: u32,
 }
 
-/// Cells a GPU node's box has on each axis of its grid (see [`GpuNode`]).
+/// Cells on each axis of a GPU node's grid, the 16-bit coordinates' range (see
+/// [`GpuNode`]).
 pub const NODE_GRID_CELLS: f32 = 65535.0;
 /// `GpuNode::first_count` holds `first | count << NODE_COUNT_SHIFT`.
 pub const NODE_COUNT_SHIFT: u32 = 27;
-/// The largest leaf a [`GpuNode`] holds, and one past the largest `first`.
+/// The largest leaf a [`GpuNode`] holds.
 pub const NODE_MAX_COUNT: u32 = (1 << (32 - NODE_COUNT_SHIFT)) - 1;
+/// One past the largest `first` a [`GpuNode`] holds.
 pub const NODE_FIRST_LIMIT: u32 = 1 << NODE_COUNT_SHIFT;
 
 /// A node of the binary BVH as the GPU reads it, 16 bytes: one texel, where a
 /// [`GpuBvhNode`] takes two (lavapipe 25 calls a function for each texel fetch).
 ///
-/// The box is on a grid of [`NODE_GRID_CELLS`] cells an axis over the root's box
-/// (`GpuFrame::bvh_origin`, `bvh_cell`; `bvh::quantize_node`), rounded outward by a cell more than its
-/// rounding needs, so that it holds the exact box: the GPU's box tests may enter a
+/// The box is on a grid of [`NODE_GRID_CELLS`] cells an axis whose origin is the root's
+/// minimum corner (`GpuFrame::bvh_origin`, `bvh_cell`; `bvh::node_grid`), rounded outward
+/// by a cell more than its rounding needs (`bvh::quantize_node`), so that it holds the
+/// exact box: the GPU's box tests may enter a
 /// little more, and its triangle tests, exact, find the same hits. `corners` packs the
 /// six 16-bit coordinates, min x, y, z then max x, y, z, two a word, low half first.
 #[repr(C)]

@@ -6,8 +6,7 @@
 use std::sync::OnceLock;
 use std::time::Duration;
 
-use crate::bvh::node_grid;
-use crate::bvh::{self, BvhPreset};
+use crate::bvh::{self, BvhPreset, node_grid};
 use crate::cpu::bvh8::Bvh8;
 use crate::error::Error;
 use crate::layout::*;

@@ -155,7 +155,7 @@ fn gpu_aovs_match_the_cpu() {
         c.fraction_over(2) <= 0.001 && c.fraction_over(8) <= 0.0001,
         "{c:?}"
     );
-    common::assert_no_validation_messages();
+    common::assert_no_validation_messages("gpu_aovs_match_the_cpu");
 }
 
 #[test]

@@ -186,7 +186,7 @@ fn an_image_bound_in_bands_equals_the_cpu_image() {
         c.max_difference <= 2,
         "bands differ from the CPU image: {c:?}"
     );
-    common::assert_no_validation_messages();
+    common::assert_no_validation_messages("an_image_bound_in_bands_equals_the_cpu_image");
 }
 
 #[test]
@@ -241,7 +241,9 @@ fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
     let (b, _) = staged.trace(&prepared, &rays.random, mode).unwrap();
     assert_eq!(a, b, "the two uploads trace different hits");
     assert!(a.iter().any(|h| h.kind != 0), "no ray hits anything");
-    common::assert_no_validation_messages();
+    common::assert_no_validation_messages(
+        "a_staged_upload_renders_and_traces_what_an_upload_in_place_does",
+    );
 }
 
 #[test]

@@ -86,5 +86,5 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
             "binding {binding} reads differently from its bytes"
         );
     }
-    common::assert_no_validation_messages();
+    common::assert_no_validation_messages("every_load_function_reads_back_the_bytes_uploaded");
 }

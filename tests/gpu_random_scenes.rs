@@ -9,7 +9,6 @@ mod common;
 
 use glam::Vec3;
 use specula::compare::compare;
-use specula::gpu::take_validation_messages;
 use specula::scene::{
     AreaShape, Light, LightKind, Material, Mesh, Plane, Projection, Scene, Sphere, Spot,
 };
@@ -187,7 +186,6 @@ fn random_scenes_agree_between_backends() {
             100.0 * c.fraction_over(8),
             c.max_difference
         );
-        let messages = take_validation_messages();
-        assert!(messages.is_empty(), "case {case}: {}", messages.join("\n"));
+        common::assert_no_validation_messages(&format!("case {case}"));
     }
 }

@@ -60,7 +60,7 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             list.len()
         );
     }
-    common::assert_no_validation_messages();
+    common::assert_no_validation_messages(name);
 }
 
 #[test]

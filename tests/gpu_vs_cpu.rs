@@ -27,7 +27,7 @@ use common::{load_scene, toml_scene};
 use glam::Vec3;
 use specula::compare::compare;
 use specula::cpu::traverse::{self, HIT_NONE, Ray};
-use specula::gpu::{Renderer, take_validation_messages};
+use specula::gpu::Renderer;
 use specula::layout::NO_MATERIAL;
 use specula::scene::{Scene, ShadingMode};
 use specula::{PreparedScene, RenderOptions, prepare, shading};
@@ -168,12 +168,7 @@ fn check(name: &str, scene: &Scene, options: RenderOptions) {
         let (gpu, _) = renderer
             .render(&prepared)
             .unwrap_or_else(|e| panic!("{name}: GPU render failed: {e}"));
-        let messages = take_validation_messages();
-        assert!(
-            messages.is_empty(),
-            "{name}: validation messages:\n{}",
-            messages.join("\n")
-        );
+        common::assert_no_validation_messages(name);
         let srgb = scene.render.srgb;
         let c = compare(&gpu, &cpu, srgb, &[2, 8]);
         let over_2 = c.fraction_over(2);

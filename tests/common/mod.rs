@@ -79,8 +79,6 @@ pub fn toml_scene(text: &str) -> Scene {
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// A renderer, or `None` after a loud skip message where there is no Vulkan device;
-/// under CI a missing device fails the test. `what` names the tests for the message.
 /// [`gpu_renderer`] with the Khronos validation layer enabled where it is installed.
 pub fn validated_gpu_renderer(what: &str) -> Option<Renderer> {
     let options = ContextOptions {
@@ -90,6 +88,8 @@ pub fn validated_gpu_renderer(what: &str) -> Option<Renderer> {
     gpu_renderer(&options, what)
 }
 
+/// A renderer, or `None` after a loud skip message where there is no Vulkan device;
+/// under CI a missing device fails the test. `what` names the tests for the message.
 pub fn gpu_renderer(options: &ContextOptions, what: &str) -> Option<Renderer> {
     match Renderer::new(options) {
         Ok(r) => Some(r),
@@ -101,12 +101,13 @@ pub fn gpu_renderer(options: &ContextOptions, what: &str) -> Option<Renderer> {
     }
 }
 
-/// Fails with the validation layer's messages, if it sent any since the last call.
-pub fn assert_no_validation_messages() {
+/// Fails with the validation layer's messages, if it sent any since the last call;
+/// `context` (a scene or case) heads the failure.
+pub fn assert_no_validation_messages(context: &str) {
     let messages = specula::gpu::take_validation_messages();
     assert!(
         messages.is_empty(),
-        "validation messages:\n{}",
+        "{context}: validation messages:\n{}",
         messages.join("\n")
     );
 }
