@@ -233,15 +233,50 @@ GpuLight load_light(uint i) {
     return l;
 }
 
+// The spheres and planes of a scene with few of them (GpuAnalytic in src/layout.rs), as
+// texels. The loops over them are unrolled where SPHERE_COUNT and PLANE_COUNT are
+// constants, and at those constant addresses lavapipe reads the block once for all lanes.
+layout(set = 0, binding = BINDING_ANALYTIC, std140) uniform AnalyticBlock {
+    uvec4 spheres[2 * ANALYTIC_SPHERES];
+    uvec4 planes[2 * ANALYTIC_PLANES];
+} analytic;
+
+// The scene's sphere and plane counts where AnalyticBlock holds them, else
+// COUNT_FROM_FRAME: the loops then run to the frame's count over the texel buffers.
+layout(constant_id = SPEC_SPHERE_COUNT) const uint SPHERE_COUNT = COUNT_FROM_FRAME;
+layout(constant_id = SPEC_PLANE_COUNT) const uint PLANE_COUNT = COUNT_FROM_FRAME;
+
+uint sphere_count() {
+    return SPHERE_COUNT != COUNT_FROM_FRAME ? SPHERE_COUNT : not_inlined(frame.sphere_count);
+}
+
+uint plane_count() {
+    return PLANE_COUNT != COUNT_FROM_FRAME ? PLANE_COUNT : not_inlined(frame.plane_count);
+}
+
 GpuSphere load_sphere(uint i) {
-    uvec4 a = fetch_words(sphere_words, 2u * i);
-    uvec4 b = fetch_words(sphere_words, 2u * i + 1u);
+    uvec4 a;
+    uvec4 b;
+    if (SPHERE_COUNT != COUNT_FROM_FRAME) {
+        a = analytic.spheres[2u * i];
+        b = analytic.spheres[2u * i + 1u];
+    } else {
+        a = fetch_words(sphere_words, 2u * i);
+        b = fetch_words(sphere_words, 2u * i + 1u);
+    }
     return GpuSphere(words_as_vec3(a), word_as_float(a.w), b.x, uint[3](b.y, b.z, b.w));
 }
 
 GpuPlane load_plane(uint i) {
-    uvec4 a = fetch_words(plane_words, 2u * i);
-    uvec4 b = fetch_words(plane_words, 2u * i + 1u);
+    uvec4 a;
+    uvec4 b;
+    if (PLANE_COUNT != COUNT_FROM_FRAME) {
+        a = analytic.planes[2u * i];
+        b = analytic.planes[2u * i + 1u];
+    } else {
+        a = fetch_words(plane_words, 2u * i);
+        b = fetch_words(plane_words, 2u * i + 1u);
+    }
     return GpuPlane(words_as_vec3(a), word_as_float(a.w), b.x, uint[3](b.y, b.z, b.w));
 }
 

@@ -230,13 +230,13 @@ bool traverse_any(Ray ray, float t_max) {
 Hit closest_hit(Ray ray, float t_max) {
     Hit hit = hit_none(t_max);
     if (FEATURE_ANALYTIC) {
-        for (uint i = 0u; i < not_inlined(frame.plane_count); ++i) {
+        for (uint i = 0u; i < plane_count(); ++i) {
             float t;
             if (intersect_plane(ray, load_plane(i), hit.t, t)) {
                 hit = Hit(t, HIT_PLANE, i, 0.0, 0.0);
             }
         }
-        for (uint i = 0u; i < not_inlined(frame.sphere_count); ++i) {
+        for (uint i = 0u; i < sphere_count(); ++i) {
             float t;
             if (intersect_sphere(ray, load_sphere(i), hit.t, t)) {
                 hit = Hit(t, HIT_SPHERE, i, 0.0, 0.0);
@@ -249,13 +249,13 @@ Hit closest_hit(Ray ray, float t_max) {
 
 bool any_hit(Ray ray, float t_max) {
     if (FEATURE_ANALYTIC) {
-        for (uint i = 0u; i < not_inlined(frame.plane_count); ++i) {
+        for (uint i = 0u; i < plane_count(); ++i) {
             float t;
             if (intersect_plane(ray, load_plane(i), t_max, t)) {
                 return true;
             }
         }
-        for (uint i = 0u; i < not_inlined(frame.sphere_count); ++i) {
+        for (uint i = 0u; i < sphere_count(); ++i) {
             float t;
             if (intersect_sphere(ray, load_sphere(i), t_max, t)) {
                 return true;

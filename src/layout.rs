@@ -46,8 +46,11 @@ pub const BINDING_TEXTURES: u32 = 14;
 /// Descriptor binding of every texture's texels, one linear RGBA `vec4` each (lavapipe
 /// has no descriptor indexing, so all textures share one buffer and are filtered by hand).
 pub const BINDING_TEXELS: u32 = 15;
+/// Descriptor binding of the uniform [`GpuAnalytic`]: the spheres and planes of a scene
+/// with few of them, read at the addresses of unrolled loops.
+pub const BINDING_ANALYTIC: u32 = 16;
 /// Number of descriptor bindings in the one descriptor set.
-pub const BINDING_COUNT: u32 = 16;
+pub const BINDING_COUNT: u32 = 17;
 
 /// Workgroup width of the render kernel: lavapipe's subgroup size of 8. render.comp maps
 /// each SIMD batch of eight invocations to a 4 × 2 block of pixels, for an 8 × 8
@@ -84,6 +87,19 @@ pub const SPEC_FEATURE_AOV: u32 = 5;
 pub const SPEC_FEATURE_GOURAUD: u32 = 6;
 /// Specialization constant id: whether the scene has spheres or planes.
 pub const SPEC_FEATURE_ANALYTIC: u32 = 7;
+/// Specialization constant id: the scene's sphere count where [`GpuAnalytic`] holds its
+/// spheres (at most [`ANALYTIC_SPHERES`]), else [`COUNT_FROM_FRAME`].
+pub const SPEC_SPHERE_COUNT: u32 = 8;
+/// Specialization constant id: the scene's plane count where [`GpuAnalytic`] holds its
+/// planes (at most [`ANALYTIC_PLANES`]), else [`COUNT_FROM_FRAME`].
+pub const SPEC_PLANE_COUNT: u32 = 9;
+/// `SPEC_SPHERE_COUNT`, `SPEC_PLANE_COUNT`: the kernels loop to the frame's count, over
+/// the texel buffer.
+pub const COUNT_FROM_FRAME: u32 = u32::MAX;
+/// Most spheres [`GpuAnalytic`] holds.
+pub const ANALYTIC_SPHERES: usize = 8;
+/// Most planes [`GpuAnalytic`] holds.
+pub const ANALYTIC_PLANES: usize = 8;
 /// Deepest BVH either traversal accepts; the GPU stack is sized from the real depth, the CPU
 /// keeps a fixed array of this size.
 pub const MAX_BVH_DEPTH: usize = 256;
@@ -316,6 +332,20 @@ pub struct GpuPlane {
     pub _pad: [u32; 3],
 }
 
+/// The spheres and planes of a scene with at most [`ANALYTIC_SPHERES`] spheres, and
+/// likewise planes, 512 bytes, a uniform buffer beside their texel buffers.
+///
+/// Every ray tests every sphere and plane, in loops that the kernels unroll when the
+/// count is a specialization constant (`SPEC_SPHERE_COUNT`, `SPEC_PLANE_COUNT`); at the
+/// unrolled loops' constant addresses lavapipe reads a uniform buffer once for all
+/// SIMD lanes, where it calls a function per texel fetch. Unused slots are zero.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuAnalytic {
+    pub spheres: [GpuSphere; ANALYTIC_SPHERES],
+    pub planes: [GpuPlane; ANALYTIC_PLANES],
+}
+
 /// Camera and frame parameters, the uniform buffer, 160 bytes.
 ///
 /// The primary ray through pixel `(x, y)` at sub-pixel offset `(sx, sy)` in `[0, 1)` is
@@ -425,6 +455,7 @@ const _: () = {
     assert!(size_of::<GpuSphere>() == 32);
     assert!(size_of::<GpuPlane>() == 32);
     assert!(size_of::<GpuFrame>() == 160);
+    assert!(size_of::<GpuAnalytic>() == 512);
     assert!(size_of::<GpuTile>() == 32);
     assert!(size_of::<GpuRay>() == 32);
     assert!(size_of::<GpuTexture>() == 32);
@@ -452,6 +483,7 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("BINDING_RAY_HITS", u(BINDING_RAY_HITS)),
         ("BINDING_TEXTURES", u(BINDING_TEXTURES)),
         ("BINDING_TEXELS", u(BINDING_TEXELS)),
+        ("BINDING_ANALYTIC", u(BINDING_ANALYTIC)),
         ("NO_TEXTURE", u(NO_TEXTURE)),
         ("NODE_COUNT_SHIFT", u(NODE_COUNT_SHIFT)),
         ("WRAP_REPEAT", u(WRAP_REPEAT)),
@@ -474,6 +506,11 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("SPEC_FEATURE_AOV", u(SPEC_FEATURE_AOV)),
         ("SPEC_FEATURE_GOURAUD", u(SPEC_FEATURE_GOURAUD)),
         ("SPEC_FEATURE_ANALYTIC", u(SPEC_FEATURE_ANALYTIC)),
+        ("SPEC_SPHERE_COUNT", u(SPEC_SPHERE_COUNT)),
+        ("SPEC_PLANE_COUNT", u(SPEC_PLANE_COUNT)),
+        ("COUNT_FROM_FRAME", u(COUNT_FROM_FRAME)),
+        ("ANALYTIC_SPHERES", u(ANALYTIC_SPHERES as u32)),
+        ("ANALYTIC_PLANES", u(ANALYTIC_PLANES as u32)),
         ("PROJECTION_PERSPECTIVE", u(PROJECTION_PERSPECTIVE)),
         ("PROJECTION_ORTHOGRAPHIC", u(PROJECTION_ORTHOGRAPHIC)),
         ("SHADING_FLAT", u(SHADING_FLAT)),

@@ -1,6 +1,7 @@
 //! The kernels read the scene's arrays through texel buffers, one `load_*` function per
-//! struct in shaders/common.glsl. The layout kernel copies each array through its
-//! function; the copy must be the array's bytes.
+//! struct in shaders/common.glsl, and a scene's few spheres and planes from a uniform
+//! block. The layout kernel copies each array through its function; the copy must be
+//! the array's bytes.
 
 mod common;
 
@@ -87,4 +88,36 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
         );
     }
     common::assert_no_validation_messages("every_load_function_reads_back_the_bytes_uploaded");
+}
+
+/// A scene with more spheres and planes than `GpuAnalytic` holds: `load_sphere` and
+/// `load_plane` read their texel buffers, and still the bytes uploaded. (The test above
+/// reads the default scene's few from the uniform block.)
+#[test]
+fn sphere_and_plane_loaders_read_past_the_uniform_block() {
+    let Some(mut renderer) =
+        common::validated_gpu_renderer("the load-function test past the uniform block")
+    else {
+        return;
+    };
+    let scene = specula::scene::builtin::default_scene().unwrap();
+    let mut prepared = prepare(&scene, &RenderOptions::default()).unwrap();
+    prepared
+        .spheres
+        .resize(ANALYTIC_SPHERES + 1, GpuSphere::default());
+    prepared
+        .planes
+        .resize(ANALYTIC_PLANES + 3, GpuPlane::default());
+    let mut word = 0;
+    fill(&mut prepared.spheres, &mut word);
+    fill(&mut prepared.planes, &mut word);
+    for binding in [BINDING_SPHERES, BINDING_PLANES] {
+        let copy = renderer.copy_through_loaders(&prepared, binding).unwrap();
+        assert_eq!(
+            copy,
+            scene_array(&prepared, binding),
+            "binding {binding} reads differently from its bytes"
+        );
+    }
+    common::assert_no_validation_messages("sphere_and_plane_loaders_read_past_the_uniform_block");
 }

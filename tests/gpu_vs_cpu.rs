@@ -511,6 +511,54 @@ fn orthographic_and_empty() {
     );
 }
 
+/// Past `ANALYTIC_SPHERES` spheres, or `ANALYTIC_PLANES` planes, the kernels loop over
+/// that kind in its texel buffer instead of the uniform block: the default scene with a
+/// row of small spheres behind it, then with walls and a ceiling around it.
+#[test]
+fn more_spheres_or_planes_than_the_uniform_block_holds() {
+    use specula::layout::{ANALYTIC_PLANES, ANALYTIC_SPHERES};
+    use specula::scene::{Plane, Sphere};
+    let mut spheres = specula::scene::builtin::default_scene().unwrap();
+    let extra = ANALYTIC_SPHERES + 2 - spheres.spheres.len();
+    for i in 0..extra {
+        spheres.spheres.push(Sphere {
+            center: Vec3::new(-4.0 + 8.0 * i as f32 / extra as f32, 0.4, -5.5),
+            radius: 0.4,
+            material: i as u32 % spheres.materials.len() as u32,
+        });
+    }
+    check(
+        "spheres past the uniform block",
+        &spheres,
+        RenderOptions::default(),
+    );
+
+    let mut planes = specula::scene::builtin::default_scene().unwrap();
+    let walls = [
+        (Vec3::Z, 9.0),
+        (Vec3::NEG_Z, 14.0),
+        (Vec3::X, 9.0),
+        (Vec3::NEG_X, 9.0),
+        (Vec3::NEG_Y, 12.0),
+        (Vec3::new(1.0, 0.0, 1.0).normalize(), 12.0),
+        (Vec3::new(-1.0, 0.0, 1.0).normalize(), 12.0),
+        (Vec3::new(1.0, -1.0, -1.0).normalize(), 16.0),
+    ];
+    for (i, (normal, d)) in walls.into_iter().enumerate() {
+        planes.planes.push(Plane {
+            normal,
+            d,
+            material: i as u32 % planes.materials.len() as u32,
+        });
+    }
+    assert!(planes.planes.len() > ANALYTIC_PLANES);
+    check(
+        "planes past the uniform block",
+        &planes,
+        RenderOptions::default(),
+    );
+}
+
 #[test]
 fn gltf_samples() {
     for path in [

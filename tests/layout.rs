@@ -182,6 +182,7 @@ fn rust_and_glsl_layouts_agree() {
                 sphere_count, plane_count, node_count, vertex_count, max_depth,
                 transparent_shadows, bvh_origin, bvh_cell),
         ),
+        ("AnalyticBlock", fields!(GpuAnalytic: spheres, planes)),
         ("GpuRay", fields!(GpuRay: origin, t_max, direction)),
         ("GpuRayHit", fields!(GpuRayHit: t, kind, index)),
         (

@@ -56,7 +56,7 @@ pub fn texel_bytes(format: vk::Format) -> u64 {
 /// The descriptor type of each binding.
 pub fn descriptor_type(binding: u32) -> vk::DescriptorType {
     match binding {
-        BINDING_FRAME => vk::DescriptorType::UNIFORM_BUFFER,
+        BINDING_FRAME | BINDING_ANALYTIC => vk::DescriptorType::UNIFORM_BUFFER,
         b if texel_format(b).is_some() => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
         b if is_dynamic(b) => vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         _ => vk::DescriptorType::STORAGE_BUFFER,
@@ -74,6 +74,20 @@ pub struct Specialization {
     pub transparent_shadows: bool,
     pub gouraud: bool,
     pub analytic: bool,
+    /// `SPEC_SPHERE_COUNT`: the sphere count where [`GpuAnalytic`] holds the spheres.
+    pub sphere_count: u32,
+    /// `SPEC_PLANE_COUNT`: likewise for the planes.
+    pub plane_count: u32,
+}
+
+/// `count` as `SPEC_SPHERE_COUNT` or `SPEC_PLANE_COUNT` gives it, for a kind of which
+/// [`GpuAnalytic`] holds `capacity`: the count where they fit, else [`COUNT_FROM_FRAME`].
+pub fn uniform_count(count: usize, capacity: usize) -> u32 {
+    if count <= capacity {
+        count as u32
+    } else {
+        COUNT_FROM_FRAME
+    }
 }
 
 impl Specialization {
@@ -97,12 +111,14 @@ impl Specialization {
             transparent_shadows: scene.frame.transparent_shadows != 0,
             gouraud: scene.has_gouraud(),
             analytic: !scene.spheres.is_empty() || !scene.planes.is_empty(),
+            sphere_count: uniform_count(scene.spheres.len(), ANALYTIC_SPHERES),
+            plane_count: uniform_count(scene.planes.len(), ANALYTIC_PLANES),
         }
     }
 
     /// Each constant's `SPEC_*` id and value; `aov` selects the render kernel's outputs
     /// beside the image.
-    fn constants(&self, aov: bool) -> [(u32, u32); 8] {
+    fn constants(&self, aov: bool) -> [(u32, u32); 10] {
         [
             (SPEC_STACK_SIZE, self.stack_size),
             (SPEC_FEATURE_WHITTED, self.whitted as u32),
@@ -115,6 +131,8 @@ impl Specialization {
             (SPEC_FEATURE_AOV, aov as u32),
             (SPEC_FEATURE_GOURAUD, self.gouraud as u32),
             (SPEC_FEATURE_ANALYTIC, self.analytic as u32),
+            (SPEC_SPHERE_COUNT, self.sphere_count),
+            (SPEC_PLANE_COUNT, self.plane_count),
         ]
     }
 }

@@ -13,6 +13,7 @@ use super::buffers::Buffer;
 use super::context::{Context, ContextOptions};
 use super::pipeline::{
     Kernel, Pipelines, Specialization, descriptor_type, is_dynamic, texel_bytes, texel_format,
+    uniform_count,
 };
 use super::vk_error;
 use crate::RenderStats;
@@ -366,6 +367,7 @@ impl Renderer {
     fn scene_device_bytes(scene: &PreparedScene) -> u64 {
         Renderer::scene_buffer_bytes(scene)
             + size_of::<GpuFrame>() as u64
+            + size_of::<GpuAnalytic>() as u64
             + vertex_colors_bytes(scene)
     }
 
@@ -504,7 +506,13 @@ impl Renderer {
                 },
             )
             .collect();
+        let analytic = analytic_block(scene);
         uploads.push((BINDING_RAYS, as_bytes(run.rays), storage_usage));
+        uploads.push((
+            BINDING_ANALYTIC,
+            bytemuck::bytes_of(&analytic),
+            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+        ));
         uploads.push((
             BINDING_FRAME,
             bytemuck::bytes_of(&scene.frame),
@@ -1093,6 +1101,19 @@ fn scene_arrays(scene: &PreparedScene) -> Vec<SceneArray<'_>> {
     ]
 }
 
+/// The scene's spheres and planes as [`GpuAnalytic`] holds them: a kind that fits in
+/// full, as `Specialization::for_scene` counts it, and zeros for one that does not.
+fn analytic_block(scene: &PreparedScene) -> GpuAnalytic {
+    let mut block = GpuAnalytic::default();
+    if uniform_count(scene.spheres.len(), ANALYTIC_SPHERES) != COUNT_FROM_FRAME {
+        block.spheres[..scene.spheres.len()].copy_from_slice(&scene.spheres);
+    }
+    if uniform_count(scene.planes.len(), ANALYTIC_PLANES) != COUNT_FROM_FRAME {
+        block.planes[..scene.planes.len()].copy_from_slice(&scene.planes);
+    }
+    block
+}
+
 fn vertex_colors_bytes(scene: &PreparedScene) -> u64 {
     if scene.has_gouraud() {
         scene.vertices.len() as u64 * 32
@@ -1118,6 +1139,7 @@ fn binding_name(binding: u32) -> &'static str {
         BINDING_RAY_HITS => "ray hits",
         BINDING_TEXTURES => "textures",
         BINDING_TEXELS => "texels",
+        BINDING_ANALYTIC => "spheres and planes (uniform)",
         _ => "output",
     }
 }
