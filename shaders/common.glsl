@@ -308,6 +308,9 @@ layout(push_constant) uniform TileBlock {
 
 // Traversal stack entries, set from the BVH's real depth at pipeline creation.
 layout(constant_id = SPEC_STACK_SIZE) const uint STACK_SIZE = 64;
+// Ray stack entries of the Whitted walk, the scene's max_depth plus one: lavapipe zeroes
+// a kernel's local arrays at every batch of invocations.
+layout(constant_id = SPEC_RAY_STACK_SIZE) const uint RAY_STACK_SIZE = MAX_RAY_DEPTH + 1u;
 
 // Features the scene uses, set at pipeline creation (gpu/pipeline.rs): the driver's
 // compiler drops the code of the others, which keeps the SIMD kernel of a simple scene

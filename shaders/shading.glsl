@@ -338,7 +338,7 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
         Surface s;
         return local_color(camera_ray, hit, shading_seed(pixel, sample_index, 0u), s);
     }
-    PendingRay stack[MAX_RAY_DEPTH + 1u];
+    PendingRay stack[RAY_STACK_SIZE];
     stack[0] = PendingRay(camera_ray, vec3(1.0), 0u);
     uint stack_size = 1u;
     vec3 color = vec3(0.0);

@@ -93,6 +93,9 @@ pub const SPEC_SPHERE_COUNT: u32 = 8;
 /// Specialization constant id: the scene's plane count where [`GpuAnalytic`] holds its
 /// planes (at most [`ANALYTIC_PLANES`]), else [`COUNT_FROM_FRAME`].
 pub const SPEC_PLANE_COUNT: u32 = 9;
+/// Specialization constant id: entries of the render kernel's ray stack, the scene's
+/// `max_depth` plus one.
+pub const SPEC_RAY_STACK_SIZE: u32 = 10;
 /// `SPEC_SPHERE_COUNT`, `SPEC_PLANE_COUNT`: the kernels loop to the frame's count, over
 /// the texel buffer.
 pub const COUNT_FROM_FRAME: u32 = u32::MAX;
@@ -508,6 +511,7 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("SPEC_FEATURE_ANALYTIC", u(SPEC_FEATURE_ANALYTIC)),
         ("SPEC_SPHERE_COUNT", u(SPEC_SPHERE_COUNT)),
         ("SPEC_PLANE_COUNT", u(SPEC_PLANE_COUNT)),
+        ("SPEC_RAY_STACK_SIZE", u(SPEC_RAY_STACK_SIZE)),
         ("COUNT_FROM_FRAME", u(COUNT_FROM_FRAME)),
         ("ANALYTIC_SPHERES", u(ANALYTIC_SPHERES as u32)),
         ("ANALYTIC_PLANES", u(ANALYTIC_PLANES as u32)),

@@ -78,6 +78,8 @@ pub struct Specialization {
     pub sphere_count: u32,
     /// `SPEC_PLANE_COUNT`: likewise for the planes.
     pub plane_count: u32,
+    /// `SPEC_RAY_STACK_SIZE`: the scene's `max_depth` plus one.
+    pub ray_stack_size: u32,
 }
 
 /// `count` as `SPEC_SPHERE_COUNT` or `SPEC_PLANE_COUNT` gives it, for a kind of which
@@ -113,12 +115,13 @@ impl Specialization {
             analytic: !scene.spheres.is_empty() || !scene.planes.is_empty(),
             sphere_count: uniform_count(scene.spheres.len(), ANALYTIC_SPHERES),
             plane_count: uniform_count(scene.planes.len(), ANALYTIC_PLANES),
+            ray_stack_size: scene.frame.max_depth + 1,
         }
     }
 
     /// Each constant's `SPEC_*` id and value; `aov` selects the render kernel's outputs
     /// beside the image.
-    fn constants(&self, aov: bool) -> [(u32, u32); 10] {
+    fn constants(&self, aov: bool) -> [(u32, u32); 11] {
         [
             (SPEC_STACK_SIZE, self.stack_size),
             (SPEC_FEATURE_WHITTED, self.whitted as u32),
@@ -133,6 +136,7 @@ impl Specialization {
             (SPEC_FEATURE_ANALYTIC, self.analytic as u32),
             (SPEC_SPHERE_COUNT, self.sphere_count),
             (SPEC_PLANE_COUNT, self.plane_count),
+            (SPEC_RAY_STACK_SIZE, self.ray_stack_size),
         ]
     }
 }
