@@ -131,8 +131,13 @@ uint hit_material(Hit hit) {
 }
 
 vec3 shadow_transmittance(Ray ray, float t_max) {
+    // Most shadow rays reach their light, which an any-hit query tells exactly (it tests
+    // the same primitives over the same interval as the closest hits below) and sooner.
+    if (!any_hit(ray, t_max)) {
+        return vec3(1.0);
+    }
     if (!FEATURE_TRANSPARENT_SHADOWS || not_inlined(frame.transparent_shadows) == 0u) {
-        return any_hit(ray, t_max) ? vec3(0.0) : vec3(1.0);
+        return vec3(0.0);
     }
     vec3 transmittance = vec3(1.0);
     float remaining = t_max;

@@ -214,12 +214,13 @@ pub fn illuminate(
 /// surfaces crossed otherwise (the shadow is tinted by them; refraction does not bend
 /// shadow rays). Without transparent materials this is a plain any-hit query.
 pub fn shadow_transmittance(scene: &PreparedScene, ray: Ray, t_max: f32) -> Vec3 {
+    // Most shadow rays reach their light, which an any-hit query tells exactly (it tests
+    // the same primitives over the same interval as the closest hits below) and sooner.
+    if !traverse::any_hit(scene, &ray, t_max) {
+        return Vec3::ONE;
+    }
     if scene.frame.transparent_shadows == 0 {
-        return if traverse::any_hit(scene, &ray, t_max) {
-            Vec3::ZERO
-        } else {
-            Vec3::ONE
-        };
+        return Vec3::ZERO;
     }
     let mut transmittance = Vec3::ONE;
     let mut ray = ray;
