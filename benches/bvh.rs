@@ -1,4 +1,5 @@
-//! BVH build per preset on the million-triangle sample scene.
+//! BVH build per preset on the million-triangle sample scene, the binary tree alone and
+//! with the GPU's wide tree.
 //! `cargo bench --bench bvh`; figures go to criterion's report, never into tests.
 
 use std::path::Path;
@@ -25,7 +26,10 @@ fn bvh_build(c: &mut Criterion) {
     group.sample_size(10);
     for preset in BvhPreset::ALL {
         group.bench_function(preset.name(), |b| {
-            b.iter(|| bvh::build(&tris, preset).expect("build"))
+            b.iter(|| bvh::build(&tris, preset, false).expect("build"))
+        });
+        group.bench_function(format!("{} with the GPU's wide tree", preset.name()), |b| {
+            b.iter(|| bvh::build(&tris, preset, true).expect("build"))
         });
     }
     group.finish();

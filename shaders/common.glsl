@@ -2,11 +2,18 @@
 // src/layout.rs field by field (tests/layout.rs checks the offsets); binding numbers and
 // constants come from src/layout.rs as macro definitions.
 
-struct GpuBvhNode {
-    vec3 aabb_min;
-    uint first;
-    vec3 aabb_max;
-    uint count;
+struct GpuWideNode {
+    vec3 p;
+    uint e_imask;
+    uint child_base;
+    uint primitive_base;
+    uvec2 meta;
+    uvec2 min_x;
+    uvec2 max_x;
+    uvec2 min_y;
+    uvec2 max_y;
+    uvec2 min_z;
+    uvec2 max_z;
 };
 
 struct GpuTriangle {
@@ -111,10 +118,10 @@ layout(set = 0, binding = BINDING_FRAME, std140) uniform FrameBlock {
     uint max_depth;
     uint transparent_shadows;
     uint _pad;
-    vec3 bvh_origin;
-    uint _pad_origin;
-    vec3 bvh_cell;
-    uint _pad_cell;
+    vec3 bvh_min;
+    uint _pad_min;
+    vec3 bvh_max;
+    uint _pad_max;
 } frame;
 
 // A push constant or frame value as a condition reads it. lavapipe (Mesa 22.3) looks for
@@ -157,17 +164,14 @@ float word_as_float(uint word) {
     return uintBitsToFloat(word);
 }
 
-// A node is one texel (GpuNode in src/layout.rs): its box as six 16-bit coordinates on
-// the grid of frame.bvh_origin and frame.bvh_cell, then first | count << NODE_COUNT_SHIFT.
-// dequantize_node in src/bvh.rs does the same arithmetic, unfused (precise).
-GpuBvhNode load_node(uint i) {
-    uvec4 a = fetch_words(node_words, i);
-    vec3 lo = vec3(float(a.x & 0xffffu), float(a.x >> 16u), float(a.y & 0xffffu));
-    vec3 hi = vec3(float(a.y >> 16u), float(a.z & 0xffffu), float(a.z >> 16u));
-    precise vec3 aabb_min = frame.bvh_origin + lo * frame.bvh_cell;
-    precise vec3 aabb_max = frame.bvh_origin + hi * frame.bvh_cell;
-    uint first = a.w & ((1u << NODE_COUNT_SHIFT) - 1u);
-    return GpuBvhNode(aabb_min, first, aabb_max, a.w >> NODE_COUNT_SHIFT);
+// A node of the wide tree is five texels (GpuWideNode in src/layout.rs).
+GpuWideNode load_node(uint i) {
+    uvec4 a = fetch_words(node_words, 5u * i);
+    uvec4 b = fetch_words(node_words, 5u * i + 1u);
+    uvec4 c = fetch_words(node_words, 5u * i + 2u);
+    uvec4 d = fetch_words(node_words, 5u * i + 3u);
+    uvec4 e = fetch_words(node_words, 5u * i + 4u);
+    return GpuWideNode(words_as_vec3(a), a.w, b.x, b.y, b.zw, c.xy, c.zw, d.xy, d.zw, e.xy, e.zw);
 }
 
 GpuTriangle load_triangle(uint i) {

@@ -10,7 +10,7 @@ layout(local_size_x = TRACE_WORKGROUP_SIZE) in;
 
 #include "common.glsl"
 
-layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer NodeCopy { GpuBvhNode node_copy[]; };
+layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer NodeCopy { GpuWideNode node_copy[]; };
 layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer TriangleCopy { GpuTriangle triangle_copy[]; };
 layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer TriangleIndexCopy {
     GpuTriangleIndices triangle_index_copy[];

@@ -38,6 +38,8 @@ void main() {
         ray_hits[index] = GpuRayHit(0.0, any_hit(ray, r.t_max) ? 1u : 0u, 0u, 0u);
     } else {
         Hit hit = closest_hit(ray, r.t_max);
-        ray_hits[index] = GpuRayHit(hit.t, hit.kind, hit.index, 0u);
+        // A triangle by its scene-order index: the GPU's triangle slots are not the CPU's.
+        uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
+        ray_hits[index] = GpuRayHit(hit.t, hit.kind, primitive, 0u);
     }
 }

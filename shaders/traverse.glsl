@@ -54,16 +54,6 @@ vec3 max_of(vec3 a, vec3 b) {
     return mix(b, a, greaterThan(a, b));
 }
 
-float intersect_aabb(vec3 origin, vec3 inv_dir, GpuBvhNode node, float t_max) {
-    vec3 t0 = (node.aabb_min - origin) * inv_dir;
-    vec3 t1 = (node.aabb_max - origin) * inv_dir;
-    vec3 lo = min_of(t0, t1);
-    vec3 hi = max_of(t0, t1);
-    float t_near = max_of(max_of(max_of(lo.x, lo.y), lo.z), 0.0);
-    float t_far = min_of(min_of(min_of(hi.x, hi.y), hi.z), t_max);
-    return t_near <= t_far ? t_near : INFINITY;
-}
-
 // Möller–Trumbore, both faces. Returns true with (t, u, v) on a hit at 0 < t < t_max.
 bool intersect_triangle(Ray ray, GpuTriangle tri, float t_max, out vec3 tuv) {
     tuv = vec3(0.0);
@@ -120,61 +110,120 @@ bool intersect_plane(Ray ray, GpuPlane plane, float t_max, out float t) {
     return t > 0.0 && t < t_max;
 }
 
-// Both traversals are "while-while" (Aila and Laine, "Understanding the Efficiency of
-// Ray Traversal on GPUs", HPG 2009): an inner loop walks inner nodes until it reaches a
-// leaf, then the leaf's triangles are tested. The visiting order is that of the CPU's
-// single loop; the split only keeps the SIMD lanes of a batch in the same phase.
+// Both traversals walk the compressed eight-wide tree as Ylitie, Karras and Laine do
+// ("Efficient Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017):
+// a node's hit children form a group, a mask of bits in the top byte ordered nearest
+// first for the ray's octant, and its hit leaves a mask of triangle bits in the low 24.
+// The stack holds the groups not yet visited. lavapipe calls a function for each texel
+// fetch: five fetch a node's eight child boxes, where the binary tree took one for each.
+
+// Per byte, which bits of a child's meta byte to flip for the ray's octant: an inner
+// child's slot, XORed with this, is its place in the nearest-first order.
+uint octant_inverse(vec3 d) {
+    return (d.x < 0.0 ? 0u : 0x04040404u) | (d.y < 0.0 ? 0u : 0x02020202u) | (d.z < 0.0 ? 0u : 0x01010101u);
+}
+
+uint byte_of(uvec2 bytes, uint c) {
+    return ((c < 4u ? bytes.x : bytes.y) >> (8u * (c & 3u))) & 0xffu;
+}
+
+// The slab test's far distance, enlarged by a few ulps: with eight-bit boxes a box may be
+// flat on an axis, and rounding must not miss what it holds (Pharr, Jakob and Humphreys,
+// "Physically Based Rendering", 4th ed., 6.8.2).
+const float SLAB_FAR_SCALE = 1.0000008;
+
+// The hit mask of node n's children within (0, t_max): for each inner child hit, its
+// order bit in the top byte; for each leaf hit, its triangles' bits in the low 24.
+uint intersect_children(GpuWideNode n, vec3 origin, vec3 inv_dir, uint octant, float t_max) {
+    uvec3 e = (uvec3(n.e_imask, n.e_imask >> 8u, n.e_imask >> 16u) & 0xffu) << 23u;
+    vec3 scale = uintBitsToFloat(e) * inv_dir;
+    vec3 shift = (n.p - origin) * inv_dir;
+    uint hit_mask = 0u;
+    for (uint c = 0u; c < 8u; ++c) {
+        uint meta = byte_of(n.meta, c);
+        if (meta == 0u) {
+            continue;
+        }
+        vec3 lo = vec3(float(byte_of(n.min_x, c)), float(byte_of(n.min_y, c)), float(byte_of(n.min_z, c)));
+        vec3 hi = vec3(float(byte_of(n.max_x, c)), float(byte_of(n.max_y, c)), float(byte_of(n.max_z, c)));
+        vec3 t0 = lo * scale + shift;
+        vec3 t1 = hi * scale + shift;
+        vec3 near = min_of(t0, t1);
+        vec3 far = max_of(t0, t1);
+        float t_near = max_of(max_of(max_of(near.x, near.y), near.z), 0.0);
+        float t_far = min_of(min_of(min_of(far.x, far.y), far.z), t_max) * SLAB_FAR_SCALE;
+        if (t_near <= t_far) {
+            // Inner children have bits 3 and 4 set: their slot is reordered by the octant.
+            bool inner = (meta & (meta << 1u) & 0x10u) != 0u;
+            uint bit_index = (meta ^ (inner ? (octant & 0xffu) : 0u)) & 0x1fu;
+            hit_mask |= ((meta >> 5u) & 7u) << bit_index;
+        }
+    }
+    return hit_mask;
+}
+
+// Whether the ray meets the tree's root box within (0, t_max), from the frame: most
+// shadow rays of an open scene miss it, without a fetch.
+bool meets_root(vec3 origin, vec3 inv_dir, float t_max) {
+    vec3 t0 = (frame.bvh_min - origin) * inv_dir;
+    vec3 t1 = (frame.bvh_max - origin) * inv_dir;
+    vec3 near = min_of(t0, t1);
+    vec3 far = max_of(t0, t1);
+    float t_near = max_of(max_of(max_of(near.x, near.y), near.z), 0.0);
+    return t_near <= min_of(min_of(min_of(far.x, far.y), far.z), t_max) * SLAB_FAR_SCALE;
+}
+
+// The node of the nearest child left in a node group, which it removes from the group.
+uint next_child(inout uvec2 group, uint octant) {
+    uint bits = group.y;
+    uint order = uint(findMSB(bits));
+    group.y &= ~(1u << order);
+    uint slot = (order - 24u) ^ (octant & 0xffu);
+    // The inner children are stored in slot order: count those in lower slots (the low
+    // byte of a group is its node's inner mask).
+    return group.x + bitCount(bits & ~(0xffffffffu << slot));
+}
+
 void traverse_closest(Ray ray, inout Hit hit) {
     if (not_inlined(frame.node_count) == 0u) {
         return;
     }
     vec3 inv_dir = safe_inverse(ray.direction);
-    if (intersect_aabb(ray.origin, inv_dir, load_node(0), hit.t) == INFINITY) {
+    if (!meets_root(ray.origin, inv_dir, hit.t)) {
         return;
     }
-    uint stack[STACK_SIZE];
+    uint octant = octant_inverse(ray.direction);
+    uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
-    uint current = 0u;
+    // The root alone, as the group of a parent above it.
+    uvec2 node_group = uvec2(0u, 0x80000000u);
     for (;;) {
-        GpuBvhNode node = load_node(current);
-        bool exhausted = false;
-        while (node.count == 0u) {
-            uint left = node.first;
-            uint right = node.first + 1u;
-            float t_left = intersect_aabb(ray.origin, inv_dir, load_node(left), hit.t);
-            float t_right = intersect_aabb(ray.origin, inv_dir, load_node(right), hit.t);
-            if (t_left == INFINITY && t_right == INFINITY) {
-                if (stack_size == 0u) {
-                    exhausted = true;
-                    break;
-                }
-                current = stack[--stack_size];
-            } else if (t_left == INFINITY) {
-                current = right;
-            } else if (t_right == INFINITY) {
-                current = left;
-            } else if (t_left <= t_right) {
-                stack[stack_size++] = right;
-                current = left;
-            } else {
-                stack[stack_size++] = left;
-                current = right;
+        uvec2 triangle_group = uvec2(0u);
+        if ((node_group.y & 0xff000000u) != 0u) {
+            uint child = next_child(node_group, octant);
+            if ((node_group.y & 0xff000000u) != 0u) {
+                stack[stack_size++] = node_group;
             }
-            node = load_node(current);
+            GpuWideNode n = load_node(child);
+            uint hit_mask = intersect_children(n, ray.origin, inv_dir, octant, hit.t);
+            node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
+            triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
         }
-        if (exhausted) {
-            return;
-        }
-        for (uint i = node.first; i < node.first + node.count; ++i) {
+        while (triangle_group.y != 0u) {
+            uint k = uint(findMSB(triangle_group.y));
+            triangle_group.y &= ~(1u << k);
+            uint i = triangle_group.x + k;
             vec3 tuv;
             if (intersect_triangle(ray, load_triangle(i), hit.t, tuv)) {
                 hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
             }
         }
-        if (stack_size == 0u) {
-            return;
+        if ((node_group.y & 0xff000000u) == 0u) {
+            if (stack_size == 0u) {
+                return;
+            }
+            node_group = stack[--stack_size];
         }
-        current = stack[--stack_size];
     }
 }
 
@@ -183,47 +232,39 @@ bool traverse_any(Ray ray, float t_max) {
         return false;
     }
     vec3 inv_dir = safe_inverse(ray.direction);
-    if (intersect_aabb(ray.origin, inv_dir, load_node(0), t_max) == INFINITY) {
+    if (!meets_root(ray.origin, inv_dir, t_max)) {
         return false;
     }
-    uint stack[STACK_SIZE];
+    uint octant = octant_inverse(ray.direction);
+    uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
-    uint current = 0u;
+    uvec2 node_group = uvec2(0u, 0x80000000u);
     for (;;) {
-        GpuBvhNode node = load_node(current);
-        bool exhausted = false;
-        while (node.count == 0u) {
-            uint left = node.first;
-            uint right = node.first + 1u;
-            bool hit_left = intersect_aabb(ray.origin, inv_dir, load_node(left), t_max) != INFINITY;
-            bool hit_right = intersect_aabb(ray.origin, inv_dir, load_node(right), t_max) != INFINITY;
-            if (hit_left || hit_right) {
-                current = hit_left ? left : right;
-                if (hit_left && hit_right) {
-                    stack[stack_size++] = right;
-                }
-            } else {
-                if (stack_size == 0u) {
-                    exhausted = true;
-                    break;
-                }
-                current = stack[--stack_size];
+        uvec2 triangle_group = uvec2(0u);
+        if ((node_group.y & 0xff000000u) != 0u) {
+            uint child = next_child(node_group, octant);
+            if ((node_group.y & 0xff000000u) != 0u) {
+                stack[stack_size++] = node_group;
             }
-            node = load_node(current);
+            GpuWideNode n = load_node(child);
+            uint hit_mask = intersect_children(n, ray.origin, inv_dir, octant, t_max);
+            node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
+            triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
         }
-        if (exhausted) {
-            return false;
-        }
-        for (uint i = node.first; i < node.first + node.count; ++i) {
+        while (triangle_group.y != 0u) {
+            uint k = uint(findMSB(triangle_group.y));
+            triangle_group.y &= ~(1u << k);
             vec3 tuv;
-            if (intersect_triangle(ray, load_triangle(i), t_max, tuv)) {
+            if (intersect_triangle(ray, load_triangle(triangle_group.x + k), t_max, tuv)) {
                 return true;
             }
         }
-        if (stack_size == 0u) {
-            return false;
+        if ((node_group.y & 0xff000000u) == 0u) {
+            if (stack_size == 0u) {
+                return false;
+            }
+            node_group = stack[--stack_size];
         }
-        current = stack[--stack_size];
     }
 }
 

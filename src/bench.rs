@@ -22,7 +22,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::cpu::packet;
-use crate::cpu::traverse::{self, HIT_NONE, Ray};
+use crate::cpu::traverse::{self, HIT_NONE, HIT_TRIANGLE, Ray};
 use crate::error::Error;
 use crate::gpu::Renderer;
 use crate::layout::{GpuRay, GpuRayHit, TRACE_ANY, TRACE_CLOSEST};
@@ -273,10 +273,15 @@ pub fn cpu_trace_into(scene: &PreparedScene, rays: &[GpuRay], mode: u32, hits: &
             } else {
                 let found = packet::closest_hit(scene, rays, t_max);
                 for (out, hit) in out.iter_mut().zip(found) {
+                    let index = if hit.kind == HIT_TRIANGLE {
+                        scene.triangles[hit.index as usize].scene_index
+                    } else {
+                        hit.index
+                    };
                     *out = GpuRayHit {
                         t: hit.t,
                         kind: hit.kind,
-                        index: hit.index,
+                        index,
                         _pad: 0,
                     };
                 }

@@ -1,20 +1,28 @@
 //! The one place obvhs is called: build a binary BVH over every triangle of the scene and
-//! flatten it into our own [`GpuBvhNode`] array, with the triangles gathered in leaf order;
-//! and the nodes put on the grid the GPU reads them from ([`GpuNode`]).
+//! flatten it into our own [`GpuBvhNode`] array, with the triangles gathered in leaf order,
+//! for the CPU; and from the same build, before its leaves are collapsed, the compressed
+//! eight-wide tree the GPU traverses ([`GpuWideNode`]).
 
 use std::time::{Duration, Instant};
 
 use bytemuck::TransparentWrapper;
 use glam::Vec3;
 use obvhs::aabb::Aabb;
-use obvhs::bvh2::builder::{build_bvh2, build_bvh2_from_tris};
+use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::bvh2::leaf_collapser::collapse;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
+use obvhs::ploc::PlocBuilder;
 use obvhs::triangle::Triangle;
 use obvhs::{Boundable, BvhBuildParams};
 
 use crate::error::Error;
-use crate::layout::{
-    GpuBvhNode, GpuNode, MAX_BVH_DEPTH, NODE_COUNT_SHIFT, NODE_FIRST_LIMIT, NODE_GRID_CELLS,
-};
+use crate::layout::{GpuBvhNode, GpuWideNode, MAX_BVH_DEPTH};
+
+/// Most triangles a leaf child of a wide node holds (its count is three bits of unary).
+const WIDE_LEAF_TRIANGLES: u32 = 3;
 
 /// obvhs's build presets, from fastest build to best traversal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -85,19 +93,33 @@ pub struct FlatBvh {
     pub primitive_order: Vec<u32>,
     /// Number of inner nodes on the longest root-to-leaf path: the traversal stack size.
     pub depth: u32,
+    /// The GPU's tree over the same triangles.
+    pub wide: WideBvh,
     /// Wall time of the build and the flattening.
     pub build_time: Duration,
 }
 
-/// Builds the BVH of `triangles` (positions, world space) with `preset`.
-pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset) -> Result<FlatBvh, Error> {
+/// A compressed eight-wide BVH: nodes, `nodes[0]` the root, and the input triangle of each
+/// slot its leaves refer to.
+#[derive(Clone, Debug, Default)]
+pub struct WideBvh {
+    pub nodes: Vec<GpuWideNode>,
+    pub primitive_order: Vec<u32>,
+    /// Node groups the GPU's traversal stack must hold: the tree's depth.
+    pub depth: u32,
+}
+
+/// Builds the BVH of `triangles` (positions, world space) with `preset`, and where `wide`
+/// is set the GPU's wide tree (its conversion takes about two thirds of the binary
+/// build's time).
+pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<FlatBvh, Error> {
     let start = Instant::now();
     if triangles.is_empty() {
         return Ok(FlatBvh::default());
     }
     let params = preset.params();
-    let bvh = if params.pre_split {
-        // Spatial splits clip the triangles themselves.
+    let (bvh, cwbvh) = if params.pre_split {
+        // Spatial splits clip the triangles themselves, in each of the two builds.
         let tris: Vec<Triangle> = triangles
             .iter()
             .map(|t| Triangle {
@@ -106,14 +128,41 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset) -> Result<FlatBvh, Erro
                 v2: t[2].into(),
             })
             .collect();
-        build_bvh2_from_tris(&tris, params, &mut Duration::default())
-    } else {
-        // Only the boxes matter: build from the positions in place, without a copy.
-        build_bvh2(
-            TriangleBox::wrap_slice(triangles),
-            params,
-            &mut Duration::default(),
+        let wide_params = BvhBuildParams {
+            max_prims_per_leaf: WIDE_LEAF_TRIANGLES,
+            ..params
+        };
+        (
+            build_bvh2_from_tris(&tris, params, &mut Duration::default()),
+            wide.then(|| build_cwbvh_from_tris(&tris, wide_params, &mut Duration::default())),
         )
+    } else {
+        // obvhs's build_bvh2, with the wide tree converted from its binary tree of one
+        // triangle a leaf before the leaves are collapsed. Only the boxes matter: it
+        // builds from the positions in place, without a copy.
+        let boxes = TriangleBox::wrap_slice(triangles);
+        let mut bvh = PlocBuilder::with_capacity(boxes.len()).build(
+            params.ploc_search_distance,
+            boxes,
+            (0..boxes.len() as u32).collect::<Vec<_>>(),
+            params.sort_precision,
+            params.search_depth_threshold,
+        );
+        let mut reinsertion = ReinsertionOptimizer::default();
+        reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
+        let cwbvh = wide.then(|| bvh2_to_cwbvh(&bvh, WIDE_LEAF_TRIANGLES, true, false));
+        collapse(
+            &mut bvh,
+            params.max_prims_per_leaf.clamp(1, 255),
+            params.collapse_traversal_cost,
+        );
+        reinsertion.run(
+            &mut bvh,
+            params.reinsertion_batch_ratio
+                * params.post_collapse_reinsertion_batch_ratio_multiplier,
+            None,
+        );
+        (bvh, cwbvh)
     };
 
     let nodes: Vec<GpuBvhNode> = bvh
@@ -136,8 +185,50 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset) -> Result<FlatBvh, Erro
         nodes,
         primitive_order: bvh.primitive_indices,
         depth,
+        wide: cwbvh.map(wide_bvh).unwrap_or_default(),
         build_time: start.elapsed(),
     })
+}
+
+/// obvhs's wide tree in our layout, with its depth.
+fn wide_bvh(cwbvh: CwBvh) -> WideBvh {
+    let nodes: Vec<GpuWideNode> = cwbvh
+        .nodes
+        .iter()
+        .map(|n| GpuWideNode {
+            p: n.p.into(),
+            e_imask: [n.e[0], n.e[1], n.e[2], n.imask],
+            child_base: n.child_base_idx,
+            primitive_base: n.primitive_base_idx,
+            meta: n.child_meta,
+            min_x: n.child_min_x,
+            max_x: n.child_max_x,
+            min_y: n.child_min_y,
+            max_y: n.child_max_y,
+            min_z: n.child_min_z,
+            max_z: n.child_max_z,
+        })
+        .collect();
+    let depth = wide_depth(&nodes);
+    WideBvh {
+        nodes,
+        primitive_order: cwbvh.primitive_indices,
+        depth,
+    }
+}
+
+/// The number of nodes on the longest root-to-leaf path of a wide tree.
+fn wide_depth(nodes: &[GpuWideNode]) -> u32 {
+    let mut deepest = 0;
+    let mut stack = vec![(0u32, 1u32)];
+    while let Some((index, depth)) = stack.pop() {
+        deepest = deepest.max(depth);
+        let node = &nodes[index as usize];
+        for k in 0..node.e_imask[3].count_ones() {
+            stack.push((node.child_base + k, depth + 1));
+        }
+    }
+    deepest
 }
 
 /// The largest number of inner nodes on a root-to-leaf path.
@@ -154,51 +245,4 @@ fn inner_depth(nodes: &[GpuBvhNode]) -> u32 {
         }
     }
     deepest
-}
-
-/// The grid of the GPU nodes of a tree with root `root`: its origin and cell size. The
-/// root spans two cells fewer than the grid, so that a box rounded outward by a cell
-/// past its rounding still fits on it without clamping at the top; at the bottom the
-/// clamp is at the origin, below every box.
-pub fn node_grid(root: &GpuBvhNode) -> ([f32; 3], [f32; 3]) {
-    let origin = Vec3::from(root.aabb_min);
-    let extent = Vec3::from(root.aabb_max) - origin;
-    // A flat axis still gets a positive cell, so that no division is by zero.
-    let cell = (extent / (NODE_GRID_CELLS - 2.0)).max(Vec3::splat(f32::MIN_POSITIVE));
-    (origin.into(), cell.into())
-}
-
-/// `node` on the grid `(origin, cell)` of its tree's root ([`node_grid`]), its box rounded
-/// outward and one cell more, so that it holds the exact box whatever the rounding. Its
-/// `count` must be at most `NODE_MAX_COUNT` and its `first` below [`NODE_FIRST_LIMIT`]
-/// (the GPU backend checks both first).
-pub fn quantize_node(node: &GpuBvhNode, (origin, cell): ([f32; 3], [f32; 3])) -> GpuNode {
-    let (origin, cell) = (Vec3::from(origin), Vec3::from(cell));
-    let lo = ((Vec3::from(node.aabb_min) - origin) / cell).floor() - Vec3::ONE;
-    let hi = ((Vec3::from(node.aabb_max) - origin) / cell).ceil() + Vec3::ONE;
-    let q = |v: f32| v.clamp(0.0, NODE_GRID_CELLS) as u32;
-    GpuNode {
-        corners: [
-            q(lo.x) | q(lo.y) << 16,
-            q(lo.z) | q(hi.x) << 16,
-            q(hi.y) | q(hi.z) << 16,
-        ],
-        first_count: node.first | node.count << NODE_COUNT_SHIFT,
-    }
-}
-
-/// The box, first and count the GPU's `load_node` reads from `node` (its arithmetic, in
-/// the same order).
-pub fn dequantize_node(node: &GpuNode, (origin, cell): ([f32; 3], [f32; 3])) -> GpuBvhNode {
-    let [a, b, c] = node.corners;
-    let half = |w: u32, high: bool| (if high { w >> 16 } else { w & 0xffff }) as f32;
-    let lo = Vec3::new(half(a, false), half(a, true), half(b, false));
-    let hi = Vec3::new(half(b, true), half(c, false), half(c, true));
-    let (origin, cell) = (Vec3::from(origin), Vec3::from(cell));
-    GpuBvhNode {
-        aabb_min: (origin + lo * cell).into(),
-        first: node.first_count & (NODE_FIRST_LIMIT - 1),
-        aabb_max: (origin + hi * cell).into(),
-        count: node.first_count >> NODE_COUNT_SHIFT,
-    }
 }

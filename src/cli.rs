@@ -370,6 +370,7 @@ fn render(args: RenderArgs) -> Result<()> {
             Backend::Gpu => true,
             Backend::Auto => args.device.is_some(),
         },
+        cpu_only: matches!(args.backend, Backend::Cpu),
     };
     if let Some((index, count)) = args.tile {
         let width = args.width.unwrap_or(scene.width);
@@ -654,15 +655,17 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         );
     }
     outln!(
-        "bvh:        {} nodes, depth {}, preset {}, built in {:.3} s (prepare {:.3} s)",
+        "bvh:        {} nodes, depth {}; GPU {} eight-wide nodes, depth {}; preset {}, built in {:.3} s (prepare {:.3} s)",
         prepared.nodes.len(),
         prepared.bvh_depth,
+        prepared.wide_nodes.len(),
+        prepared.wide_depth,
         preset.name(),
         prepared.bvh_build_time.as_secs_f64(),
         prepare_time.as_secs_f64()
     );
-    let bvh_bytes = size_of_val(prepared.gpu_nodes()) as u64;
-    let triangle_bytes = size_of_val(prepared.triangles.as_slice()) as u64;
+    let bvh_bytes = size_of_val(prepared.wide_nodes.as_slice()) as u64;
+    let triangle_bytes = size_of_val(prepared.gpu_triangles()) as u64;
     let buffer_bytes = gpu::Renderer::scene_buffer_bytes(&prepared);
     let per_triangle = |bytes: u64| bytes as f64 / prepared.triangles.len().max(1) as f64;
     outln!(

@@ -13,11 +13,12 @@ use bytemuck::{Pod, Zeroable};
 
 /// Descriptor binding of the uniform [`GpuFrame`].
 pub const BINDING_FRAME: u32 = 0;
-/// Descriptor binding of the `[GpuBvhNode]` texel buffer. The scene's read-only arrays
+/// Descriptor binding of the `[GpuWideNode]` texel buffer. The scene's read-only arrays
 /// are texel buffers ([`crate::gpu::pipeline::texel_format`]); the outputs, the rays and
 /// the vertex colours storage buffers.
 pub const BINDING_NODES: u32 = 1;
-/// Descriptor binding of the `[GpuTriangle]` texel buffer (in BVH leaf order).
+/// Descriptor binding of the `[GpuTriangle]` texel buffer, in the wide BVH's leaf order
+/// (`PreparedScene::gpu_triangles`).
 pub const BINDING_TRIANGLES: u32 = 2;
 /// Descriptor binding of the `[GpuTriangleIndices]` texel buffer (in scene order).
 pub const BINDING_TRIANGLE_INDICES: u32 = 3;
@@ -190,31 +191,38 @@ pub struct GpuBvhNode {
     pub count: u32,
 }
 
-/// Cells on each axis of a GPU node's grid, the 16-bit coordinates' range (see
-/// [`GpuNode`]).
-pub const NODE_GRID_CELLS: f32 = 65535.0;
-/// `GpuNode::first_count` holds `first | count << NODE_COUNT_SHIFT`.
-pub const NODE_COUNT_SHIFT: u32 = 27;
-/// The largest leaf a [`GpuNode`] holds.
-pub const NODE_MAX_COUNT: u32 = (1 << (32 - NODE_COUNT_SHIFT)) - 1;
-/// One past the largest `first` a [`GpuNode`] holds.
-pub const NODE_FIRST_LIMIT: u32 = 1 << NODE_COUNT_SHIFT;
-
-/// A node of the binary BVH as the GPU reads it, 16 bytes: one texel, where a
-/// [`GpuBvhNode`] takes two (lavapipe 25 calls a function for each texel fetch).
+/// One node of the GPU's compressed eight-wide BVH, 80 bytes: five texels for eight child
+/// boxes, where a binary node takes one for its own (Ylitie, Karras and Laine,
+/// "Efficient Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017;
+/// obvhs's `CwBvhNode` has the same layout).
 ///
-/// The box is on a grid of [`NODE_GRID_CELLS`] cells an axis whose origin is the root's
-/// minimum corner (`GpuFrame::bvh_origin`, `bvh_cell`; `bvh::node_grid`), rounded outward
-/// by a cell more than its rounding needs (`bvh::quantize_node`), so that it holds the
-/// exact box: the GPU's box tests may enter a
-/// little more, and its triangle tests, exact, find the same hits. `corners` packs the
-/// six 16-bit coordinates, min x, y, z then max x, y, z, two a word, low half first.
+/// Child `c`'s box is `p + q · 2^(e - 127)` on each axis for its 8-bit corners `q`
+/// (`min_x[c]`, `max_x[c]`, ...), rounded outward when the tree was built, so that it
+/// holds the child's triangles. `meta[c]` is 0 for an empty slot; for an inner child,
+/// `0b001_11000 | s`, where `s` is its slot (the traversal orders children by the ray's
+/// octant through it), and its node is `child_base` plus the number of inner children in
+/// slots below `s` (`e_imask[3]` has a bit per inner slot); for a leaf, its triangle count
+/// in unary in bits 5 to 7 and its first triangle's offset from `primitive_base` in bits 0
+/// to 4.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
-pub struct GpuNode {
-    pub corners: [u32; 3],
-    /// `first | count << NODE_COUNT_SHIFT`, as in [`GpuBvhNode`].
-    pub first_count: u32,
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuWideNode {
+    /// The children's grid origin.
+    pub p: [f32; 3],
+    /// The grid's cell on each axis as the exponent byte of a power of two, then the mask
+    /// of inner child slots.
+    pub e_imask: [u8; 4],
+    /// The node of the first inner child.
+    pub child_base: u32,
+    /// The triangle slot the leaf children's offsets count from.
+    pub primitive_base: u32,
+    pub meta: [u8; 8],
+    pub min_x: [u8; 8],
+    pub max_x: [u8; 8],
+    pub min_y: [u8; 8],
+    pub max_y: [u8; 8],
+    pub min_z: [u8; 8],
+    pub max_z: [u8; 8],
 }
 
 /// One triangle in BVH leaf order, 48 bytes: the positions the ray test reads, plus what
@@ -387,11 +395,11 @@ pub struct GpuFrame {
     /// occluders, tinted by their transparency.
     pub transparent_shadows: u32,
     pub _pad: u32,
-    /// The grid of the GPU's BVH nodes (`bvh::node_grid`): its origin and cell size.
-    pub bvh_origin: [f32; 3],
-    pub _pad_origin: u32,
-    pub bvh_cell: [f32; 3],
-    pub _pad_cell: u32,
+    /// The BVH's root box, which the GPU tests before it reads a node.
+    pub bvh_min: [f32; 3],
+    pub _pad_min: u32,
+    pub bvh_max: [f32; 3],
+    pub _pad_max: u32,
 }
 
 /// One texture, 32 bytes: its texels are `texels[first_texel ..][.. width * height]`,
@@ -421,7 +429,8 @@ pub struct GpuRay {
 }
 
 /// What the trace kernel found for one ray, 16 bytes: `kind` is a `HIT_*` constant of
-/// `cpu::traverse` for closest-hit rays, 1 (blocked) or 0 for any-hit rays.
+/// `cpu::traverse` for closest-hit rays, 1 (blocked) or 0 for any-hit rays; `index` is a
+/// sphere's or plane's index, or a triangle's in scene order (`GpuTriangle::scene_index`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuRayHit {
@@ -449,7 +458,7 @@ pub struct GpuTile {
 
 const _: () = {
     assert!(size_of::<GpuBvhNode>() == 32);
-    assert!(size_of::<GpuNode>() == 16);
+    assert!(size_of::<GpuWideNode>() == 80);
     assert!(size_of::<GpuTriangle>() == 48);
     assert!(size_of::<GpuTriangleIndices>() == 12);
     assert!(size_of::<GpuVertex>() == 32);
@@ -488,7 +497,6 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("BINDING_TEXELS", u(BINDING_TEXELS)),
         ("BINDING_ANALYTIC", u(BINDING_ANALYTIC)),
         ("NO_TEXTURE", u(NO_TEXTURE)),
-        ("NODE_COUNT_SHIFT", u(NODE_COUNT_SHIFT)),
         ("WRAP_REPEAT", u(WRAP_REPEAT)),
         ("WRAP_CLAMP_TO_EDGE", u(WRAP_CLAMP_TO_EDGE)),
         ("WRAP_MIRRORED_REPEAT", u(WRAP_MIRRORED_REPEAT)),

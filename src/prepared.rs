@@ -1,12 +1,13 @@
 //! A [`Scene`] turned into the flat arrays both renderers read: exactly the buffers the
 //! GPU backend uploads, so that the CPU reference traverses and shades the same data.
-//! The one exception is the tree's nodes, which the GPU reads with their boxes on a grid,
-//! half the size ([`PreparedScene::gpu_nodes`]); their boxes hold the exact ones.
+//! The one exception is the tree: the GPU traverses a compressed eight-wide BVH built
+//! with the CPU's binary one ([`PreparedScene::wide_nodes`]), and reads the triangles in
+//! its leaf order ([`PreparedScene::gpu_triangles`]).
 
 use std::sync::OnceLock;
 use std::time::Duration;
 
-use crate::bvh::{self, BvhPreset, node_grid};
+use crate::bvh::{self, BvhPreset};
 use crate::cpu::bvh8::Bvh8;
 use crate::error::Error;
 use crate::layout::*;
@@ -72,6 +73,10 @@ pub struct RenderOptions {
     /// saves its memory (about 34 bytes a triangle) and its build. CPU traversals still
     /// work, through the binary tree.
     pub gpu_only: bool,
+    /// Only the CPU traces this scene: the GPU's wide tree is not built, which saves its
+    /// conversion (about a third of a second a million triangles) and 12 bytes a
+    /// triangle. The GPU backend refuses such a scene.
+    pub cpu_only: bool,
 }
 
 /// The scene as flat, GPU-ready arrays.
@@ -79,8 +84,15 @@ pub struct RenderOptions {
 pub struct PreparedScene {
     pub frame: GpuFrame,
     pub nodes: Vec<GpuBvhNode>,
-    /// `nodes` as the GPU reads them, made at the first upload ([`PreparedScene::gpu_nodes`]).
-    gpu_nodes: OnceLock<Vec<GpuNode>>,
+    /// The GPU's tree over the same triangles ([`GpuWideNode`]).
+    pub wide_nodes: Vec<GpuWideNode>,
+    /// For each triangle slot of `wide_nodes`' leaves, the slot in `triangles` holding it.
+    pub wide_slots: Vec<u32>,
+    /// Node groups the GPU's traversal stack holds: the wide tree's depth.
+    pub wide_depth: u32,
+    /// `triangles` in the wide tree's leaf order, made at the first upload
+    /// ([`PreparedScene::gpu_triangles`]).
+    gpu_triangles: OnceLock<Vec<GpuTriangle>>,
     /// `nodes` collapsed to eight children a node, for single rays on the CPU; `None`
     /// where the tree does not collapse or was not wanted (`RenderOptions::gpu_only`).
     pub bvh8: Option<Bvh8>,
@@ -131,15 +143,13 @@ impl PreparedScene {
         self.frame.height
     }
 
-    /// `nodes` as the GPU reads them ([`GpuNode`], on the grid of `frame.bvh_origin` and
-    /// `frame.bvh_cell`), made at the first call and kept: a render on the CPU alone
-    /// never holds them.
-    pub fn gpu_nodes(&self) -> &[GpuNode] {
-        self.gpu_nodes.get_or_init(|| {
-            let grid = (self.frame.bvh_origin, self.frame.bvh_cell);
-            self.nodes
+    /// The triangles in the wide tree's leaf order, as the GPU reads them: made at the
+    /// first call and kept, so that a render on the CPU alone never holds them.
+    pub fn gpu_triangles(&self) -> &[GpuTriangle] {
+        self.gpu_triangles.get_or_init(|| {
+            self.wide_slots
                 .iter()
-                .map(|n| bvh::quantize_node(n, grid))
+                .map(|&slot| self.triangles[slot as usize])
                 .collect()
         })
     }
@@ -213,7 +223,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
                 .map(|tri| tri.map(|i| mesh.positions[i as usize])),
         );
     }
-    let flat = bvh::build(&positions, options.bvh_preset)?;
+    let flat = bvh::build(&positions, options.bvh_preset, !options.cpu_only)?;
     let collapse_start = std::time::Instant::now();
     let bvh8 = if options.gpu_only {
         None
@@ -269,6 +279,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         })
         .collect();
 
+    let wide_slots = wide_slots(&flat);
     let prepared = PreparedScene {
         frame: GpuFrame {
             max_depth,
@@ -277,10 +288,13 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
                 .iter()
                 .any(|m| m.transparency.max_element() > 0.0)
                 as u32,
-            ..frame(scene, width, height, spp, &flat.nodes, vertices.len())
+            ..frame(scene, width, height, spp, &flat, vertices.len())
         },
         bvh8,
-        gpu_nodes: OnceLock::new(),
+        wide_slots,
+        wide_depth: flat.wide.depth,
+        wide_nodes: flat.wide.nodes,
+        gpu_triangles: OnceLock::new(),
         nodes: flat.nodes,
         triangles,
         triangle_indices,
@@ -409,7 +423,7 @@ fn frame(
     width: u32,
     height: u32,
     spp: u32,
-    nodes: &[GpuBvhNode],
+    bvh: &bvh::FlatBvh,
     vertex_count: usize,
 ) -> GpuFrame {
     let c = &scene.camera;
@@ -424,7 +438,7 @@ fn frame(
         Projection::Orthographic { half_height } => (PROJECTION_ORTHOGRAPHIC, half_height),
     };
     let r = &scene.render;
-    let grid = nodes.first().map_or(([0.0; 3], [1.0; 3]), node_grid);
+    let root = bvh.nodes.first().copied().unwrap_or_default();
     GpuFrame {
         eye: c.eye.into(),
         projection,
@@ -444,16 +458,36 @@ fn frame(
         light_count: scene.lights.len() as u32,
         sphere_count: scene.spheres.len() as u32,
         plane_count: scene.planes.len() as u32,
-        node_count: nodes.len() as u32,
+        node_count: bvh.wide.nodes.len() as u32,
         vertex_count: vertex_count as u32,
         max_depth: 0,
         transparent_shadows: 0,
         _pad: 0,
-        bvh_origin: grid.0,
-        _pad_origin: 0,
-        bvh_cell: grid.1,
-        _pad_cell: 0,
+        bvh_min: root.aabb_min,
+        _pad_min: 0,
+        bvh_max: root.aabb_max,
+        _pad_max: 0,
     }
+}
+
+/// For each triangle slot of the wide tree, a slot of the binary tree's leaves holding the
+/// same input triangle (with spatial splits a triangle fills several of each).
+fn wide_slots(bvh: &bvh::FlatBvh) -> Vec<u32> {
+    let inputs = bvh
+        .primitive_order
+        .iter()
+        .copied()
+        .max()
+        .map_or(0, |m| m as usize + 1);
+    let mut slot_of_input = vec![u32::MAX; inputs];
+    for (slot, &input) in bvh.primitive_order.iter().enumerate() {
+        slot_of_input[input as usize] = slot as u32;
+    }
+    bvh.wide
+        .primitive_order
+        .iter()
+        .map(|&input| slot_of_input[input as usize])
+        .collect()
 }
 
 fn gpu_light(light: &crate::scene::Light) -> GpuLight {

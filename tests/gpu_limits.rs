@@ -45,8 +45,8 @@ fn a_texel_buffer_over_the_limit_is_refused_with_the_numbers() {
     };
     let scene = specula::scene::builtin::default_scene().unwrap();
     let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
-    // One texel a node (GpuNode).
-    let texels = prepared.nodes.len();
+    // Five texels a node (GpuWideNode).
+    let texels = 5 * prepared.wide_nodes.len();
     assert!(
         texels > 64,
         "the default scene's tree needs more than 64 texels"

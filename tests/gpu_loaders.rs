@@ -6,7 +6,6 @@
 mod common;
 
 use bytemuck::{Pod, Zeroable};
-use specula::bvh::{dequantize_node, node_grid};
 use specula::gpu::pipeline::texel_format;
 use specula::gpu::render::scene_array;
 use specula::layout::*;
@@ -33,7 +32,7 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
     let mut prepared = prepare(&scene, &RenderOptions::default()).unwrap();
     let p = &mut prepared;
     let mut word = 0;
-    fill(&mut p.nodes, &mut word);
+    fill(&mut p.wide_nodes, &mut word);
     fill(&mut p.triangles, &mut word);
     fill(&mut p.triangle_indices, &mut word);
     fill(&mut p.vertices, &mut word);
@@ -44,23 +43,6 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
     fill(&mut p.planes, &mut word);
     fill(&mut p.textures, &mut word);
     fill(&mut p.texels, &mut word);
-    // The nodes are read from their GPU form, a box on a grid with first and count packed:
-    // boxes whose six coordinates land on six different cells (distinct words would
-    // step every axis alike, and a swap of two axes would not show), a grid over all of
-    // them, and first and count that fit the packing.
-    let mut all = p.nodes[0];
-    for (i, node) in p.nodes.iter_mut().enumerate() {
-        let i_f = i as f32;
-        node.aabb_min = [i_f, 1.7 * i_f + 0.3, 2.9 * i_f + 0.6];
-        node.aabb_max = [i_f + 0.5, 1.7 * i_f + 1.4, 2.9 * i_f + 2.3];
-        node.first = 7 * i as u32 + 1;
-        node.count = i as u32 % (NODE_MAX_COUNT + 1);
-        for axis in 0..3 {
-            all.aabb_min[axis] = all.aabb_min[axis].min(node.aabb_min[axis]);
-            all.aabb_max[axis] = all.aabb_max[axis].max(node.aabb_max[axis]);
-        }
-    }
-    (p.frame.bvh_origin, p.frame.bvh_cell) = node_grid(&all);
     let bindings: Vec<u32> = (0..BINDING_COUNT)
         .filter(|&b| texel_format(b).is_some())
         .collect();
@@ -69,19 +51,9 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
         11,
         "a texel binding this test does not fill"
     );
-    let grid = (prepared.frame.bvh_origin, prepared.frame.bvh_cell);
-    let nodes_read: Vec<GpuBvhNode> = prepared
-        .gpu_nodes()
-        .iter()
-        .map(|n| dequantize_node(n, grid))
-        .collect();
     for binding in bindings {
         let copy = renderer.copy_through_loaders(&prepared, binding).unwrap();
-        let expected = if binding == BINDING_NODES {
-            bytemuck::cast_slice(&nodes_read).to_vec()
-        } else {
-            scene_array(&prepared, binding).to_vec()
-        };
+        let expected = scene_array(&prepared, binding).to_vec();
         assert_eq!(
             copy, expected,
             "binding {binding} reads differently from its bytes"

@@ -148,8 +148,9 @@ fn rust_and_glsl_layouts_agree() {
     let reflected = reflect();
     let cases = [
         (
-            "GpuBvhNode",
-            fields!(GpuBvhNode: aabb_min, first, aabb_max, count),
+            "GpuWideNode",
+            fields!(GpuWideNode: p, e_imask, child_base, primitive_base, meta, min_x, max_x,
+                min_y, max_y, min_z, max_z),
         ),
         (
             "GpuTriangle",
@@ -180,7 +181,7 @@ fn rust_and_glsl_layouts_agree() {
             fields!(GpuFrame: eye, projection, forward, width, right, height, up, spp,
                 global_ambient, shadows, background, specular_model, light_count,
                 sphere_count, plane_count, node_count, vertex_count, max_depth,
-                transparent_shadows, bvh_origin, bvh_cell),
+                transparent_shadows, bvh_min, bvh_max),
         ),
         ("AnalyticBlock", fields!(GpuAnalytic: spheres, planes)),
         ("GpuRay", fields!(GpuRay: origin, t_max, direction)),
@@ -210,40 +211,92 @@ fn reflection_sees_a_deliberate_mismatch() {
     assert!(result.is_err());
 }
 
-/// The GPU's nodes keep the tree: each box, put on the grid and read back as `load_node`
-/// reads it, holds the exact box and exceeds it by at most two cells and a half on each
-/// side, and `first` and `count` come back unchanged.
+/// The GPU's wide tree keeps every triangle in the boxes above it: each child box, decoded
+/// as the kernels decode it, holds every vertex of every triangle below it (brute force
+/// over the subtree), and the leaves refer to every triangle slot exactly once.
 #[test]
-fn gpu_nodes_hold_their_exact_boxes() {
+fn wide_nodes_hold_their_triangles() {
     for path in [
         "tests/data/Duck/Duck.gltf",
         "tests/data/FlightHelmet/FlightHelmet.gltf",
     ] {
         let scene = specula::scene::Scene::load(std::path::Path::new(path)).unwrap();
         let prepared = specula::prepare(&scene, &specula::RenderOptions::default()).unwrap();
-        let grid = (prepared.frame.bvh_origin, prepared.frame.bvh_cell);
-        assert_eq!(prepared.gpu_nodes().len(), prepared.nodes.len());
-        for (i, (exact, gpu)) in prepared.nodes.iter().zip(prepared.gpu_nodes()).enumerate() {
-            let read = specula::bvh::dequantize_node(gpu, grid);
-            assert_eq!(
-                (read.first, read.count),
-                (exact.first, exact.count),
-                "{path} node {i}"
-            );
-            for axis in 0..3 {
-                let slack = 2.5 * grid.1[axis];
-                let (lo, hi) = (exact.aabb_min[axis], exact.aabb_max[axis]);
-                assert!(
-                    read.aabb_min[axis] <= lo && read.aabb_min[axis] >= lo - slack,
-                    "{path} node {i} axis {axis}: min {} for {lo}",
-                    read.aabb_min[axis]
-                );
-                assert!(
-                    read.aabb_max[axis] >= hi && read.aabb_max[axis] <= hi + slack,
-                    "{path} node {i} axis {axis}: max {} for {hi}",
-                    read.aabb_max[axis]
-                );
+        let nodes = &prepared.wide_nodes;
+        let triangles = prepared.gpu_triangles();
+        let mut seen = vec![0u32; triangles.len()];
+        // The triangle slots below node `index`, each counted in `seen` once.
+        fn slots_below(nodes: &[GpuWideNode], index: u32, seen: &mut [u32]) -> Vec<u32> {
+            let n = &nodes[index as usize];
+            let mut out = Vec::new();
+            for c in 0..8 {
+                out.extend(child_slots(nodes, n, c, seen));
+            }
+            out
+        }
+        fn child_slots(
+            nodes: &[GpuWideNode],
+            n: &GpuWideNode,
+            c: usize,
+            seen: &mut [u32],
+        ) -> Vec<u32> {
+            let meta = n.meta[c] as u32;
+            if meta == 0 {
+                return Vec::new();
+            }
+            if meta & 0b1_1000 == 0b1_1000 {
+                let slot = meta & 0b111;
+                let below = (n.e_imask[3] as u32 & ((1 << slot) - 1)).count_ones();
+                return slots_below(nodes, n.child_base + below, seen);
+            }
+            let first = n.primitive_base + (meta & 0b1_1111);
+            let count = (meta >> 5).count_ones();
+            (first..first + count)
+                .inspect(|&s| seen[s as usize] += 1)
+                .collect()
+        }
+        for (index, n) in nodes.iter().enumerate() {
+            let cell: [f32; 3] =
+                std::array::from_fn(|a| f32::from_bits((n.e_imask[a] as u32) << 23));
+            for c in 0..8 {
+                if n.meta[c] == 0 {
+                    continue;
+                }
+                let lo = [n.min_x[c], n.min_y[c], n.min_z[c]];
+                let hi = [n.max_x[c], n.max_y[c], n.max_z[c]];
+                let mut scratch = vec![0u32; triangles.len()];
+                for slot in child_slots(nodes, n, c, &mut scratch) {
+                    let t = &triangles[slot as usize];
+                    for v in [t.v0, t.v1, t.v2] {
+                        for a in 0..3 {
+                            let (min, max) = (
+                                lo[a] as f32 * cell[a] + n.p[a],
+                                hi[a] as f32 * cell[a] + n.p[a],
+                            );
+                            assert!(
+                                min <= v[a] && v[a] <= max,
+                                "{path} node {index} child {c} axis {a}: {} outside [{min}, {max}]",
+                                v[a]
+                            );
+                        }
+                    }
+                }
             }
         }
+        slots_below(nodes, 0, &mut seen);
+        assert!(
+            seen.iter().all(|&k| k == 1),
+            "{path}: a triangle slot is reached {} times",
+            seen.iter().find(|&&k| k != 1).unwrap()
+        );
+        let mut scene_order: Vec<u32> = triangles.iter().map(|t| t.scene_index).collect();
+        scene_order.sort_unstable();
+        assert!(
+            scene_order
+                .iter()
+                .copied()
+                .eq(0..prepared.triangle_indices.len() as u32),
+            "{path}: the wide tree's triangles are not the scene's, once each"
+        );
     }
 }

@@ -519,7 +519,7 @@ shading = "flat"
     assert_eq!(scene.meshes[0].material, 1);
 }
 
-/// `specula info` reports the device bytes a triangle takes: 16-byte GPU nodes and
+/// `specula info` reports the device bytes a triangle takes: 80-byte wide nodes and
 /// 48-byte triangles, counted from the prepared scene.
 #[test]
 fn info_reports_the_bytes_a_triangle_takes() {
@@ -535,7 +535,7 @@ fn info_reports_the_bytes_a_triangle_takes() {
         .find(|l| l.starts_with("device:"))
         .unwrap_or_else(|| panic!("no device line in {stdout}"));
     let prepared = specula::prepare(&load_scene(path), &RenderOptions::default()).unwrap();
-    let expected = (16 * prepared.nodes.len() + 48 * prepared.triangles.len()) as f64
+    let expected = (80 * prepared.wide_nodes.len() + 48 * prepared.gpu_triangles().len()) as f64
         / prepared.triangles.len() as f64;
     assert!(
         line.contains(&format!("({expected:.0} B a triangle)")),

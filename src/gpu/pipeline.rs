@@ -103,7 +103,7 @@ impl Specialization {
                     .any(|&w| w > 0.0)
             });
         Specialization {
-            stack_size: scene.bvh_depth.max(1),
+            stack_size: scene.wide_depth.max(1),
             whitted,
             area_lights: scene
                 .lights

@@ -306,13 +306,7 @@ impl Renderer {
             )));
         };
         let count = bytes.len() / element_bytes;
-        // The nodes come back as the GpuBvhNode load_node makes of each GpuNode.
-        let copy_element_bytes = if binding == BINDING_NODES {
-            size_of::<GpuBvhNode>()
-        } else {
-            element_bytes
-        };
-        let copy_bytes = (count * copy_element_bytes) as u64;
+        let copy_bytes = (count * element_bytes) as u64;
         self.check_ranges(scene)?;
         self.check_memory(scene, copy_bytes)?;
         let limit = self.context.info.max_storage_buffer_range as u64;
@@ -407,15 +401,10 @@ impl Renderer {
     /// through texel buffers) or `maxStorageBufferRange` (the others), naming it.
     fn check_ranges(&self, scene: &PreparedScene) -> Result<(), Error> {
         let info = &self.context.info;
-        if let Some(n) = scene
-            .nodes
-            .iter()
-            .find(|n| n.count > NODE_MAX_COUNT || n.first >= NODE_FIRST_LIMIT)
-        {
-            return Err(Error::Gpu(format!(
-                "the scene is too large for the GPU's BVH nodes: a node refers to slot {} with {} triangles, where they hold slots below {NODE_FIRST_LIMIT} and leaves of at most {NODE_MAX_COUNT}; use --backend cpu",
-                n.first, n.count
-            )));
+        if scene.wide_nodes.is_empty() && !scene.triangles.is_empty() {
+            return Err(Error::Gpu(
+                "the scene was prepared for the CPU only (RenderOptions::cpu_only), without the GPU's tree".into(),
+            ));
         }
         let limit = info.max_storage_buffer_range as u64;
         let mut arrays: Vec<(u32, u64)> = scene_arrays(scene)
@@ -1087,8 +1076,8 @@ impl SceneArray<'_> {
 /// The scene's arrays.
 fn scene_arrays(scene: &PreparedScene) -> Vec<SceneArray<'_>> {
     vec![
-        SceneArray::new(BINDING_NODES, scene.gpu_nodes()),
-        SceneArray::new(BINDING_TRIANGLES, &scene.triangles),
+        SceneArray::new(BINDING_NODES, &scene.wide_nodes),
+        SceneArray::new(BINDING_TRIANGLES, scene.gpu_triangles()),
         SceneArray::new(BINDING_TRIANGLE_INDICES, &scene.triangle_indices),
         SceneArray::new(BINDING_VERTICES, &scene.vertices),
         SceneArray::new(BINDING_VERTEX_MATERIALS, &scene.vertex_materials),
