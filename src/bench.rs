@@ -157,6 +157,11 @@ pub fn primary_pixels(width: u32, height: u32) -> Vec<(u32, u32)> {
 /// For every closest hit of `rays`, one shadow ray to each light: all the rays to the
 /// first light in the order of the hits, then all the rays to the second, and so on.
 pub fn shadow_rays(scene: &PreparedScene, rays: &[GpuRay], hits: &[GpuRayHit]) -> Vec<GpuRay> {
+    // The hits name triangles in scene order; the surface is found from the leaf slot.
+    let mut slot_of = vec![0u32; scene.triangle_indices.len()];
+    for (slot, t) in scene.triangles.iter().enumerate() {
+        slot_of[t.scene_index as usize] = slot as u32;
+    }
     // Each hit point lifted off the renderer's own surface: its geometric normal on the
     // camera's side.
     let points: Vec<(Vec3, Vec3)> = rays
@@ -172,7 +177,11 @@ pub fn shadow_rays(scene: &PreparedScene, rays: &[GpuRay], hits: &[GpuRayHit]) -
             let hit = traverse::Hit {
                 t: h.t,
                 kind: h.kind,
-                index: h.index,
+                index: if h.kind == HIT_TRIANGLE {
+                    slot_of[h.index as usize]
+                } else {
+                    h.index
+                },
                 u: 0.0,
                 v: 0.0,
             };

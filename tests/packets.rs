@@ -273,3 +273,47 @@ fn avx2_and_the_baseline_are_both_checked_where_the_processor_has_avx2() {
         assert_eq!(names, ["avx2", "sse2"]);
     }
 }
+
+/// The harness's shadow rays start just off the surface their camera ray hit, on the
+/// camera's side: for each triangle hit (named by its scene index, as the trace reports
+/// it), the origin lies above the plane of that triangle's own vertices, toward the
+/// camera, by no more than the offset. A shadow ray from another triangle's surface
+/// would start anywhere.
+#[test]
+fn shadow_rays_start_off_the_triangle_hit() {
+    let scene = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
+    let prepared = prepared(&scene);
+    let primary = primary_rays(&prepared);
+    let hits = specula::bench::cpu_trace(&prepared, &primary, specula::layout::TRACE_CLOSEST);
+    let shadow = shadow_rays(&prepared, &primary, &hits);
+    assert_eq!(prepared.lights.len(), 1, "one shadow ray a hit");
+    let hit_rays: Vec<(&GpuRay, &GpuRayHit)> = primary
+        .iter()
+        .zip(&hits)
+        .filter(|(_, h)| h.kind != HIT_NONE)
+        .collect();
+    assert_eq!(hit_rays.len(), shadow.len());
+    let mut triangles = 0;
+    for ((ray, hit), s) in hit_rays.into_iter().zip(&shadow) {
+        if hit.kind != HIT_TRIANGLE {
+            continue;
+        }
+        triangles += 1;
+        let [a, b, c] = prepared.triangle_indices[hit.index as usize]
+            .vertices
+            .map(|v| Vec3::from(prepared.vertices[v as usize].position));
+        let mut n = (b - a).cross(c - a).normalize();
+        if n.dot(Vec3::from(ray.direction)) > 0.0 {
+            n = -n;
+        }
+        let p = Vec3::from(ray.origin) + hit.t * Vec3::from(ray.direction);
+        let height = (Vec3::from(s.origin) - a).dot(n);
+        let offset = specula::shading::shadow_offset(p);
+        assert!(
+            height > 0.0 && height < 2.0 * offset,
+            "a shadow ray starts {height} off triangle {}, for an offset of {offset}",
+            hit.index
+        );
+    }
+    assert!(triangles > 100, "only {triangles} triangle hits");
+}
