@@ -1,5 +1,6 @@
 // Ray queries: closest hit and any hit against planes, spheres and the BVH's triangles.
-// Mirrors src/cpu/traverse.rs function by function.
+// The queries and the primitive tests of src/cpu/traverse.rs; the tree walked is the
+// GPU's compressed eight-wide one (GpuWideNode), where the CPU walks the binary tree.
 
 const uint HIT_NONE = 0u;
 const uint HIT_TRIANGLE = 1u;
