@@ -387,6 +387,9 @@ pub struct GpuFrame {
     pub light_count: u32,
     pub sphere_count: u32,
     pub plane_count: u32,
+    /// Nodes of the binary tree, 0 without triangles (the GPU skips its tree then). It
+    /// does not depend on whether the wide tree was built, so that tiles rendered on
+    /// either backend hash alike.
     pub node_count: u32,
     pub vertex_count: u32,
     /// Deepest ray tree: 0 traces camera rays only.

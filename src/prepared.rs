@@ -458,7 +458,7 @@ fn frame(
         light_count: scene.lights.len() as u32,
         sphere_count: scene.spheres.len() as u32,
         plane_count: scene.planes.len() as u32,
-        node_count: bvh.wide.nodes.len() as u32,
+        node_count: bvh.nodes.len() as u32,
         vertex_count: vertex_count as u32,
         max_depth: 0,
         transparent_shadows: 0,

@@ -580,3 +580,31 @@ fn a_scene_prepared_for_the_gpu_alone_renders_the_same_on_the_cpu() {
         "the image is black"
     );
 }
+
+/// A scene prepared for the CPU alone has no wide tree, which the GPU backend refuses
+/// with a message rather than tracing nothing; its tiles hash as those of a full
+/// preparation, so that tiles from either backend merge.
+#[test]
+fn a_scene_prepared_for_the_cpu_alone_has_no_gpu_tree_and_hashes_the_same() {
+    let scene = Scene::load(Path::new("tests/data/Duck/Duck.gltf")).expect("load");
+    let options = |cpu_only| RenderOptions {
+        width: Some(96),
+        height: Some(64),
+        cpu_only,
+        ..RenderOptions::default()
+    };
+    let full = specula::prepare(&scene, &options(false)).expect("prepare");
+    let cpu_only = specula::prepare(&scene, &options(true)).expect("prepare");
+    assert!(!full.wide_nodes.is_empty() && cpu_only.wide_nodes.is_empty());
+    assert_eq!(
+        specula::tiles::scene_hash(&full),
+        specula::tiles::scene_hash(&cpu_only)
+    );
+    let (a, _) = specula::cpu::render(&full, &|_| {});
+    let (b, _) = specula::cpu::render(&cpu_only, &|_| {});
+    assert_eq!(a.pixels, b.pixels);
+    if let Ok(mut renderer) = specula::gpu::Renderer::new(&Default::default()) {
+        let message = renderer.render(&cpu_only).unwrap_err().to_string();
+        assert!(message.contains("CPU only"), "{message}");
+    }
+}
