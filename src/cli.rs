@@ -665,7 +665,8 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         prepare_time.as_secs_f64()
     );
     let bvh_bytes = size_of_val(prepared.wide_nodes.as_slice()) as u64;
-    let triangle_bytes = size_of_val(prepared.gpu_triangles()) as u64;
+    let triangle_bytes =
+        (prepared.wide_slots.len() * size_of::<specula::layout::GpuTriangle>()) as u64;
     let buffer_bytes = gpu::Renderer::scene_buffer_bytes(&prepared);
     let per_triangle = |bytes: u64| bytes as f64 / prepared.triangles.len().max(1) as f64;
     outln!(

@@ -4,7 +4,6 @@
 //! with the CPU's binary one ([`PreparedScene::wide_nodes`]), and reads the triangles in
 //! its leaf order ([`PreparedScene::gpu_triangles`]).
 
-use std::sync::OnceLock;
 use std::time::Duration;
 
 use crate::bvh::{self, BvhPreset};
@@ -90,9 +89,6 @@ pub struct PreparedScene {
     pub wide_slots: Vec<u32>,
     /// Node groups the GPU's traversal stack holds: the wide tree's depth.
     pub wide_depth: u32,
-    /// `triangles` in the wide tree's leaf order, made at the first upload
-    /// ([`PreparedScene::gpu_triangles`]).
-    gpu_triangles: OnceLock<Vec<GpuTriangle>>,
     /// `nodes` collapsed to eight children a node, for single rays on the CPU; `None`
     /// where the tree does not collapse or was not wanted (`RenderOptions::gpu_only`).
     pub bvh8: Option<Bvh8>,
@@ -143,15 +139,13 @@ impl PreparedScene {
         self.frame.height
     }
 
-    /// The triangles in the wide tree's leaf order, as the GPU reads them: made at the
-    /// first call and kept, so that a render on the CPU alone never holds them.
-    pub fn gpu_triangles(&self) -> &[GpuTriangle] {
-        self.gpu_triangles.get_or_init(|| {
-            self.wide_slots
-                .iter()
-                .map(|&slot| self.triangles[slot as usize])
-                .collect()
-        })
+    /// The triangles in the wide tree's leaf order, as the GPU reads them. The GPU
+    /// backend gathers them into its upload without this copy; it is for tools and tests.
+    pub fn gpu_triangles(&self) -> Vec<GpuTriangle> {
+        self.wide_slots
+            .iter()
+            .map(|&slot| self.triangles[slot as usize])
+            .collect()
     }
 
     /// Whether any vertex needs the Gouraud pass.
@@ -294,7 +288,6 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         wide_slots,
         wide_depth: flat.wide.depth,
         wide_nodes: flat.wide.nodes,
-        gpu_triangles: OnceLock::new(),
         nodes: flat.nodes,
         triangles,
         triangle_indices,

@@ -478,7 +478,7 @@ impl Renderer {
         let ctx = &mut self.context;
         let storage_usage =
             vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
-        let mut uploads: Vec<(u32, &[u8], vk::BufferUsageFlags)> = scene_arrays(scene)
+        let mut uploads: Vec<(u32, Bytes<'_>, vk::BufferUsageFlags)> = scene_arrays(scene)
             .into_iter()
             .map(
                 |SceneArray {
@@ -496,21 +496,26 @@ impl Renderer {
             )
             .collect();
         let analytic = analytic_block(scene);
-        uploads.push((BINDING_RAYS, as_bytes(run.rays), storage_usage));
+        uploads.push((
+            BINDING_RAYS,
+            Bytes::Slice(as_bytes(run.rays)),
+            storage_usage,
+        ));
         uploads.push((
             BINDING_ANALYTIC,
-            bytemuck::bytes_of(&analytic),
+            Bytes::Slice(bytemuck::bytes_of(&analytic)),
             vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
         ));
         uploads.push((
             BINDING_FRAME,
-            bytemuck::bytes_of(&scene.frame),
+            Bytes::Slice(bytemuck::bytes_of(&scene.frame)),
             vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
         ));
         if ctx.uploads_in_place() {
             // Written in place; the submission of the first dispatch makes host writes
             // to this (coherent) memory visible to the device.
-            for &(binding, bytes, usage) in &uploads {
+            for (binding, bytes, usage) in &uploads {
+                let (binding, usage) = (*binding, *usage);
                 let buffer = ctx.create_buffer(
                     binding_name(binding),
                     bytes.len() as u64,
@@ -520,7 +525,7 @@ impl Renderer {
                 // Kept before it is written, so that a failure below still frees it.
                 made.buffers.push((binding, buffer));
                 if let Some((_, buffer)) = made.buffers.last_mut() {
-                    buffer.mapped_mut()?[..bytes.len()].copy_from_slice(bytes);
+                    bytes.write_to(&mut buffer.mapped_mut()?[..bytes.len()]);
                 }
             }
         } else {
@@ -1048,18 +1053,59 @@ fn as_bytes<T: Pod>(items: &[T]) -> &[u8] {
     bytemuck::cast_slice(items)
 }
 
-/// The bytes of the scene's array at `binding` (empty for a binding that is none).
-pub fn scene_array(scene: &PreparedScene, binding: u32) -> &[u8] {
+/// The bytes of the scene's array at `binding` as they are uploaded (empty for a binding
+/// that is none).
+pub fn scene_array(scene: &PreparedScene, binding: u32) -> Vec<u8> {
     scene_arrays(scene)
         .into_iter()
         .find(|a| a.binding == binding)
-        .map_or(&[], |a| a.bytes)
+        .map_or(Vec::new(), |a| {
+            let mut out = vec![0; a.bytes.len()];
+            a.bytes.write_to(&mut out);
+            out
+        })
+}
+
+/// Where the bytes of an upload come from.
+#[derive(Clone, Copy)]
+enum Bytes<'a> {
+    /// In memory as they are uploaded.
+    Slice(&'a [u8]),
+    /// The triangles in the wide tree's leaf order: `triangles[slots[i]]`, gathered as
+    /// they are written, so that the host never holds a second copy of them.
+    Gathered(&'a [GpuTriangle], &'a [u32]),
+}
+
+impl Bytes<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Bytes::Slice(bytes) => bytes.len(),
+            Bytes::Gathered(_, slots) => slots.len() * size_of::<GpuTriangle>(),
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Writes the bytes to `out`, which is exactly `len()` long.
+    fn write_to(&self, out: &mut [u8]) {
+        match self {
+            Bytes::Slice(bytes) => out.copy_from_slice(bytes),
+            Bytes::Gathered(triangles, slots) => {
+                let chunks = out.chunks_exact_mut(size_of::<GpuTriangle>());
+                for (chunk, &slot) in chunks.zip(slots.iter()) {
+                    chunk.copy_from_slice(bytemuck::bytes_of(&triangles[slot as usize]));
+                }
+            }
+        }
+    }
 }
 
 /// One of the scene's arrays: its binding, its bytes and the size of one element.
 struct SceneArray<'a> {
     binding: u32,
-    bytes: &'a [u8],
+    bytes: Bytes<'a>,
     element_bytes: usize,
 }
 
@@ -1067,7 +1113,7 @@ impl SceneArray<'_> {
     fn new<T: Pod>(binding: u32, items: &[T]) -> SceneArray<'_> {
         SceneArray {
             binding,
-            bytes: as_bytes(items),
+            bytes: Bytes::Slice(as_bytes(items)),
             element_bytes: size_of::<T>(),
         }
     }
@@ -1077,7 +1123,11 @@ impl SceneArray<'_> {
 fn scene_arrays(scene: &PreparedScene) -> Vec<SceneArray<'_>> {
     vec![
         SceneArray::new(BINDING_NODES, &scene.wide_nodes),
-        SceneArray::new(BINDING_TRIANGLES, scene.gpu_triangles()),
+        SceneArray {
+            binding: BINDING_TRIANGLES,
+            bytes: Bytes::Gathered(&scene.triangles, &scene.wide_slots),
+            element_bytes: size_of::<GpuTriangle>(),
+        },
         SceneArray::new(BINDING_TRIANGLE_INDICES, &scene.triangle_indices),
         SceneArray::new(BINDING_VERTICES, &scene.vertices),
         SceneArray::new(BINDING_VERTEX_MATERIALS, &scene.vertex_materials),
@@ -1153,7 +1203,7 @@ pub fn human_bytes(bytes: u64) -> String {
 /// buffer, which [`Renderer::upload`] destroys afterwards.
 fn upload_staged(
     ctx: &mut Context,
-    uploads: &[(u32, &[u8], vk::BufferUsageFlags)],
+    uploads: &[(u32, Bytes<'_>, vk::BufferUsageFlags)],
     made: &mut SceneBuffers,
 ) -> Result<(), Error> {
     let total: u64 = uploads.iter().map(|(_, b, _)| b.len() as u64).sum();
@@ -1166,7 +1216,7 @@ fn upload_staged(
     made.buffers.push((TAG_STAGING, staging));
     let mut regions = Vec::new();
     let mut offset = 0u64;
-    for &(binding, bytes, usage) in uploads {
+    for &(binding, ref bytes, usage) in uploads {
         let buffer = ctx.create_buffer(
             binding_name(binding),
             bytes.len() as u64,
@@ -1195,8 +1245,8 @@ fn upload_staged(
             .ok_or_else(|| Error::Gpu("staging buffer".into()))?;
         let mapped = staging.mapped_mut()?;
         let mut offset = 0usize;
-        for &(_, bytes, _) in uploads {
-            mapped[offset..offset + bytes.len()].copy_from_slice(bytes);
+        for (_, bytes, _) in uploads {
+            bytes.write_to(&mut mapped[offset..offset + bytes.len()]);
             offset += bytes.len();
         }
     }
