@@ -185,6 +185,23 @@ uint next_child(inout uvec2 group, uint octant) {
     return group.x + bitCount(bits & ~(0xffffffffu << slot));
 }
 
+// Visits node `child`: the groups of its children the ray meets within (0, t_max), its
+// inner children (with the node's inner mask in the low byte) and its triangles.
+void visit_node(uint child, vec3 origin, vec3 inv_dir, uint octant, float t_max, out uvec2 node_group,
+                out uvec2 triangle_group) {
+    GpuWideNode n = load_node(child);
+    uint hit_mask = intersect_children(n, origin, inv_dir, octant, t_max);
+    node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
+    triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
+}
+
+// The slot of a triangle left in a triangle group, which it removes from the group.
+uint next_triangle(inout uvec2 group) {
+    uint k = uint(findMSB(group.y));
+    group.y &= ~(1u << k);
+    return group.x + k;
+}
+
 void traverse_closest(Ray ray, inout Hit hit) {
     if (not_inlined(frame.node_count) == 0u) {
         return;
@@ -205,15 +222,10 @@ void traverse_closest(Ray ray, inout Hit hit) {
             if ((node_group.y & 0xff000000u) != 0u) {
                 stack[stack_size++] = node_group;
             }
-            GpuWideNode n = load_node(child);
-            uint hit_mask = intersect_children(n, ray.origin, inv_dir, octant, hit.t);
-            node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
-            triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
+            visit_node(child, ray.origin, inv_dir, octant, hit.t, node_group, triangle_group);
         }
         while (triangle_group.y != 0u) {
-            uint k = uint(findMSB(triangle_group.y));
-            triangle_group.y &= ~(1u << k);
-            uint i = triangle_group.x + k;
+            uint i = next_triangle(triangle_group);
             vec3 tuv;
             if (intersect_triangle(ray, load_triangle(i), hit.t, tuv)) {
                 hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
@@ -247,16 +259,11 @@ bool traverse_any(Ray ray, float t_max) {
             if ((node_group.y & 0xff000000u) != 0u) {
                 stack[stack_size++] = node_group;
             }
-            GpuWideNode n = load_node(child);
-            uint hit_mask = intersect_children(n, ray.origin, inv_dir, octant, t_max);
-            node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
-            triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
+            visit_node(child, ray.origin, inv_dir, octant, t_max, node_group, triangle_group);
         }
         while (triangle_group.y != 0u) {
-            uint k = uint(findMSB(triangle_group.y));
-            triangle_group.y &= ~(1u << k);
             vec3 tuv;
-            if (intersect_triangle(ray, load_triangle(triangle_group.x + k), t_max, tuv)) {
+            if (intersect_triangle(ray, load_triangle(next_triangle(triangle_group)), t_max, tuv)) {
                 return true;
             }
         }

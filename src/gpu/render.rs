@@ -514,8 +514,7 @@ impl Renderer {
         if ctx.uploads_in_place() {
             // Written in place; the submission of the first dispatch makes host writes
             // to this (coherent) memory visible to the device.
-            for (binding, bytes, usage) in &uploads {
-                let (binding, usage) = (*binding, *usage);
+            for &(binding, bytes, usage) in &uploads {
                 let buffer = ctx.create_buffer(
                     binding_name(binding),
                     bytes.len() as u64,
@@ -1216,7 +1215,7 @@ fn upload_staged(
     made.buffers.push((TAG_STAGING, staging));
     let mut regions = Vec::new();
     let mut offset = 0u64;
-    for &(binding, ref bytes, usage) in uploads {
+    for &(binding, bytes, usage) in uploads {
         let buffer = ctx.create_buffer(
             binding_name(binding),
             bytes.len() as u64,
@@ -1245,7 +1244,7 @@ fn upload_staged(
             .ok_or_else(|| Error::Gpu("staging buffer".into()))?;
         let mapped = staging.mapped_mut()?;
         let mut offset = 0usize;
-        for (_, bytes, _) in uploads {
+        for &(_, bytes, _) in uploads {
             bytes.write_to(&mut mapped[offset..offset + bytes.len()]);
             offset += bytes.len();
         }
