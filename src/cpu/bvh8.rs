@@ -274,7 +274,7 @@ fn closest_in<S: Simd>(
         } else {
             let node = &bvh.nodes[first as usize];
             let (t_near, entered) = wide.intersect(node, hit.t);
-            if let Some(nearest) = stack.push_children(node, t_near.to_array(), entered) {
+            if let Some(nearest) = stack.push_children(wide.simd, node, t_near, entered) {
                 current = nearest;
                 continue;
             }
@@ -293,9 +293,7 @@ type Entry = (u32, u32, f32);
 
 /// The entries waiting in a closest-hit traversal, nearest on top.
 struct Stack {
-    /// Room for [`WIDTH`] more than the traversal holds: [`Stack::push_children`] copies
-    /// a whole node's worth at once.
-    entries: [Entry; STACK_SIZE + WIDTH],
+    entries: [Entry; STACK_SIZE],
     size: usize,
 }
 
@@ -303,43 +301,43 @@ impl Stack {
     #[inline(always)]
     const fn new() -> Stack {
         Stack {
-            entries: [(0, 0, 0.0); STACK_SIZE + WIDTH],
+            entries: [(0, 0, 0.0); STACK_SIZE],
             size: 0,
         }
     }
 
     /// Pushes the `entered` children of `node` (entry distances `t_near`) farthest first
     /// and returns the nearest, to be visited next; `None` when none was entered.
+    ///
+    /// Each child's place is counted rather than found by sorting: below it lie the
+    /// entered children farther than it and those as far in a lower slot. That is one
+    /// SIMD compare and a popcount a child, with no branch on the distances (a sort's
+    /// are mispredicted about half the time on incoherent rays), and each entry is
+    /// written once, in place.
     #[inline(always)]
-    fn push_children(
+    fn push_children<S: Simd>(
         &mut self,
+        simd: S,
         node: &Node8,
-        t_near: [f32; WIDTH],
-        mut entered: u32,
+        t_near: f32x8<S>,
+        entered: u32,
     ) -> Option<Entry> {
         if entered == 0 {
             return None;
         }
-        let mut order = [(0u32, 0u32, 0.0f32); WIDTH];
-        let mut n = 0;
-        while entered != 0 {
-            let i = entered.trailing_zeros() as usize;
-            entered &= entered - 1;
-            let entry = (node.first[i], u32::from(node.count[i]), t_near[i]);
-            // Insertion into `order`, sorted by decreasing distance.
-            let mut j = n;
-            while j > 0 && order[j - 1].2 < entry.2 {
-                order[j] = order[j - 1];
-                j -= 1;
-            }
-            order[j] = entry;
-            n += 1;
+        let t = t_near.to_array();
+        let mut rest = entered;
+        while rest != 0 {
+            let i = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let ti = simd.splat_f32x8(t[i]);
+            let farther = bits(simd.simd_gt_f32x8(t_near, ti));
+            let as_far_below = bits(simd.simd_eq_f32x8(t_near, ti)) & ((1 << i) - 1);
+            let below = ((farther | as_far_below) & entered).count_ones() as usize;
+            self.entries[self.size + below] = (node.first[i], u32::from(node.count[i]), t[i]);
         }
-        // All of `order`, a fixed-size copy rather than a call to `memcpy`; what lies
-        // past the `n - 1` pushed is overwritten by later pushes.
-        self.entries[self.size..self.size + WIDTH].copy_from_slice(&order);
-        self.size += n - 1;
-        Some(order[n - 1])
+        self.size += entered.count_ones() as usize - 1;
+        Some(self.entries[self.size])
     }
 
     /// Pops entries until one whose entry distance is within `reach`; `None` when the
@@ -566,7 +564,7 @@ pub(super) fn packet_closest_in<S: Simd>(
         } else {
             let node = &bvh.nodes[first as usize];
             let (t_near, entered) = bounds.intersect(simd, node, t_packet);
-            if let Some(nearest) = stack.push_children(node, t_near.to_array(), entered) {
+            if let Some(nearest) = stack.push_children(simd, node, t_near, entered) {
                 current = nearest;
                 continue;
             }
