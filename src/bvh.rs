@@ -24,13 +24,21 @@ use crate::layout::{GpuBvhNode, GpuWideNode, MAX_BVH_DEPTH};
 /// Most triangles a leaf child of a wide node holds (its count is three bits of unary).
 const WIDE_LEAF_TRIANGLES: u32 = 3;
 
-/// obvhs's build presets, from fastest build to best traversal.
+/// Scenes with fewer triangles than this get [`BvhPreset::Fast`] from [`BvhPreset::Auto`],
+/// larger ones [`BvhPreset::VeryFast`].
+pub const AUTO_FAST_BELOW: usize = 1 << 19;
+
+/// obvhs's build presets, from fastest build to best traversal, and the default that
+/// picks one of them by the scene's size.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum BvhPreset {
-    Fastest,
-    /// The default: a million triangles in under half a second on two cores, with
-    /// traversal within about 10% of `Fast`.
+    /// The default: `fast` below half a million triangles (2^19), where its tree costs at
+    /// most a few hundredths of a second more to build than `very-fast`'s and traces
+    /// up to 1.17 times faster; `very-fast` from there, whose binary tree of a million
+    /// triangles builds in about 0.4 s on two cores.
     #[default]
+    Auto,
+    Fastest,
     VeryFast,
     Fast,
     Medium,
@@ -39,6 +47,7 @@ pub enum BvhPreset {
 }
 
 impl BvhPreset {
+    /// The presets `Auto` stands for one of.
     pub const ALL: [BvhPreset; 6] = [
         BvhPreset::Fastest,
         BvhPreset::VeryFast,
@@ -48,8 +57,19 @@ impl BvhPreset {
         BvhPreset::VerySlow,
     ];
 
+    /// The preset a scene of `triangles` triangles is built with: `Auto` resolved, any
+    /// other preset itself.
+    pub fn resolve(self, triangles: usize) -> BvhPreset {
+        match self {
+            BvhPreset::Auto if triangles < AUTO_FAST_BELOW => BvhPreset::Fast,
+            BvhPreset::Auto => BvhPreset::VeryFast,
+            preset => preset,
+        }
+    }
+
     fn params(self) -> BvhBuildParams {
         match self {
+            BvhPreset::Auto => unreachable!("`build` resolves `Auto` first"),
             BvhPreset::Fastest => BvhBuildParams::fastest_build(),
             BvhPreset::VeryFast => BvhBuildParams::very_fast_build(),
             BvhPreset::Fast => BvhBuildParams::fast_build(),
@@ -61,6 +81,7 @@ impl BvhPreset {
 
     pub fn name(self) -> &'static str {
         match self {
+            BvhPreset::Auto => "auto",
             BvhPreset::Fastest => "fastest",
             BvhPreset::VeryFast => "very-fast",
             BvhPreset::Fast => "fast",
@@ -109,7 +130,8 @@ pub struct WideBvh {
     pub depth: u32,
 }
 
-/// Builds the BVH of `triangles` (positions, world space) with `preset`, and where `wide`
+/// Builds the BVH of `triangles` (positions, world space) with `preset` (resolved by the
+/// triangle count, [`BvhPreset::resolve`]), and where `wide`
 /// is set the GPU's wide tree (its conversion takes about two thirds of the binary
 /// build's time).
 pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<FlatBvh, Error> {
@@ -117,7 +139,7 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
     if triangles.is_empty() {
         return Ok(FlatBvh::default());
     }
-    let params = preset.params();
+    let params = preset.resolve(triangles.len()).params();
     let (bvh, cwbvh) = if params.pre_split {
         // Spatial splits clip the triangles themselves, in each of the two builds.
         let tris: Vec<Triangle> = triangles

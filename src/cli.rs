@@ -660,7 +660,7 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         prepared.bvh_depth,
         prepared.wide_nodes.len(),
         prepared.wide_depth,
-        preset.name(),
+        prepared.bvh_preset.name(),
         prepared.bvh_build_time.as_secs_f64(),
         prepare_time.as_secs_f64()
     );

@@ -111,6 +111,7 @@ pub struct PreparedScene {
     /// Wall time of the BVH build, its flattening and its eight-wide collapse (where
     /// made).
     pub bvh_build_time: Duration,
+    /// The preset the tree was built with (`Auto` resolved by the triangle count).
     pub bvh_preset: BvhPreset,
     /// The part of the frame to render; the whole frame unless a crop was asked for.
     pub crop: Crop,
@@ -339,7 +340,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
             .collect(),
         bvh_depth: flat.depth,
         bvh_build_time,
-        bvh_preset: options.bvh_preset,
+        bvh_preset: options.bvh_preset.resolve(triangle_count),
         crop,
     };
     Ok(prepared)

@@ -575,6 +575,32 @@ fn every_preset_matches_brute_force_on_random_triangles() {
 }
 
 #[test]
+fn the_default_preset_is_fast_below_half_a_million_triangles() {
+    use specula::bvh::AUTO_FAST_BELOW;
+    assert_eq!(AUTO_FAST_BELOW, 524_288);
+    assert_eq!(BvhPreset::default(), BvhPreset::Auto);
+    assert_eq!(BvhPreset::Auto.resolve(0), BvhPreset::Fast);
+    assert_eq!(
+        BvhPreset::Auto.resolve(AUTO_FAST_BELOW - 1),
+        BvhPreset::Fast
+    );
+    assert_eq!(
+        BvhPreset::Auto.resolve(AUTO_FAST_BELOW),
+        BvhPreset::VeryFast
+    );
+    for preset in BvhPreset::ALL {
+        assert_eq!(preset.resolve(0), preset);
+        assert_eq!(preset.resolve(usize::MAX), preset);
+    }
+    // A prepared scene names the preset it was built with, not `auto`.
+    let mut rng = Lcg(0x5eed_0002);
+    let scene = scene_of(&random_triangles(&mut rng, 100));
+    let prepared = prepare(&scene, BvhPreset::Auto);
+    assert_eq!(prepared.bvh_preset, BvhPreset::Fast);
+    assert_eq!(prepared.bvh_preset.name(), "fast");
+}
+
+#[test]
 fn empty_scene_has_no_nodes_and_no_hits() {
     let prepared = prepare(&Scene::default(), BvhPreset::default());
     assert!(prepared.nodes.is_empty() && prepared.triangles.is_empty());
