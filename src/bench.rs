@@ -45,6 +45,18 @@ pub enum Workload {
     Render,
 }
 
+impl Workload {
+    /// The name the CLI, the JSON and the table use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Workload::Primary => "primary",
+            Workload::Shadow => "shadow",
+            Workload::Random => "random",
+            Workload::Render => "render",
+        }
+    }
+}
+
 /// Which backend a row ran on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -392,6 +404,73 @@ impl<'a> BenchScene<'a> {
     }
 }
 
+/// The `schema` field of the manifest [`export_rays`] writes.
+pub const RAYS_SCHEMA: &str = "specula-rays";
+
+/// Writes what another ray tracer needs to trace this scene's primary, shadow and random
+/// workloads and check its hits against ours, into `dir` (created if missing):
+///
+/// - `triangles.f32`: every triangle in scene order, nine little-endian `f32` each (the
+///   three corners' x, y, z in world space); a hit's `index` counts in this order;
+/// - `<workload>.rays`: the workload's rays, 32 bytes each in the [`GpuRay`] layout;
+/// - `<workload>.hits`: the CPU backend's hit for each ray, 16 bytes each in the
+///   [`GpuRayHit`] layout (`kind` 0 for none; for closest-hit workloads 1 and the
+///   triangle's `index` at distance `t`, for the shadow workload 1 for blocked);
+/// - `manifest.json`: the scene, the counts and each workload's query and hit rate.
+///
+/// Triangles only: a scene with spheres or planes is refused, since another tracer would
+/// not see them.
+pub fn export_rays(bench: &BenchScene, dir: &Path) -> Result<(), Error> {
+    let scene = bench.scene;
+    if !scene.spheres.is_empty() || !scene.planes.is_empty() {
+        let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+        return Err(Error::Parameter(format!(
+            "{}: the ray export carries triangles only, and the scene has {} and {}",
+            bench.name,
+            count(scene.spheres.len(), "sphere"),
+            count(scene.planes.len(), "plane")
+        )));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let write =
+        |name: &str, bytes: &[u8]| crate::image_io::write_atomically(&dir.join(name), bytes);
+    let corners: Vec<[[f32; 3]; 3]> = scene
+        .triangle_indices
+        .iter()
+        .map(|t| t.vertices.map(|v| scene.vertices[v as usize].position))
+        .collect();
+    write("triangles.f32", bytemuck::cast_slice(&corners))?;
+    let mut workloads = serde_json::Map::new();
+    for workload in [Workload::Primary, Workload::Shadow, Workload::Random] {
+        let (rays, mode) = bench.rays(workload);
+        let hits = cpu_trace(scene, rays, mode);
+        let name = workload.name();
+        write(&format!("{name}.rays"), bytemuck::cast_slice(rays))?;
+        write(&format!("{name}.hits"), bytemuck::cast_slice(&hits))?;
+        let hit_count = hits.iter().filter(|h| h.kind != HIT_NONE).count();
+        workloads.insert(
+            name.to_string(),
+            serde_json::json!({
+                "rays": rays.len(),
+                "query": if mode == TRACE_ANY { "any" } else { "closest" },
+                "hit_rate": hit_count as f64 / rays.len().max(1) as f64,
+            }),
+        );
+    }
+    let manifest = serde_json::json!({
+        "schema": RAYS_SCHEMA,
+        "version": 1,
+        "scene": bench.name,
+        "width": scene.width(),
+        "height": scene.height(),
+        "triangles": corners.len(),
+        "bvh_preset": scene.bvh_preset.name(),
+        "workloads": workloads,
+    });
+    let text = serde_json::to_string_pretty(&manifest).expect("a JSON value serializes");
+    write("manifest.json", text.as_bytes())
+}
+
 /// Runs one workload on one backend (`gpu` is `Some` for the GPU backend).
 pub fn run_row(
     bench: &BenchScene,
@@ -525,7 +604,7 @@ pub fn format_table(rows: &[BenchRow]) -> String {
                 BenchBackend::Cpu => "cpu",
                 BenchBackend::Gpu => "gpu",
             },
-            format!("{:?}", r.workload).to_lowercase(),
+            r.workload.name().to_string(),
             r.rays,
             r.bvh_build_seconds,
             r.median_seconds,
@@ -611,7 +690,7 @@ pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
             "{:<28} {:<4} {:<8} {:>11.2} {:>11.2} {:>7.2}x {:>10.3}{}\n",
             truncate(&name, 28),
             format!("{:?}", n.backend).to_lowercase(),
-            format!("{:?}", n.workload).to_lowercase(),
+            n.workload.name().to_string(),
             o.mrays_per_second,
             n.mrays_per_second,
             n.mrays_per_second / o.mrays_per_second.max(1e-12),

@@ -126,6 +126,11 @@ struct BenchArgs {
     /// alternating between two builds can be compared on a machine whose speed drifts.
     #[arg(long, num_args = 2, value_names = ["OLD", "NEW"])]
     compare: Option<Vec<String>>,
+    /// Write each scene's triangles, its primary, shadow and random rays and the CPU's
+    /// hits under DIR/<scene> instead of measuring, for tracing them with another ray
+    /// tracer (README, "Benchmarks"; `benches/embree.py` traces them with Embree).
+    #[arg(long, value_name = "DIR", conflicts_with = "compare")]
+    export_rays: Option<PathBuf>,
 }
 
 /// Outputs beside the image, from the pixel-centre camera ray's first hit.
@@ -726,7 +731,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         random_rays: args.rays,
     };
     let mut gpu = None;
-    if args.backend.contains(&BenchBackend::Gpu) {
+    if args.backend.contains(&BenchBackend::Gpu) && args.export_rays.is_none() {
         match gpu::Renderer::new(&ContextOptions::default()) {
             Ok(r) => gpu = Some(r),
             Err(e) => eprintln!("warning: skipping the GPU rows: {e}"),
@@ -758,6 +763,17 @@ fn bench(args: BenchArgs) -> Result<()> {
         let name = path.display().to_string();
         let prepared_rays =
             bench::BenchScene::new(name.clone(), &prepared, bounds, options.random_rays);
+        if let Some(dir) = &args.export_rays {
+            let stem = if is_default {
+                "default".into()
+            } else {
+                path.file_stem().unwrap_or(path.as_os_str()).to_os_string()
+            };
+            let dir = dir.join(stem);
+            bench::export_rays(&prepared_rays, &dir)?;
+            eprintln!("bench: wrote {name}'s rays to {}", dir.display());
+            continue;
+        }
         for &backend in &args.backend {
             for &workload in &args.workload {
                 let renderer = match backend {
@@ -772,6 +788,9 @@ fn bench(args: BenchArgs) -> Result<()> {
                 rows.push(row);
             }
         }
+    }
+    if args.export_rays.is_some() {
+        return Ok(());
     }
     out!("{}", bench::format_table(&rows));
     if let Some(path) = &args.json {
