@@ -643,15 +643,21 @@ fn same_measurement(a: &BenchRow, b: &BenchRow) -> bool {
 }
 
 /// The best of several runs of the same benchmark: for each row, the run with the most
-/// Mrays/s. On a machine whose speed drifts, comparing the best of runs that alternate
-/// between two builds says more than one run of each. Rows of another BVH preset or ray
-/// count are another measurement and stay apart.
+/// Mrays/s, its `min_seconds` the fastest single pass of all the runs. On a machine whose
+/// speed drifts, comparing the best of runs that alternate between two builds says more
+/// than one run of each. Rows of another BVH preset or ray count are another measurement
+/// and stay apart.
 pub fn best_of(reports: Vec<BenchReport>) -> BenchReport {
     let mut best: Vec<BenchRow> = Vec::new();
     for row in reports.into_iter().flat_map(|r| r.rows) {
         match best.iter_mut().find(|b| same_measurement(b, &row)) {
-            Some(b) if b.mrays_per_second < row.mrays_per_second => *b = row,
-            Some(_) => {}
+            Some(b) => {
+                let fastest = b.min_seconds.min(row.min_seconds);
+                if b.mrays_per_second < row.mrays_per_second {
+                    *b = row;
+                }
+                b.min_seconds = fastest;
+            }
             None => best.push(row),
         }
     }
@@ -662,13 +668,15 @@ pub fn best_of(reports: Vec<BenchReport>) -> BenchReport {
     }
 }
 
-/// Ratios new/old of Mrays/s and median time, for rows present in both reports: the old
-/// row of the same preset and ray count where there is one, else the first of the same
-/// scene, backend, workload and size (so that two presets can be compared).
+/// Ratios new/old of Mrays/s (from the median times), and of the fastest passes' speeds,
+/// for rows present in both reports: the old row of the same preset and ray count where
+/// there is one, else the first of the same scene, backend, workload and size (so that two
+/// presets can be compared). The fastest pass is the one least disturbed by whatever else
+/// the machine runs; where it and the median disagree, the machine was noisy.
 pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
     let mut out = format!(
-        "{:<28} {:<4} {:<8} {:>11} {:>11} {:>8} {:>10}\n",
-        "scene", "back", "workload", "old Mrays/s", "new Mrays/s", "speedup", "time ratio"
+        "{:<28} {:<4} {:<8} {:>11} {:>11} {:>8} {:>11}\n",
+        "scene", "back", "workload", "old Mrays/s", "new Mrays/s", "speedup", "min speedup"
     );
     // Rows of two presets compared say so at the end of the line.
     let presets = |o: &BenchRow, n: &BenchRow| {
@@ -687,14 +695,14 @@ pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
             .file_stem()
             .map_or(n.scene.clone(), |s| s.to_string_lossy().into_owned());
         out.push_str(&format!(
-            "{:<28} {:<4} {:<8} {:>11.2} {:>11.2} {:>7.2}x {:>10.3}{}\n",
+            "{:<28} {:<4} {:<8} {:>11.2} {:>11.2} {:>7.2}x {:>10.2}x{}\n",
             truncate(&name, 28),
             format!("{:?}", n.backend).to_lowercase(),
             n.workload.name().to_string(),
             o.mrays_per_second,
             n.mrays_per_second,
             n.mrays_per_second / o.mrays_per_second.max(1e-12),
-            n.median_seconds / o.median_seconds.max(1e-12),
+            o.min_seconds / n.min_seconds.max(1e-12),
             presets(o, n),
         ));
     }

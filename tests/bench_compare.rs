@@ -1,5 +1,5 @@
 //! `specula bench --compare` on reports with known figures: each side's best run per
-//! row, and the ratio of the two.
+//! row, the ratio of the two, and the ratio of the fastest passes.
 
 mod common;
 
@@ -19,7 +19,8 @@ fn row(scene: &str, workload: Workload, mrays: f64) -> BenchRow {
         bvh_preset: "very-fast".to_string(),
         bvh_build_seconds: 0.0,
         median_seconds: 2048.0 / (mrays * 1e6),
-        min_seconds: 0.0,
+        // The fastest pass a tenth quicker than the median.
+        min_seconds: 0.9 * 2048.0 / (mrays * 1e6),
         max_seconds: 0.0,
         wall_median_seconds: None,
         mrays_per_second: mrays,
@@ -87,6 +88,48 @@ fn each_side_takes_its_best_run_per_row() {
     let out = common::specula_in(&dir, &["bench", "--compare", "old1.json", "new2.json"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("0.90x"), "{stdout}");
+}
+
+#[test]
+fn the_fastest_passes_are_compared_across_all_runs() {
+    let dir = common::scratch_dir("bench-compare-fastest");
+    // (file, Mrays/s from the median, fastest pass in seconds)
+    let files = [
+        ("old1.json", 10.0, 4.0),
+        ("old2.json", 8.0, 3.0),
+        ("new1.json", 20.0, 2.5),
+        ("new2.json", 12.0, 1.0),
+    ];
+    for (name, mrays, fastest) in files {
+        let row = BenchRow {
+            min_seconds: fastest,
+            ..row("a", Workload::Random, mrays)
+        };
+        let json = serde_json::to_string(&report(vec![row])).unwrap();
+        std::fs::write(dir.join(name), json).unwrap();
+    }
+    let out = common::specula_in(
+        &dir,
+        &[
+            "bench",
+            "--compare",
+            "old1.json,old2.json",
+            "new1.json,new2.json",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    let fields: Vec<&str> = stdout
+        .lines()
+        .find(|l| l.split_whitespace().nth(2) == Some("random"))
+        .unwrap_or_else(|| panic!("no random row in {stdout}"))
+        .split_whitespace()
+        .skip(3)
+        .collect();
+    // Medians: best 10 against best 20. Fastest passes: 3 s (old2) against 1 s (new2),
+    // though neither is the run with the best median.
+    assert_eq!(fields, ["10.00", "20.00", "2.00x", "3.00x"]);
+    assert!(stdout.contains("min speedup"), "{stdout}");
 }
 
 #[test]
