@@ -562,7 +562,11 @@ pub fn run_row(
         triangles: scene.triangle_indices.len() as u64,
         rays: ray_count,
         bvh_preset: scene.bvh_preset.name().to_string(),
-        bvh_build_seconds: scene.bvh_build_time.as_secs_f64(),
+        bvh_build_seconds: match backend {
+            BenchBackend::Cpu => scene.bvh_build_time,
+            BenchBackend::Gpu => scene.wide_build_time,
+        }
+        .as_secs_f64(),
         median_seconds: median,
         min_seconds: min,
         max_seconds: max,

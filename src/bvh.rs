@@ -116,8 +116,10 @@ pub struct FlatBvh {
     pub depth: u32,
     /// The GPU's tree over the same triangles.
     pub wide: WideBvh,
-    /// Wall time of the build and the flattening.
+    /// Wall time of the binary tree's build and flattening.
     pub build_time: Duration,
+    /// Wall time of the wide tree's conversion from the binary build (zero without one).
+    pub wide_time: Duration,
 }
 
 /// A compressed eight-wide BVH: nodes, `nodes[0]` the root, and the input triangle of each
@@ -140,6 +142,7 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         return Ok(FlatBvh::default());
     }
     let params = preset.resolve(triangles.len()).params();
+    let wide_time;
     let (bvh, cwbvh) = if params.pre_split {
         // Spatial splits clip the triangles themselves, in each of the two builds.
         let tris: Vec<Triangle> = triangles
@@ -154,10 +157,12 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
             max_prims_per_leaf: WIDE_LEAF_TRIANGLES,
             ..params
         };
-        (
-            build_bvh2_from_tris(&tris, params, &mut Duration::default()),
-            wide.then(|| build_cwbvh_from_tris(&tris, wide_params, &mut Duration::default())),
-        )
+        let bvh = build_bvh2_from_tris(&tris, params, &mut Duration::default());
+        let wide_start = Instant::now();
+        let cwbvh =
+            wide.then(|| build_cwbvh_from_tris(&tris, wide_params, &mut Duration::default()));
+        wide_time = wide_start.elapsed();
+        (bvh, cwbvh)
     } else {
         // obvhs's build_bvh2, with the wide tree converted from its binary tree of one
         // triangle a leaf before the leaves are collapsed. Only the boxes matter: it
@@ -172,7 +177,9 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         );
         let mut reinsertion = ReinsertionOptimizer::default();
         reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
+        let wide_start = Instant::now();
         let cwbvh = wide.then(|| bvh2_to_cwbvh(&bvh, WIDE_LEAF_TRIANGLES, true, false));
+        wide_time = wide_start.elapsed();
         collapse(
             &mut bvh,
             params.max_prims_per_leaf.clamp(1, 255),
@@ -208,7 +215,8 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         primitive_order: bvh.primitive_indices,
         depth,
         wide: cwbvh.map(wide_bvh).unwrap_or_default(),
-        build_time: start.elapsed(),
+        build_time: start.elapsed() - wide_time,
+        wide_time,
     })
 }
 

@@ -413,7 +413,8 @@ fn render(args: RenderArgs) -> Result<()> {
         // `auto` chose a device: the CPU's tree is not needed during the upload.
         prepared.bvh8 = None;
     }
-    let backend_kind = if gpu.is_some() { "gpu" } else { "cpu" };
+    let gpu_rendered = gpu.is_some();
+    let backend_kind = if gpu_rendered { "gpu" } else { "cpu" };
     let mut outputs = vec![args.output.display().to_string()];
     let aov_path = |aov: Aov| {
         let stem = args
@@ -484,7 +485,12 @@ fn render(args: RenderArgs) -> Result<()> {
             "camera_rays": stats.primary_rays,
             "mrays_per_second": stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6,
             "bvh_preset": prepared.bvh_preset.name(),
-            "bvh_build_seconds": prepared.bvh_build_time.as_secs_f64(),
+            "bvh_build_seconds": if gpu_rendered {
+                prepared.wide_build_time
+            } else {
+                prepared.bvh_build_time
+            }
+            .as_secs_f64(),
             "outputs": outputs,
         });
         outln!("{summary}");
@@ -660,13 +666,14 @@ fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         );
     }
     outln!(
-        "bvh:        {} nodes, depth {}; GPU {} eight-wide nodes, depth {}; preset {}, built in {:.3} s (prepare {:.3} s)",
+        "bvh:        {} nodes, depth {}; GPU {} eight-wide nodes, depth {}; preset {}, built in {:.3} s for the CPU, {:.3} s for the GPU (prepare {:.3} s)",
         prepared.nodes.len(),
         prepared.bvh_depth,
         prepared.wide_nodes.len(),
         prepared.wide_depth,
         prepared.bvh_preset.name(),
         prepared.bvh_build_time.as_secs_f64(),
+        prepared.wide_build_time.as_secs_f64(),
         prepare_time.as_secs_f64()
     );
     let bvh_bytes = size_of_val(prepared.wide_nodes.as_slice()) as u64;
@@ -751,6 +758,8 @@ fn bench(args: BenchArgs) -> Result<()> {
                 width: Some(args.width),
                 height: Some(args.height),
                 bvh_preset: args.bvh,
+                // Without a GPU row, neither the GPU's tree's build nor its memory.
+                cpu_only: gpu.is_none(),
                 ..RenderOptions::default()
             },
         )?;

@@ -108,9 +108,13 @@ pub struct PreparedScene {
     pub texels: Vec<[f32; 4]>,
     /// Traversal stack entries the BVH needs.
     pub bvh_depth: u32,
-    /// Wall time of the BVH build, its flattening and its eight-wide collapse (where
-    /// made).
+    /// Wall time of the CPU's trees: the binary BVH's build and flattening, and its
+    /// eight-wide collapse (where made).
     pub bvh_build_time: Duration,
+    /// Wall time of the GPU's trees: the binary BVH's build and flattening (whose build
+    /// the wide tree is converted from, and which the GPU backend prepares too), and the
+    /// conversion; zero for a scene prepared for the CPU only.
+    pub wide_build_time: Duration,
     /// The preset the tree was built with (`Auto` resolved by the triangle count).
     pub bvh_preset: BvhPreset,
     /// The part of the frame to render; the whole frame unless a crop was asked for.
@@ -226,6 +230,11 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         Bvh8::collapse(&flat.nodes)
     };
     let bvh_build_time = flat.build_time + collapse_start.elapsed();
+    let wide_build_time = if options.cpu_only {
+        Duration::ZERO
+    } else {
+        flat.build_time + flat.wide_time
+    };
     let mut vertices = Vec::with_capacity(vertex_count);
     let mut vertex_materials = Vec::with_capacity(vertex_count);
     let mut triangle_indices = Vec::with_capacity(triangle_count);
@@ -340,6 +349,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
             .collect(),
         bvh_depth: flat.depth,
         bvh_build_time,
+        wide_build_time,
         bvh_preset: options.bvh_preset.resolve(triangle_count),
         crop,
     };

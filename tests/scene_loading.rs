@@ -596,6 +596,11 @@ fn a_scene_prepared_for_the_cpu_alone_has_no_gpu_tree_and_hashes_the_same() {
     let full = specula::prepare(&scene, &options(false)).expect("prepare");
     let cpu_only = specula::prepare(&scene, &options(true)).expect("prepare");
     assert!(!full.wide_nodes.is_empty() && cpu_only.wide_nodes.is_empty());
+    // The GPU's build time counts its conversion on top of the binary tree; without a
+    // wide tree there is none.
+    assert!(full.wide_build_time > std::time::Duration::ZERO);
+    assert_eq!(cpu_only.wide_build_time, std::time::Duration::ZERO);
+    assert!(cpu_only.bvh_build_time > std::time::Duration::ZERO);
     assert_eq!(
         specula::tiles::scene_hash(&full),
         specula::tiles::scene_hash(&cpu_only)
