@@ -706,7 +706,7 @@ pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
             o.mrays_per_second,
             n.mrays_per_second,
             n.mrays_per_second / o.mrays_per_second.max(1e-12),
-            o.min_seconds / n.min_seconds.max(1e-12),
+            (n.rays as f64 / n.min_seconds.max(1e-12)) / (o.rays as f64 / o.min_seconds.max(1e-12)),
             presets(o, n),
         ));
     }

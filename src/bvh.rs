@@ -47,7 +47,7 @@ pub enum BvhPreset {
 }
 
 impl BvhPreset {
-    /// The presets `Auto` stands for one of.
+    /// Every preset but `Auto` (which stands for `Fast` or `VeryFast`).
     pub const ALL: [BvhPreset; 6] = [
         BvhPreset::Fastest,
         BvhPreset::VeryFast,
@@ -118,7 +118,9 @@ pub struct FlatBvh {
     pub wide: WideBvh,
     /// Wall time of the binary tree's build and flattening.
     pub build_time: Duration,
-    /// Wall time of the wide tree's conversion from the binary build (zero without one).
+    /// Wall time of the wide tree beyond the binary one (zero without one): its
+    /// conversion from the binary build, or with spatial splits (the slow presets) its
+    /// own build; and its flattening.
     pub wide_time: Duration,
 }
 
@@ -142,8 +144,7 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         return Ok(FlatBvh::default());
     }
     let params = preset.resolve(triangles.len()).params();
-    let wide_time;
-    let (bvh, cwbvh) = if params.pre_split {
+    let (bvh, wide_tree) = if params.pre_split {
         // Spatial splits clip the triangles themselves, in each of the two builds.
         let tris: Vec<Triangle> = triangles
             .iter()
@@ -158,11 +159,10 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
             ..params
         };
         let bvh = build_bvh2_from_tris(&tris, params, &mut Duration::default());
-        let wide_start = Instant::now();
-        let cwbvh =
-            wide.then(|| build_cwbvh_from_tris(&tris, wide_params, &mut Duration::default()));
-        wide_time = wide_start.elapsed();
-        (bvh, cwbvh)
+        let wide_tree = wide.then(|| {
+            timed_wide(|| build_cwbvh_from_tris(&tris, wide_params, &mut Duration::default()))
+        });
+        (bvh, wide_tree)
     } else {
         // obvhs's build_bvh2, with the wide tree converted from its binary tree of one
         // triangle a leaf before the leaves are collapsed. Only the boxes matter: it
@@ -177,9 +177,8 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         );
         let mut reinsertion = ReinsertionOptimizer::default();
         reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
-        let wide_start = Instant::now();
-        let cwbvh = wide.then(|| bvh2_to_cwbvh(&bvh, WIDE_LEAF_TRIANGLES, true, false));
-        wide_time = wide_start.elapsed();
+        let wide_tree =
+            wide.then(|| timed_wide(|| bvh2_to_cwbvh(&bvh, WIDE_LEAF_TRIANGLES, true, false)));
         collapse(
             &mut bvh,
             params.max_prims_per_leaf.clamp(1, 255),
@@ -191,8 +190,9 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
                 * params.post_collapse_reinsertion_batch_ratio_multiplier,
             None,
         );
-        (bvh, cwbvh)
+        (bvh, wide_tree)
     };
+    let (wide, wide_time) = wide_tree.unwrap_or_default();
 
     let nodes: Vec<GpuBvhNode> = bvh
         .nodes
@@ -214,10 +214,17 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         nodes,
         primitive_order: bvh.primitive_indices,
         depth,
-        wide: cwbvh.map(wide_bvh).unwrap_or_default(),
-        build_time: start.elapsed() - wide_time,
+        wide,
+        build_time: start.elapsed().saturating_sub(wide_time),
         wide_time,
     })
+}
+
+/// The wide tree `build` makes, in our layout, and the wall time of both.
+fn timed_wide(build: impl FnOnce() -> CwBvh) -> (WideBvh, Duration) {
+    let start = Instant::now();
+    let tree = wide_bvh(build());
+    (tree, start.elapsed())
 }
 
 /// obvhs's wide tree in our layout, with its depth.

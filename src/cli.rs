@@ -129,7 +129,8 @@ struct BenchArgs {
     /// Write each scene's triangles, its primary, shadow and random rays and the CPU's
     /// hits under DIR/<scene> instead of measuring, for tracing them with another ray
     /// tracer (README, "Benchmarks"; `benches/embree.py` traces them with Embree).
-    #[arg(long, value_name = "DIR", conflicts_with = "compare")]
+    /// All three workloads are written, whatever --workload, --backend and --runs say.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["compare", "json"])]
     export_rays: Option<PathBuf>,
 }
 
@@ -709,6 +710,12 @@ fn read_report(path: &Path) -> Result<BenchReport> {
     Ok(report)
 }
 
+/// The folder `--export-rays` writes a scene's files to, under its directory: the file's
+/// stem, or `default` for the built-in scene.
+fn export_folder(path: &Path) -> std::ffi::OsString {
+    path.file_stem().unwrap_or(path.as_os_str()).to_os_string()
+}
+
 fn bench(args: BenchArgs) -> Result<()> {
     if let Some(files) = &args.compare {
         let side = |list: &str| -> Result<BenchReport> {
@@ -727,11 +734,26 @@ fn bench(args: BenchArgs) -> Result<()> {
     if args.runs == 0 {
         bail!("--runs must be at least 1");
     }
-    let scenes = if args.scenes.is_empty() {
-        bench::default_scenes()
-    } else {
+    let scenes = if !args.scenes.is_empty() {
         args.scenes.clone()
+    } else if args.export_rays.is_some() {
+        // The built-in scene has spheres and a plane, which the export cannot carry.
+        let mut scenes = bench::default_scenes();
+        scenes.retain(|p| p.as_os_str() != "default");
+        scenes
+    } else {
+        bench::default_scenes()
     };
+    if args.export_rays.is_some() {
+        let mut stems: Vec<_> = scenes.iter().map(|p| export_folder(p)).collect();
+        stems.sort();
+        if let Some(pair) = stems.windows(2).find(|w| w[0] == w[1]) {
+            bail!(
+                "--export-rays: two scenes would both be written to the folder {}",
+                pair[0].to_string_lossy()
+            );
+        }
+    }
     let options = BenchOptions {
         runs: args.runs,
         warmup: args.warmup,
@@ -773,12 +795,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         let prepared_rays =
             bench::BenchScene::new(name.clone(), &prepared, bounds, options.random_rays);
         if let Some(dir) = &args.export_rays {
-            let stem = if is_default {
-                "default".into()
-            } else {
-                path.file_stem().unwrap_or(path.as_os_str()).to_os_string()
-            };
-            let dir = dir.join(stem);
+            let dir = dir.join(export_folder(path));
             bench::export_rays(&prepared_rays, &dir)?;
             eprintln!("bench: wrote {name}'s rays to {}", dir.display());
             continue;

@@ -111,9 +111,9 @@ pub struct PreparedScene {
     /// Wall time of the CPU's trees: the binary BVH's build and flattening, and its
     /// eight-wide collapse (where made).
     pub bvh_build_time: Duration,
-    /// Wall time of the GPU's trees: the binary BVH's build and flattening (whose build
-    /// the wide tree is converted from, and which the GPU backend prepares too), and the
-    /// conversion; zero for a scene prepared for the CPU only.
+    /// Wall time of the GPU's trees: the binary BVH's build and flattening (which the GPU
+    /// backend prepares too, and whose build the fast presets convert the wide tree from),
+    /// and the wide tree's; zero for a scene prepared for the CPU only.
     pub wide_build_time: Duration,
     /// The preset the tree was built with (`Auto` resolved by the triangle count).
     pub bvh_preset: BvhPreset,

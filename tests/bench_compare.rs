@@ -130,6 +130,25 @@ fn the_fastest_passes_are_compared_across_all_runs() {
     // though neither is the run with the best median.
     assert_eq!(fields, ["10.00", "20.00", "2.00x", "3.00x"]);
     assert!(stdout.contains("min speedup"), "{stdout}");
+
+    // Runs of another ray count are compared by rays a second: twice the rays in the
+    // same fastest pass is twice as fast.
+    let rows = |rays, mrays| {
+        let row = BenchRow {
+            rays,
+            min_seconds: 1.0,
+            ..row("a", Workload::Random, mrays)
+        };
+        serde_json::to_string(&report(vec![row])).unwrap()
+    };
+    std::fs::write(dir.join("few.json"), rows(2048, 10.0)).unwrap();
+    std::fs::write(dir.join("many.json"), rows(4096, 15.0)).unwrap();
+    let out = common::specula_in(&dir, &["bench", "--compare", "few.json", "many.json"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("1.50x") && stdout.contains("2.00x"),
+        "{stdout}"
+    );
 }
 
 #[test]

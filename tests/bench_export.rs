@@ -132,6 +132,26 @@ fn exported_rays_and_hits_match_a_brute_force_trace() {
 }
 
 #[test]
+fn two_scenes_bound_for_one_folder_are_refused() {
+    let dir = common::TempDir::new("bench-export-twice");
+    let root = std::env::current_dir().unwrap();
+    let out = common::specula_in(
+        &root,
+        &[
+            "bench",
+            "--export-rays",
+            dir.path().to_str().unwrap(),
+            DUCK,
+            "tests/data/Duck/../Duck/Duck.gltf",
+        ],
+    );
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("folder Duck"), "{stderr}");
+    assert!(!dir.path().join("Duck").exists(), "nothing is written");
+}
+
+#[test]
 fn a_scene_with_spheres_or_planes_is_refused() {
     let dir = common::TempDir::new("bench-export-refused");
     let out = common::specula_in(dir.path(), &["bench", "--export-rays", "out", "default"]);

@@ -310,10 +310,11 @@ impl Stack {
     /// and returns the nearest, to be visited next; `None` when none was entered.
     ///
     /// Each child's place is counted rather than found by sorting: below it lie the
-    /// entered children farther than it and those as far in a lower slot. That is one
-    /// SIMD compare and a popcount a child, with no branch on the distances (a sort's
-    /// are mispredicted about half the time on incoherent rays), and each entry is
-    /// written once, in place.
+    /// entered children farther than it and those as far in a lower slot. That is two
+    /// SIMD compares against its distance and a popcount a child, with no branch on the
+    /// distances (a sort's are mispredicted about half the time on incoherent rays), and
+    /// each entry is written once, in place. The places are distinct only for distances
+    /// that compare, which the slab tests guarantee: they enter no child at a NaN.
     #[inline(always)]
     fn push_children<S: Simd>(
         &mut self,
@@ -326,6 +327,10 @@ impl Stack {
             return None;
         }
         let t = t_near.to_array();
+        debug_assert!(
+            (0..WIDTH).all(|i| entered >> i & 1 == 0 || !t[i].is_nan()),
+            "an entered child at a NaN distance: {t:?}"
+        );
         let mut rest = entered;
         while rest != 0 {
             let i = rest.trailing_zeros() as usize;
