@@ -315,6 +315,10 @@ impl Stack {
     /// distances (a sort's are mispredicted about half the time on incoherent rays), and
     /// each entry is written once, in place. The places are distinct only for distances
     /// that compare, which the slab tests guarantee: they enter no child at a NaN.
+    ///
+    /// Most visits enter one or two children (on FlightHelmet's random rays, 48% and
+    /// 27%); those take a shorter path with the same order, which saved 7% of a random
+    /// ray's instructions.
     #[inline(always)]
     fn push_children<S: Simd>(
         &mut self,
@@ -331,6 +335,25 @@ impl Stack {
             (0..WIDTH).all(|i| entered >> i & 1 == 0 || !t[i].is_nan()),
             "an entered child at a NaN distance: {t:?}"
         );
+        let first = entered.trailing_zeros() as usize;
+        let entry = |i: usize| (node.first[i], u32::from(node.count[i]), t[i]);
+        let others = entered & (entered - 1);
+        if others == 0 {
+            // One child, visited next: nothing to push.
+            return Some(entry(first));
+        }
+        if others & (others - 1) == 0 {
+            // Two: the nearer is visited next (the higher slot of two as near).
+            let second = others.trailing_zeros() as usize;
+            let (below, next) = if t[second] <= t[first] {
+                (first, second)
+            } else {
+                (second, first)
+            };
+            self.entries[self.size] = entry(below);
+            self.size += 1;
+            return Some(entry(next));
+        }
         let mut rest = entered;
         while rest != 0 {
             let i = rest.trailing_zeros() as usize;
