@@ -562,11 +562,9 @@ pub fn run_row(
         triangles: scene.triangle_indices.len() as u64,
         rays: ray_count,
         bvh_preset: scene.bvh_preset.name().to_string(),
-        bvh_build_seconds: match backend {
-            BenchBackend::Cpu => scene.bvh_build_time,
-            BenchBackend::Gpu => scene.wide_build_time,
-        }
-        .as_secs_f64(),
+        bvh_build_seconds: scene
+            .tree_build_time(backend == BenchBackend::Gpu)
+            .as_secs_f64(),
         median_seconds: median,
         min_seconds: min,
         max_seconds: max,
@@ -608,7 +606,7 @@ pub fn format_table(rows: &[BenchRow]) -> String {
                 BenchBackend::Cpu => "cpu",
                 BenchBackend::Gpu => "gpu",
             },
-            r.workload.name().to_string(),
+            r.workload.name(),
             r.rays,
             r.bvh_build_seconds,
             r.median_seconds,
@@ -702,7 +700,7 @@ pub fn format_comparison(old: &BenchReport, new: &BenchReport) -> String {
             "{:<28} {:<4} {:<8} {:>11.2} {:>11.2} {:>7.2}x {:>10.2}x{}\n",
             truncate(&name, 28),
             format!("{:?}", n.backend).to_lowercase(),
-            n.workload.name().to_string(),
+            n.workload.name(),
             o.mrays_per_second,
             n.mrays_per_second,
             n.mrays_per_second / o.mrays_per_second.max(1e-12),

@@ -486,12 +486,7 @@ fn render(args: RenderArgs) -> Result<()> {
             "camera_rays": stats.primary_rays,
             "mrays_per_second": stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6,
             "bvh_preset": prepared.bvh_preset.name(),
-            "bvh_build_seconds": if gpu_rendered {
-                prepared.wide_build_time
-            } else {
-                prepared.bvh_build_time
-            }
-            .as_secs_f64(),
+            "bvh_build_seconds": prepared.tree_build_time(gpu_rendered).as_secs_f64(),
             "outputs": outputs,
         });
         outln!("{summary}");
@@ -734,17 +729,16 @@ fn bench(args: BenchArgs) -> Result<()> {
     if args.runs == 0 {
         bail!("--runs must be at least 1");
     }
-    let scenes = if !args.scenes.is_empty() {
-        args.scenes.clone()
-    } else if args.export_rays.is_some() {
-        // The built-in scene has spheres and a plane, which the export cannot carry.
+    let exporting = args.export_rays.is_some();
+    let scenes = if args.scenes.is_empty() {
         let mut scenes = bench::default_scenes();
-        scenes.retain(|p| p.as_os_str() != "default");
+        // The built-in scene has spheres and a plane, which the export cannot carry.
+        scenes.retain(|p| !exporting || p.as_os_str() != "default");
         scenes
     } else {
-        bench::default_scenes()
+        args.scenes.clone()
     };
-    if args.export_rays.is_some() {
+    if exporting {
         let mut stems: Vec<_> = scenes.iter().map(|p| export_folder(p)).collect();
         stems.sort();
         if let Some(pair) = stems.windows(2).find(|w| w[0] == w[1]) {
@@ -760,7 +754,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         random_rays: args.rays,
     };
     let mut gpu = None;
-    if args.backend.contains(&BenchBackend::Gpu) && args.export_rays.is_none() {
+    if args.backend.contains(&BenchBackend::Gpu) && !exporting {
         match gpu::Renderer::new(&ContextOptions::default()) {
             Ok(r) => gpu = Some(r),
             Err(e) => eprintln!("warning: skipping the GPU rows: {e}"),
@@ -815,7 +809,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             }
         }
     }
-    if args.export_rays.is_some() {
+    if exporting {
         return Ok(());
     }
     out!("{}", bench::format_table(&rows));

@@ -136,6 +136,15 @@ pub const MAX_PIXELS: u64 = 1 << 30;
 pub const MAX_SPP: u32 = 1 << 16;
 
 impl PreparedScene {
+    /// Wall time of the trees the GPU backend (`gpu`) or the CPU backend traverses.
+    pub fn tree_build_time(&self, gpu: bool) -> Duration {
+        if gpu {
+            self.wide_build_time
+        } else {
+            self.bvh_build_time
+        }
+    }
+
     pub fn width(&self) -> u32 {
         self.frame.width
     }

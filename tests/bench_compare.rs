@@ -3,6 +3,8 @@
 
 mod common;
 
+use std::path::Path;
+
 use specula::bench::{BenchBackend, BenchReport, BenchRow, SCHEMA, SCHEMA_VERSION, Workload};
 
 fn row(scene: &str, workload: Workload, mrays: f64) -> BenchRow {
@@ -38,6 +40,35 @@ fn report(rows: Vec<BenchRow>) -> BenchReport {
     }
 }
 
+/// Writes a report of `rows` to `dir/name`.
+fn write_report(dir: &Path, name: &str, rows: Vec<BenchRow>) {
+    let json = serde_json::to_string(&report(rows)).unwrap();
+    std::fs::write(dir.join(name), json).unwrap();
+}
+
+/// `specula bench --compare OLD NEW` in `dir`: its table, once it has succeeded.
+fn compare(dir: &Path, old: &str, new: &str) -> String {
+    let out = common::specula_in(dir, &["bench", "--compare", old, new]);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{stdout} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+/// The figures after the names on `workload`'s line of a `--compare` table.
+fn figures<'a>(table: &'a str, workload: &str) -> Vec<&'a str> {
+    table
+        .lines()
+        .find(|l| l.split_whitespace().nth(2) == Some(workload))
+        .unwrap_or_else(|| panic!("no {workload} row in {table}"))
+        .split_whitespace()
+        .skip(3)
+        .collect()
+}
+
 #[test]
 fn each_side_takes_its_best_run_per_row() {
     let dir = common::scratch_dir("bench-compare");
@@ -53,40 +84,17 @@ fn each_side_takes_its_best_run_per_row() {
             row("a", Workload::Primary, primary),
             row("a", Workload::Shadow, shadow),
         ];
-        let json = serde_json::to_string(&report(rows)).unwrap();
-        std::fs::write(dir.join(name), json).unwrap();
+        write_report(&dir, name, rows);
     }
-    let out = common::specula_in(
-        &dir,
-        &[
-            "bench",
-            "--compare",
-            "old1.json,old2.json",
-            "new1.json,new2.json",
-        ],
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout} {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let line = |workload: &str| {
-        stdout
-            .lines()
-            .find(|l| l.split_whitespace().nth(2) == Some(workload))
-            .unwrap_or_else(|| panic!("no {workload} row in {stdout}"))
-            .split_whitespace()
-            .skip(3)
-            .take(3)
-            .collect::<Vec<_>>()
-    };
+    let stdout = compare(&dir, "old1.json,old2.json", "new1.json,new2.json");
     // Best old 12 against best new 18; best old 5 against best new 10.
-    assert_eq!(line("primary"), ["12.00", "18.00", "1.50x"]);
-    assert_eq!(line("shadow"), ["5.00", "10.00", "2.00x"]);
+    assert_eq!(
+        figures(&stdout, "primary")[..3],
+        ["12.00", "18.00", "1.50x"]
+    );
+    assert_eq!(figures(&stdout, "shadow")[..3], ["5.00", "10.00", "2.00x"]);
     // One file on a side is that file's rows.
-    let out = common::specula_in(&dir, &["bench", "--compare", "old1.json", "new2.json"]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = compare(&dir, "old1.json", "new2.json");
     assert!(stdout.contains("0.90x"), "{stdout}");
 }
 
@@ -105,46 +113,27 @@ fn the_fastest_passes_are_compared_across_all_runs() {
             min_seconds: fastest,
             ..row("a", Workload::Random, mrays)
         };
-        let json = serde_json::to_string(&report(vec![row])).unwrap();
-        std::fs::write(dir.join(name), json).unwrap();
+        write_report(&dir, name, vec![row]);
     }
-    let out = common::specula_in(
-        &dir,
-        &[
-            "bench",
-            "--compare",
-            "old1.json,old2.json",
-            "new1.json,new2.json",
-        ],
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}");
-    let fields: Vec<&str> = stdout
-        .lines()
-        .find(|l| l.split_whitespace().nth(2) == Some("random"))
-        .unwrap_or_else(|| panic!("no random row in {stdout}"))
-        .split_whitespace()
-        .skip(3)
-        .collect();
+    let stdout = compare(&dir, "old1.json,old2.json", "new1.json,new2.json");
     // Medians: best 10 against best 20. Fastest passes: 3 s (old2) against 1 s (new2),
     // though neither is the run with the best median.
-    assert_eq!(fields, ["10.00", "20.00", "2.00x", "3.00x"]);
+    assert_eq!(
+        figures(&stdout, "random"),
+        ["10.00", "20.00", "2.00x", "3.00x"]
+    );
     assert!(stdout.contains("min speedup"), "{stdout}");
 
     // Runs of another ray count are compared by rays a second: twice the rays in the
     // same fastest pass is twice as fast.
-    let rows = |rays, mrays| {
-        let row = BenchRow {
-            rays,
-            min_seconds: 1.0,
-            ..row("a", Workload::Random, mrays)
-        };
-        serde_json::to_string(&report(vec![row])).unwrap()
+    let row = |rays, mrays| BenchRow {
+        rays,
+        min_seconds: 1.0,
+        ..row("a", Workload::Random, mrays)
     };
-    std::fs::write(dir.join("few.json"), rows(2048, 10.0)).unwrap();
-    std::fs::write(dir.join("many.json"), rows(4096, 15.0)).unwrap();
-    let out = common::specula_in(&dir, &["bench", "--compare", "few.json", "many.json"]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    write_report(&dir, "few.json", vec![row(2048, 10.0)]);
+    write_report(&dir, "many.json", vec![row(4096, 15.0)]);
+    let stdout = compare(&dir, "few.json", "many.json");
     assert!(
         stdout.contains("1.50x") && stdout.contains("2.00x"),
         "{stdout}"
@@ -167,25 +156,15 @@ fn runs_of_another_preset_are_another_measurement() {
         ("other.json", with_preset("fast", 40.0)),
     ];
     for (name, row) in files {
-        let json = serde_json::to_string(&report(vec![row])).unwrap();
-        std::fs::write(dir.join(name), json).unwrap();
+        write_report(&dir, name, vec![row]);
     }
-    let compare = |old: &str, new: &str| {
-        let out = common::specula_in(&dir, &["bench", "--compare", old, new]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    };
     // The best of the old side is not taken across presets: medium 20 against medium 25.
-    let stdout = compare("old1.json,old2.json", "new.json");
+    let stdout = compare(&dir, "old1.json,old2.json", "new.json");
     assert!(stdout.contains("1.25x"), "{stdout}");
     // A preset against another is still a comparison: very-fast 30 against fast 40.
-    let stdout = compare("old1.json", "other.json");
+    let stdout = compare(&dir, "old1.json", "other.json");
     assert!(stdout.contains("1.33x"), "{stdout}");
     // and says so.
     assert!(stdout.contains("very-fast -> fast"), "{stdout}");
-    assert!(!compare("old2.json", "new.json").contains("->"));
+    assert!(!compare(&dir, "old2.json", "new.json").contains("->"));
 }

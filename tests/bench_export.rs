@@ -3,6 +3,9 @@
 
 mod common;
 
+use std::path::Path;
+use std::process::Output;
+
 use glam::Vec3;
 use specula::cpu::traverse::{Ray, intersect_triangle};
 use specula::layout::{GpuRay, GpuRayHit, GpuTriangle};
@@ -22,30 +25,26 @@ fn brute_force(triangles: &[GpuTriangle], ray: &Ray, t_max: f32) -> Option<(f32,
     nearest
 }
 
-fn read<T: bytemuck::Pod>(path: &std::path::Path, size: usize) -> Vec<T> {
+fn read<T: bytemuck::Pod>(path: &Path, size: usize) -> Vec<T> {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert_eq!(bytes.len() % size, 0, "{}", path.display());
     bytemuck::pod_collect_to_vec(&bytes)
 }
 
+/// `specula bench --export-rays DIR <args>`, run from the checkout's root.
+fn export(dir: &Path, args: &[&str]) -> Output {
+    let root = std::env::current_dir().unwrap();
+    let mut all = vec!["bench", "--export-rays", dir.to_str().unwrap()];
+    all.extend_from_slice(args);
+    common::specula_in(&root, &all)
+}
+
 #[test]
 fn exported_rays_and_hits_match_a_brute_force_trace() {
     let dir = common::TempDir::new("bench-export");
-    let root = std::env::current_dir().unwrap();
-    let out = common::specula_in(
-        &root,
-        &[
-            "bench",
-            "--export-rays",
-            dir.path().to_str().unwrap(),
-            "--width",
-            "48",
-            "--height",
-            "32",
-            "--rays",
-            "3000",
-            DUCK,
-        ],
+    let out = export(
+        dir.path(),
+        &["--width", "48", "--height", "32", "--rays", "3000", DUCK],
     );
     assert!(
         out.status.success(),
@@ -134,17 +133,7 @@ fn exported_rays_and_hits_match_a_brute_force_trace() {
 #[test]
 fn two_scenes_bound_for_one_folder_are_refused() {
     let dir = common::TempDir::new("bench-export-twice");
-    let root = std::env::current_dir().unwrap();
-    let out = common::specula_in(
-        &root,
-        &[
-            "bench",
-            "--export-rays",
-            dir.path().to_str().unwrap(),
-            DUCK,
-            "tests/data/Duck/../Duck/Duck.gltf",
-        ],
-    );
+    let out = export(dir.path(), &[DUCK, "tests/data/Duck/../Duck/Duck.gltf"]);
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("folder Duck"), "{stderr}");

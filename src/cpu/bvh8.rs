@@ -362,7 +362,7 @@ impl Stack {
             let farther = bits(simd.simd_gt_f32x8(t_near, ti));
             let as_far_below = bits(simd.simd_eq_f32x8(t_near, ti)) & ((1 << i) - 1);
             let below = ((farther | as_far_below) & entered).count_ones() as usize;
-            self.entries[self.size + below] = (node.first[i], u32::from(node.count[i]), t[i]);
+            self.entries[self.size + below] = entry(i);
         }
         self.size += entered.count_ones() as usize - 1;
         Some(self.entries[self.size])
