@@ -10,8 +10,11 @@
 //! instruction set the processor has; on the others (the SSE2 baseline where AVX2 is
 //! there) they must find the same hits bit for bit.
 
+mod common;
+
 use std::path::Path;
 
+use common::{Lcg, random_triangles};
 use glam::Vec3;
 use specula::bvh::BvhPreset;
 use specula::cpu::bvh8;
@@ -23,59 +26,6 @@ use specula::cpu::traverse::{
 use specula::layout::{GpuTriangle, MAX_BVH_DEPTH};
 use specula::scene::{Mesh, Scene};
 use specula::{PreparedScene, RenderOptions};
-
-/// Knuth's MMIX linear congruential generator: deterministic, no dependency.
-struct Lcg(u64);
-
-impl Lcg {
-    fn next_u32(&mut self) -> u32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 32) as u32
-    }
-
-    /// Uniform in `[0, 1)`.
-    fn unit(&mut self) -> f32 {
-        (self.next_u32() >> 8) as f32 / 16_777_216.0
-    }
-
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.unit()
-    }
-
-    fn point(&mut self, lo: f32, hi: f32) -> Vec3 {
-        Vec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
-    }
-
-    /// A unit vector, uniform on the sphere (by rejection).
-    fn direction(&mut self) -> Vec3 {
-        loop {
-            let v = self.point(-1.0, 1.0);
-            let l = v.length_squared();
-            if l > 1e-4 && l <= 1.0 {
-                return v / l.sqrt();
-            }
-        }
-    }
-}
-
-/// `count` random triangles of edge up to about 2 in the cube `[-10, 10]³`, some of them
-/// long slivers, so that boxes overlap and the builders have work to do.
-fn random_triangles(rng: &mut Lcg, count: usize) -> Vec<[Vec3; 3]> {
-    let mut triangles = Vec::with_capacity(count);
-    while triangles.len() < count {
-        let a = rng.point(-10.0, 10.0);
-        let size = if rng.unit() < 0.1 { 6.0 } else { 1.0 };
-        let b = a + rng.point(-size, size);
-        let c = a + rng.point(-1.0, 1.0);
-        if (b - a).cross(c - a).length() > 1e-3 {
-            triangles.push([a, b, c]);
-        }
-    }
-    triangles
-}
 
 fn scene_of(triangles: &[[Vec3; 3]]) -> Scene {
     let positions: Vec<Vec3> = triangles.iter().flatten().copied().collect();

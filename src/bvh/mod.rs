@@ -1,7 +1,9 @@
-//! The one place obvhs is called: build a binary BVH over every triangle of the scene and
-//! flatten it into our own [`GpuBvhNode`] array, with the triangles gathered in leaf order,
-//! for the CPU; and from the same build, before its leaves are collapsed, the compressed
-//! eight-wide tree the GPU traverses ([`GpuWideNode`]).
+//! The one place obvhs builds: a binary BVH over every triangle of the scene, flattened
+//! into our own [`GpuBvhNode`] array with the triangles gathered in leaf order, for the
+//! CPU; and from the same build, before its leaves are collapsed, the compressed
+//! eight-wide tree the GPU traverses ([`GpuWideNode`], collapsed in [`wide`]).
+
+pub mod wide;
 
 use std::time::{Duration, Instant};
 
@@ -13,7 +15,6 @@ use obvhs::bvh2::leaf_collapser::collapse;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
-use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ploc::PlocBuilder;
 use obvhs::triangle::Triangle;
 use obvhs::{Boundable, BvhBuildParams};
@@ -119,8 +120,8 @@ pub struct FlatBvh {
     /// Wall time of the binary tree's build and flattening.
     pub build_time: Duration,
     /// Wall time of the wide tree beyond the binary one (zero without one): its
-    /// conversion from the binary build, or with spatial splits (the slow presets) its
-    /// own build; and its flattening.
+    /// collapse from the binary build ([`wide::collapse`]), or with spatial splits (the
+    /// slow presets) obvhs's own build and conversion, and its flattening.
     pub wide_time: Duration,
 }
 
@@ -136,8 +137,8 @@ pub struct WideBvh {
 
 /// Builds the BVH of `triangles` (positions, world space) with `preset` (resolved by the
 /// triangle count, [`BvhPreset::resolve`]), and where `wide`
-/// is set the GPU's wide tree (its conversion takes about two thirds of the binary
-/// build's time).
+/// is set the GPU's wide tree (its collapse takes about a third of the binary build's
+/// time).
 pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<FlatBvh, Error> {
     let start = Instant::now();
     if triangles.is_empty() {
@@ -160,7 +161,13 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         };
         let bvh = build_bvh2_from_tris(&tris, params, &mut Duration::default());
         let wide_tree = wide.then(|| {
-            timed_wide(|| build_cwbvh_from_tris(&tris, wide_params, &mut Duration::default()))
+            timed_wide(|| {
+                wide_bvh(build_cwbvh_from_tris(
+                    &tris,
+                    wide_params,
+                    &mut Duration::default(),
+                ))
+            })
         });
         (bvh, wide_tree)
     } else {
@@ -177,8 +184,7 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         );
         let mut reinsertion = ReinsertionOptimizer::default();
         reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
-        let wide_tree =
-            wide.then(|| timed_wide(|| bvh2_to_cwbvh(&bvh, WIDE_LEAF_TRIANGLES, true, false)));
+        let wide_tree = wide.then(|| timed_wide(|| wide::collapse(&bvh, WIDE_LEAF_TRIANGLES)));
         collapse(
             &mut bvh,
             params.max_prims_per_leaf.clamp(1, 255),
@@ -220,14 +226,15 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
     })
 }
 
-/// The wide tree `build` makes, in our layout, and the wall time of both.
-fn timed_wide(build: impl FnOnce() -> CwBvh) -> (WideBvh, Duration) {
+/// The wide tree `build` makes, and its wall time.
+fn timed_wide(build: impl FnOnce() -> WideBvh) -> (WideBvh, Duration) {
     let start = Instant::now();
-    let tree = wide_bvh(build());
+    let tree = build();
     (tree, start.elapsed())
 }
 
-/// obvhs's wide tree in our layout, with its depth.
+/// obvhs's wide tree (which the presets with spatial splits build themselves) in our
+/// layout, with its depth.
 fn wide_bvh(cwbvh: CwBvh) -> WideBvh {
     let nodes: Vec<GpuWideNode> = cwbvh
         .nodes

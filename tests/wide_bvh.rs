@@ -1,0 +1,107 @@
+//! The GPU's wide tree against obvhs's own conversion.
+//!
+//! Oracle: obvhs's `bvh2_to_cwbvh`, the reference implementation of the same cost-optimal
+//! collapse (Ylitie et al. 2017) that `specula::bvh::wide::collapse` reimplements for
+//! speed. Given the same binary tree, the two must make the same wide tree: every node
+//! field and the triangle order, bit for bit, ties between equal costs included (a
+//! regular grid of equal triangles makes many).
+
+mod common;
+
+use common::{Lcg, random_triangles};
+use glam::Vec3;
+use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
+use obvhs::ploc::PlocBuilder;
+use specula::bvh::wide;
+use specula::layout::GpuWideNode;
+
+/// obvhs's binary tree of one triangle a leaf, as `specula::bvh::build` makes it.
+fn binary_tree(triangles: &[[Vec3; 3]]) -> Bvh2 {
+    let params = BvhBuildParams::fast_build();
+    let boxes: Vec<Aabb> = triangles
+        .iter()
+        .map(|[a, b, c]| Aabb::new(a.min(*b).min(*c).into(), a.max(*b).max(*c).into()))
+        .collect();
+    let mut bvh = PlocBuilder::with_capacity(boxes.len()).build(
+        params.ploc_search_distance,
+        &boxes,
+        (0..boxes.len() as u32).collect::<Vec<_>>(),
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    ReinsertionOptimizer::default().run(&mut bvh, params.reinsertion_batch_ratio, None);
+    bvh
+}
+
+fn assert_same_as_obvhs(triangles: &[[Vec3; 3]], max_leaf: u32, what: &str) {
+    let bvh = binary_tree(triangles);
+    let ours = wide::collapse(&bvh, max_leaf);
+    let reference = bvh2_to_cwbvh(&bvh, max_leaf, true, false);
+    assert_eq!(
+        ours.nodes.len(),
+        reference.nodes.len(),
+        "{what}: node count"
+    );
+    for (index, (a, b)) in ours.nodes.iter().zip(&reference.nodes).enumerate() {
+        let b = GpuWideNode {
+            p: b.p.into(),
+            e_imask: [b.e[0], b.e[1], b.e[2], b.imask],
+            child_base: b.child_base_idx,
+            primitive_base: b.primitive_base_idx,
+            meta: b.child_meta,
+            min_x: b.child_min_x,
+            max_x: b.child_max_x,
+            min_y: b.child_min_y,
+            max_y: b.child_max_y,
+            min_z: b.child_min_z,
+            max_z: b.child_max_z,
+        };
+        assert_eq!(*a, b, "{what}: node {index}");
+    }
+    assert_eq!(
+        ours.primitive_order, reference.primitive_indices,
+        "{what}: triangle order"
+    );
+}
+
+#[test]
+fn the_wide_collapse_makes_obvhs_tree_from_random_triangles() {
+    let mut rng = Lcg(0x5eed_0003);
+    for count in [1, 2, 3, 4, 9, 100, 5000] {
+        let triangles = random_triangles(&mut rng, count);
+        for max_leaf in 1..=3 {
+            assert_same_as_obvhs(&triangles, max_leaf, &format!("{count} triangles"));
+        }
+    }
+}
+
+#[test]
+fn the_wide_collapse_makes_obvhs_tree_from_a_grid_of_equal_triangles() {
+    let mut triangles = Vec::new();
+    for i in 0..40 {
+        for j in 0..40 {
+            let corner = Vec3::new(i as f32, 0.0, j as f32);
+            triangles.push([corner, corner + Vec3::X, corner + Vec3::Z]);
+            triangles.push([
+                corner + Vec3::X,
+                corner + Vec3::X + Vec3::Z,
+                corner + Vec3::Z,
+            ]);
+        }
+    }
+    assert_same_as_obvhs(&triangles, 3, "grid");
+}
+
+#[test]
+fn the_wide_collapse_of_a_tree_of_one_triangle_is_one_leaf() {
+    let bvh = binary_tree(&[[Vec3::ZERO, Vec3::X, Vec3::Y]]);
+    let tree = wide::collapse(&bvh, 3);
+    assert_eq!(tree.nodes.len(), 1);
+    assert_eq!(tree.primitive_order, [0]);
+    assert_eq!(tree.nodes[0].meta.iter().filter(|&&m| m != 0).count(), 1);
+    assert_eq!(tree.depth, 1);
+}
