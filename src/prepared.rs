@@ -73,7 +73,7 @@ pub struct RenderOptions {
     /// work, through the binary tree.
     pub gpu_only: bool,
     /// Only the CPU traces this scene: the GPU's wide tree is not built, which saves its
-    /// collapse (about an eighth of a second a million triangles) and 12 bytes a
+    /// collapse (about an eighth of a second a million triangles on two cores) and 12 bytes a
     /// triangle. The GPU backend refuses such a scene.
     pub cpu_only: bool,
 }

@@ -37,10 +37,25 @@ fn binary_tree(triangles: &[[Vec3; 3]]) -> Bvh2 {
     bvh
 }
 
+/// The number of nodes on the longest root-to-leaf path.
+fn depth(nodes: &[GpuWideNode], index: u32) -> u32 {
+    let node = &nodes[index as usize];
+    let inner = node.e_imask[3].count_ones();
+    1 + (0..inner)
+        .map(|k| depth(nodes, node.child_base + k))
+        .max()
+        .unwrap_or(0)
+}
+
 fn assert_same_as_obvhs(triangles: &[[Vec3; 3]], max_leaf: u32, what: &str) {
     let bvh = binary_tree(triangles);
-    let ours = wide::collapse(&bvh, max_leaf);
     let reference = bvh2_to_cwbvh(&bvh, max_leaf, true, false);
+    let ours = wide::collapse(&bvh, max_leaf);
+    assert_eq!(ours.depth, depth(&ours.nodes, 0), "{what}: depth");
+    assert_same_tree(&ours, &reference, what);
+}
+
+fn assert_same_tree(ours: &specula::bvh::WideBvh, reference: &obvhs::cwbvh::CwBvh, what: &str) {
     assert_eq!(
         ours.nodes.len(),
         reference.nodes.len(),
@@ -94,6 +109,36 @@ fn the_wide_collapse_makes_obvhs_tree_from_a_grid_of_equal_triangles() {
         }
     }
     assert_same_as_obvhs(&triangles, 3, "grid");
+}
+
+#[test]
+fn the_wide_collapse_makes_obvhs_tree_from_degenerate_triangles() {
+    let mut triangles = vec![[Vec3::ZERO, Vec3::X, Vec3::Y]; 64];
+    for i in 0..200 {
+        let a = Vec3::new(i as f32 * 0.25, (i % 7) as f32, 0.0);
+        // A segment, a point, and a triangle flat in z.
+        triangles.push([a, a + Vec3::X, a + 2.0 * Vec3::X]);
+        triangles.push([a; 3]);
+        triangles.push([a, a + Vec3::Y, a + Vec3::X]);
+    }
+    for max_leaf in 1..=3 {
+        assert_same_as_obvhs(&triangles, max_leaf, "degenerate triangles");
+    }
+}
+
+#[test]
+fn the_wide_collapse_makes_the_same_tree_on_any_number_of_parallel_levels() {
+    let triangles = random_triangles(&mut Lcg(0x5eed_0004), 20_000);
+    let bvh = binary_tree(&triangles);
+    let reference = bvh2_to_cwbvh(&bvh, 3, true, false);
+    for decide_levels in [0, 1, 8, 30] {
+        for build_levels in [0, 1, 2, 3] {
+            let ours = wide::collapse_with(&bvh, 3, decide_levels, build_levels);
+            let what = format!("{decide_levels} decided, {build_levels} built in parallel");
+            assert_eq!(ours.depth, depth(&ours.nodes, 0), "{what}: depth");
+            assert_same_tree(&ours, &reference, &what);
+        }
+    }
 }
 
 #[test]

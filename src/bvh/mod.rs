@@ -121,7 +121,7 @@ pub struct FlatBvh {
     pub build_time: Duration,
     /// Wall time of the wide tree beyond the binary one (zero without one): its
     /// collapse from the binary build ([`wide::collapse`]), or with spatial splits (the
-    /// slow presets) obvhs's own build and conversion, and its flattening.
+    /// slow presets) obvhs's own build and conversion and its flattening.
     pub wide_time: Duration,
 }
 
@@ -137,7 +137,7 @@ pub struct WideBvh {
 
 /// Builds the BVH of `triangles` (positions, world space) with `preset` (resolved by the
 /// triangle count, [`BvhPreset::resolve`]), and where `wide`
-/// is set the GPU's wide tree (its collapse takes about a third of the binary build's
+/// is set the GPU's wide tree (its collapse takes about a quarter of the binary build's
 /// time).
 pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<FlatBvh, Error> {
     let start = Instant::now();

@@ -3,11 +3,11 @@
 //! incoherent ray traversal on GPUs through compressed wide BVHs", section 4.1).
 //!
 //! It makes the same tree as obvhs's `bvh2_to_cwbvh`, node for node and bit for bit
-//! (`tests/wide_bvh.rs` holds the two to each other), in about a third of its time and a
-//! seventh of its memory: each binary node's decisions take seven bytes instead of 56,
-//! the costs live only on a stack while their subtree is open, the children's slots are
-//! assigned by masked minima instead of nested scans, and disjoint subtrees are decided
-//! and built on rayon's threads.
+//! (`tests/wide_bvh.rs` holds the two to each other), in about a third of its time: each
+//! binary node's decisions take one eight-byte word instead of 56 bytes (16.6 MB instead
+//! of 116 MB for a million triangles), the costs live only on a stack while their
+//! subtree is open, the children's slots are assigned by masked minima instead of nested
+//! scans, and disjoint subtrees are decided and built on rayon's threads.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -31,8 +31,9 @@ const GRID_STEPS: f32 = 255.0;
 
 /// What a binary node becomes when it is given `i + 1` slots of a wide node, packed in a
 /// byte: the kind in bits 6 and 7, and the slot counts less one of its left (bits 3 to
-/// 5) and right child (bits 0 to 2) for a split, or for an inner node the split of its
-/// own eight slots.
+/// 5) and right child (bits 0 to 2). For a split, those are the slots it hands on; for
+/// one slot (`i = 0`) of either kind, how its children would share the eight slots of a
+/// wide node of its own, which the root uses even where it would be a leaf.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Decision(u8);
 
@@ -71,15 +72,28 @@ const PARALLEL_DECIDE_LEVELS: u32 = 8;
 const PARALLEL_BUILD_LEVELS: u32 = 1;
 
 /// Collapses `bvh` (leaves of one primitive each) into the GPU's wide tree, whose leaf
-/// children hold at most `max_leaf` (1 to 3) triangles. Disjoint subtrees are decided and
-/// built on rayon's threads.
+/// children hold at most `max_leaf` (at most 3) triangles. Disjoint subtrees are decided
+/// and built on rayon's threads.
+///
+/// # Panics
+///
+/// Where `max_leaf` exceeds 3 or a leaf of `bvh` holds more than one primitive (the
+/// unary counts of the wide leaves would overflow).
 pub fn collapse(bvh: &Bvh2, max_leaf: u32) -> WideBvh {
+    collapse_with(bvh, max_leaf, PARALLEL_DECIDE_LEVELS, PARALLEL_BUILD_LEVELS)
+}
+
+/// [`collapse`] with the given numbers of levels decided and built in parallel (for the
+/// tests, which require the same tree from any).
+#[doc(hidden)]
+pub fn collapse_with(bvh: &Bvh2, max_leaf: u32, decide_levels: u32, build_levels: u32) -> WideBvh {
+    assert!(max_leaf <= 3, "a wide leaf holds at most three triangles");
     if bvh.nodes.is_empty() {
         return WideBvh::default();
     }
     let decisions = Decisions::new(bvh.nodes.len());
-    decide(bvh, max_leaf, 0, PARALLEL_DECIDE_LEVELS, &decisions);
-    let tree = build(bvh, &decisions, 0, PARALLEL_BUILD_LEVELS);
+    decide(bvh, max_leaf, 0, decide_levels, &decisions);
+    let tree = build(bvh, &decisions, 0, build_levels);
     WideBvh {
         nodes: tree.nodes,
         primitive_order: tree.primitives,
@@ -156,7 +170,7 @@ fn decide_here(bvh: &Bvh2, max_leaf: u32, root: u32, decisions: &Decisions) -> (
     while let Some((index, children_done)) = todo.pop() {
         let node = &bvh.nodes[index as usize];
         if node.is_leaf() {
-            debug_assert_eq!(node.prim_count, 1, "the wide collapse takes single leaves");
+            assert_eq!(node.prim_count, 1, "the wide collapse takes single leaves");
             let count = node.prim_count;
             let cost = node.aabb().half_area() * count as f32 * PRIMITIVE_COST;
             done.push(([cost; 7], count));
@@ -404,8 +418,8 @@ fn split(bvh: &Bvh2, decisions: &Decisions, index: u32, slots: usize, out: &mut 
     }
 }
 
-/// The slot of each child (by the octant its centre lies in from the parent's), as the
-/// greedy assignment of obvhs's `order_children` gives it: repeatedly the cheapest pair of
+/// The slot of each child, so that the traversal's octant order visits nearer children
+/// first, as the greedy assignment of obvhs's `order_children` gives it: repeatedly the cheapest pair of
 /// a child without a slot and a free slot, the cost being the child's centre along the
 /// slot's octant direction, and of equal pairs the first by child, then slot. Taken pairs
 /// are masked with infinity, so each round is a branch-free minimum over the table.
@@ -428,7 +442,8 @@ fn order(bvh: &Bvh2, parent_center: Vec3A, children: &[u32]) -> [Option<u32>; WI
         let cheapest = lanes.into_iter().fold(f32::INFINITY, f32::min);
         let first = cost.as_flattened().iter().position(|&c| c == cheapest);
         let Some(first) = first.filter(|_| cheapest < f32::MAX) else {
-            // Only with non-finite bounds: the remaining children take the free slots.
+            // Only where the costs overflow (coordinates beyond about 1e38, where obvhs
+            // panics): the remaining children take the free slots.
             let placed: Vec<u32> = slots.iter().flatten().copied().collect();
             let mut rest = children.iter().filter(|c| !placed.contains(c));
             for slot in slots.iter_mut().filter(|s| s.is_none()) {
