@@ -8,7 +8,11 @@ use std::path::{Path, PathBuf};
 #[allow(dead_code)]
 mod layout;
 
-/// Entry points: (source in shaders/, SPIR-V name in OUT_DIR).
+/// Entry points: (source in shaders/, SPIR-V name in OUT_DIR). Each is compiled twice:
+/// reading the scene's arrays through storage texel buffers (`STORAGE_TEXELS` defined,
+/// into `<name>.spv`) and through uniform texel buffers (into
+/// `<name>-uniform-texels.spv`), for devices with too few storage image descriptors
+/// (`gpu::pipeline::TexelBuffers`).
 ///
 /// They are compiled without spirv-opt: the driver's compiler optimises anyway, and on
 /// lavapipe the optimised SPIR-V of the render kernel ran 1.6 times slower (0.64 s
@@ -36,7 +40,12 @@ fn main() {
     }
 
     let compiler = shaderc::Compiler::new().expect("shaderc initialises");
-    for &(source_name, spv_name) in SHADERS {
+    let variants = [(true, ""), (false, "-uniform-texels")];
+    for (&(source_name, spv_name), (storage_texels, suffix)) in SHADERS
+        .iter()
+        .flat_map(|shader| variants.iter().map(move |v| (shader, *v)))
+    {
+        let spv_name = spv_name.replace(".spv", &format!("{suffix}.spv"));
         let path = shader_dir.join(source_name);
         let text =
             std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -49,6 +58,9 @@ fn main() {
         options.set_optimization_level(shaderc::OptimizationLevel::Zero);
         for (name, value) in layout::shader_defines() {
             options.add_macro_definition(name, Some(&value));
+        }
+        if storage_texels {
+            options.add_macro_definition("STORAGE_TEXELS", None);
         }
         let include_dir = shader_dir.clone();
         options.set_include_callback(move |requested, _kind, _from, _depth| {

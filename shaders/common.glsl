@@ -136,8 +136,28 @@ uint not_inlined(uint value) {
 // The scene's read-only arrays, bound as texel buffers of 32-bit words and read by one
 // load_* function per struct. lavapipe gathers a texel buffer's words in straight-line
 // SIMD code, where it reads a storage buffer lane by lane with a branch per word. They
-// are declared as textures without a sampler (GL_EXT_samplerless_texture_functions):
-// a sampled image of buffer dimension is not valid SPIR-V, and Mesa 25 says so.
+// are storage texel buffers (STORAGE_TEXELS, read by imageLoad), which lavapipe 25 reads
+// faster than uniform ones, where the device has the descriptors for them
+// (gpu::pipeline::TexelBuffers); else uniform texel buffers, declared as textures
+// without a sampler (GL_EXT_samplerless_texture_functions): a sampled image of buffer
+// dimension is not valid SPIR-V, and Mesa 25 says so.
+#ifdef STORAGE_TEXELS
+layout(set = 0, binding = BINDING_NODES, rgba32ui) uniform readonly uimageBuffer node_words;
+layout(set = 0, binding = BINDING_TRIANGLES, rgba32ui) uniform readonly uimageBuffer triangle_words;
+layout(set = 0, binding = BINDING_TRIANGLE_INDICES, r32ui) uniform readonly uimageBuffer triangle_index_words;
+layout(set = 0, binding = BINDING_VERTICES, rgba32ui) uniform readonly uimageBuffer vertex_words;
+layout(set = 0, binding = BINDING_VERTEX_MATERIALS, r32ui) uniform readonly uimageBuffer vertex_material_words;
+layout(set = 0, binding = BINDING_MATERIALS, rgba32ui) uniform readonly uimageBuffer material_words;
+layout(set = 0, binding = BINDING_LIGHTS, rgba32ui) uniform readonly uimageBuffer light_words;
+layout(set = 0, binding = BINDING_SPHERES, rgba32ui) uniform readonly uimageBuffer sphere_words;
+layout(set = 0, binding = BINDING_PLANES, rgba32ui) uniform readonly uimageBuffer plane_words;
+layout(set = 0, binding = BINDING_TEXTURES, rgba32ui) uniform readonly uimageBuffer texture_words;
+layout(set = 0, binding = BINDING_TEXELS, rgba32ui) uniform readonly uimageBuffer texel_words;
+
+// Texel `texel` of a view: four words of an RGBA32UI view, the first of an R32UI one. (A
+// macro: an image parameter would need the format of each view.)
+#define fetch_words(view, texel) imageLoad(view, int(texel))
+#else
 layout(set = 0, binding = BINDING_NODES) uniform utextureBuffer node_words;
 layout(set = 0, binding = BINDING_TRIANGLES) uniform utextureBuffer triangle_words;
 layout(set = 0, binding = BINDING_TRIANGLE_INDICES) uniform utextureBuffer triangle_index_words;
@@ -154,6 +174,7 @@ layout(set = 0, binding = BINDING_TEXELS) uniform utextureBuffer texel_words;
 uvec4 fetch_words(utextureBuffer view, uint texel) {
     return texelFetch(view, int(texel));
 }
+#endif
 
 // The first three words of a texel as a vec3, and one word as a float.
 vec3 words_as_vec3(uvec4 words) {

@@ -568,7 +568,7 @@ fn devices() -> Result<()> {
             d.driver
         );
         outln!(
-            "   maxStorageBufferRange {} MiB, maxTexelBufferElements {}, maxComputeWorkGroupCount {:?}, maxComputeWorkGroupInvocations {}, maxPushConstantsSize {}, subgroup size {}, timestamp period {} ns, device-local memory {} MiB",
+            "   maxStorageBufferRange {} MiB, maxTexelBufferElements {}, maxComputeWorkGroupCount {:?}, maxComputeWorkGroupInvocations {}, maxPushConstantsSize {}, subgroup size {}, timestamp period {} ns, device-local memory {} MiB, scene arrays in {} texel buffers",
             d.max_storage_buffer_range >> 20,
             d.max_texel_buffer_elements,
             d.max_compute_work_group_count,
@@ -576,7 +576,12 @@ fn devices() -> Result<()> {
             d.max_push_constants_size,
             d.subgroup_size,
             d.timestamp_period_ns,
-            d.device_local_bytes >> 20
+            d.device_local_bytes >> 20,
+            if d.storage_texel_buffers {
+                "storage"
+            } else {
+                "uniform"
+            }
         );
     }
     Ok(())

@@ -1,10 +1,11 @@
 //! The GPU backend at the edges of a device: buffers over `maxStorageBufferRange` or
 //! `maxTexelBufferElements`, an image bound in bands, uploads written in place or staged,
-//! and no device at all.
+//! the scene read through storage or uniform texel buffers, and no device at all.
 
 mod common;
 
 use specula::compare::compare;
+use specula::gpu::pipeline::TexelBuffers;
 use specula::gpu::{ContextOptions, Renderer};
 use specula::{PreparedScene, RenderOptions, prepare};
 
@@ -209,9 +210,17 @@ fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
         in_place.context().info.shares_host_memory(),
         "a device in the host's memory is written in place"
     );
-    // Every array the device reads: a textured mesh (BVH, triangles, vertices, texels)
-    // shaded Gouraud (vertex materials and the vertex pass), and an output beside the
-    // image from the second render kernel.
+    renders_and_traces_alike(&mut in_place, &mut staged, "the two uploads");
+    common::assert_no_validation_messages(
+        "a_staged_upload_renders_and_traces_what_an_upload_in_place_does",
+    );
+}
+
+/// Renders the Duck and traces its random rays with both renderers: the same pixels
+/// and hits, bit for bit. Every array the device reads is used: a textured mesh (BVH,
+/// triangles, vertices, texels) shaded Gouraud (vertex materials and the vertex pass),
+/// and an output beside the image from the second render kernel.
+fn renders_and_traces_alike(a: &mut Renderer, b: &mut Renderer, what: &str) {
     let scene = specula::Scene::load(std::path::Path::new("tests/data/Duck/Duck.gltf")).unwrap();
     let options = RenderOptions {
         width: Some(64),
@@ -222,14 +231,14 @@ fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
     let prepared = prepare(&scene, &options).unwrap();
     assert!(!prepared.textures.is_empty() && prepared.has_gouraud());
     for aov in [specula::layout::AOV_COLOR, specula::layout::AOV_NORMAL] {
-        let (a, _) = in_place.render_aov(&prepared, aov).unwrap();
-        let (b, _) = staged.render_aov(&prepared, aov).unwrap();
+        let (image_a, _) = a.render_aov(&prepared, aov).unwrap();
+        let (image_b, _) = b.render_aov(&prepared, aov).unwrap();
         assert_eq!(
-            a.pixels, b.pixels,
-            "the two uploads render output {aov} differently"
+            image_a.pixels, image_b.pixels,
+            "{what} render output {aov} differently"
         );
         assert!(
-            a.pixels.iter().any(|p| p.max_element() > 0.0),
+            image_a.pixels.iter().any(|p| p.max_element() > 0.0),
             "output {aov} is black"
         );
     }
@@ -237,12 +246,31 @@ fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
     let rays =
         specula::bench::BenchScene::new("Duck".into(), &prepared, (bounds.min, bounds.max), 500);
     let mode = specula::layout::TRACE_CLOSEST;
-    let (a, _) = in_place.trace(&prepared, &rays.random, mode).unwrap();
-    let (b, _) = staged.trace(&prepared, &rays.random, mode).unwrap();
-    assert_eq!(a, b, "the two uploads trace different hits");
-    assert!(a.iter().any(|h| h.kind != 0), "no ray hits anything");
+    let (hits_a, _) = a.trace(&prepared, &rays.random, mode).unwrap();
+    let (hits_b, _) = b.trace(&prepared, &rays.random, mode).unwrap();
+    assert_eq!(hits_a, hits_b, "{what} trace different hits");
+    assert!(hits_a.iter().any(|h| h.kind != 0), "no ray hits anything");
+}
+
+#[test]
+fn uniform_texel_buffers_render_and_trace_what_storage_ones_do() {
+    // The kernels read the scene's arrays through storage texel buffers where the device
+    // has the descriptors (lavapipe does), else through uniform ones: the same words,
+    // so the same pixels and hits, bit for bit.
+    let Some(mut storage) = renderer(None) else {
+        return;
+    };
+    let Some(mut uniform) = renderer_with(ContextOptions {
+        validation: true,
+        uniform_texel_buffers: true,
+        ..ContextOptions::default()
+    }) else {
+        return;
+    };
+    assert_eq!(uniform.context().texel_buffers, TexelBuffers::Uniform);
+    renders_and_traces_alike(&mut storage, &mut uniform, "the two bindings");
     common::assert_no_validation_messages(
-        "a_staged_upload_renders_and_traces_what_an_upload_in_place_does",
+        "uniform_texel_buffers_render_and_trace_what_storage_ones_do",
     );
 }
 

@@ -1,12 +1,14 @@
 //! The kernels read the scene's arrays through texel buffers, one `load_*` function per
 //! struct in shaders/common.glsl, and a scene's few spheres and planes from a uniform
 //! block. The layout kernel copies each array through its function; the copy must be
-//! the array's bytes.
+//! the array's bytes, through storage texel buffers (where the device has them) and
+//! through uniform ones.
 
 mod common;
 
 use bytemuck::{Pod, Zeroable};
-use specula::gpu::pipeline::texel_format;
+use specula::gpu::ContextOptions;
+use specula::gpu::pipeline::{TexelBuffers, texel_format};
 use specula::gpu::render::scene_array;
 use specula::layout::*;
 use specula::{RenderOptions, prepare};
@@ -25,9 +27,25 @@ fn fill<T: Pod + Zeroable>(array: &mut Vec<T>, first_word: &mut u32) {
 
 #[test]
 fn every_load_function_reads_back_the_bytes_uploaded() {
-    let Some(mut renderer) = common::validated_gpu_renderer("the load-function test") else {
-        return;
-    };
+    for uniform_texel_buffers in [false, true] {
+        let options = ContextOptions {
+            validation: true,
+            uniform_texel_buffers,
+            ..ContextOptions::default()
+        };
+        let Some(mut renderer) = common::gpu_renderer(&options, "the load-function test") else {
+            return;
+        };
+        assert_eq!(
+            renderer.context().texel_buffers == TexelBuffers::Uniform,
+            uniform_texel_buffers || !renderer.context().info.storage_texel_buffers
+        );
+        load_functions_read_back(&mut renderer);
+    }
+    common::assert_no_validation_messages("every_load_function_reads_back_the_bytes_uploaded");
+}
+
+fn load_functions_read_back(renderer: &mut specula::gpu::Renderer) {
     let scene = specula::scene::builtin::default_scene().unwrap();
     let mut prepared = prepare(&scene, &RenderOptions::default()).unwrap();
     let p = &mut prepared;
@@ -51,15 +69,15 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
         11,
         "a texel binding this test does not fill"
     );
+    let texels = renderer.context().texel_buffers;
     for binding in bindings {
         let copy = renderer.copy_through_loaders(&prepared, binding).unwrap();
         let expected = scene_array(&prepared, binding).to_vec();
         assert_eq!(
             copy, expected,
-            "binding {binding} reads differently from its bytes"
+            "binding {binding} reads differently from its bytes through {texels:?} texel buffers"
         );
     }
-    common::assert_no_validation_messages("every_load_function_reads_back_the_bytes_uploaded");
 }
 
 /// A scene with more spheres and planes than `GpuAnalytic` holds: `load_sphere` and

@@ -8,6 +8,7 @@ use std::sync::Mutex;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use super::pipeline::{TexelBuffers, texel_binding_count};
 use super::vk_error;
 use crate::error::Error;
 
@@ -60,6 +61,9 @@ pub struct ContextOptions {
     /// Upload through a staging buffer even where the device works in the host's memory,
     /// as on a discrete GPU (to test that path on lavapipe).
     pub staged_upload: bool,
+    /// Read the scene's arrays through uniform texel buffers even where the device has
+    /// the descriptors for storage ones (to test that path on lavapipe).
+    pub uniform_texel_buffers: bool,
 }
 
 /// What `specula devices` shows of a device.
@@ -79,6 +83,10 @@ pub struct DeviceInfo {
     pub subgroup_size: u32,
     pub timestamp_period_ns: f32,
     pub device_local_bytes: u64,
+    /// Whether the device can bind the scene's arrays as storage texel buffers
+    /// ([`TexelBuffers::Storage`]): enough storage image descriptors a stage and a set,
+    /// and both texel formats usable so.
+    pub storage_texel_buffers: bool,
     /// Lower is preferred: discrete, integrated, virtual, CPU, other.
     rank: u32,
 }
@@ -134,6 +142,8 @@ pub struct Context {
     /// Whether uploads write the scene's buffers in place
     /// ([`DeviceInfo::shares_host_memory`]) rather than through a staging buffer.
     upload_in_place: bool,
+    /// How the kernels read the scene's arrays.
+    pub texel_buffers: TexelBuffers,
     /// Declared last: dropped after `Drop for Context` has destroyed the device.
     _owner: InstanceOwner,
 }
@@ -257,8 +267,30 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         subgroup_size: subgroup.subgroup_size,
         timestamp_period_ns: props.limits.timestamp_period,
         device_local_bytes,
+        storage_texel_buffers: storage_texel_buffers(instance, pd, &props.limits),
         rank,
     }
+}
+
+/// Whether the device can bind every texel binding as a storage texel buffer.
+fn storage_texel_buffers(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+    limits: &vk::PhysicalDeviceLimits,
+) -> bool {
+    let needed = texel_binding_count();
+    let formats_usable = [vk::Format::R32_UINT, vk::Format::R32G32B32A32_UINT]
+        .into_iter()
+        .all(|format| {
+            // SAFETY: `pd` came from this instance's enumeration.
+            let props = unsafe { instance.get_physical_device_format_properties(pd, format) };
+            props
+                .buffer_features
+                .contains(vk::FormatFeatureFlags::STORAGE_TEXEL_BUFFER)
+        });
+    limits.max_per_stage_descriptor_storage_images >= needed
+        && limits.max_descriptor_set_storage_images >= needed
+        && formats_usable
 }
 
 fn compute_queue_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<(u32, bool)> {
@@ -413,6 +445,11 @@ impl Context {
         };
         Ok(Context {
             upload_in_place: info.shares_host_memory() && !options.staged_upload,
+            texel_buffers: if info.storage_texel_buffers && !options.uniform_texel_buffers {
+                TexelBuffers::Storage
+            } else {
+                TexelBuffers::Uniform
+            },
             info,
             device,
             queue,

@@ -10,7 +10,8 @@ use crate::error::Error;
 use crate::layout::*;
 use crate::prepared::PreparedScene;
 
-/// The render kernel's SPIR-V (unoptimised, names kept).
+/// The render kernel's SPIR-V (unoptimised, names kept), reading the scene's arrays
+/// through storage texel buffers ([`TexelBuffers::Storage`]).
 pub const RENDER_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/render.spv"));
 const VERTEX_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/vertex.spv"));
 /// The trace kernel's SPIR-V (the benchmark workloads); tests/layout.rs reflects on its
@@ -19,6 +20,57 @@ pub const TRACE_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/trace.spv
 /// The layout kernel's SPIR-V, which declares every scene struct in a storage buffer:
 /// tests/layout.rs reflects on it.
 pub const LAYOUT_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/layout.spv"));
+
+/// The same kernels reading the scene's arrays through uniform texel buffers
+/// ([`TexelBuffers::Uniform`]).
+const RENDER_UNIFORM_TEXELS_SPV: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/render-uniform-texels.spv"));
+const VERTEX_UNIFORM_TEXELS_SPV: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/vertex-uniform-texels.spv"));
+const TRACE_UNIFORM_TEXELS_SPV: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/trace-uniform-texels.spv"));
+const LAYOUT_UNIFORM_TEXELS_SPV: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/layout-uniform-texels.spv"));
+
+/// How the kernels read the scene's arrays (the bindings of [`texel_format`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TexelBuffers {
+    /// Storage texel buffers, read by `imageLoad`: on lavapipe 25 every GPU workload
+    /// runs 1.02 to 1.18 times faster than through uniform ones (the README gives the
+    /// figures). The eleven views count against `maxPerStageDescriptorStorageImages`,
+    /// of which Vulkan guarantees only four.
+    Storage,
+    /// Uniform texel buffers, read by `texelFetch`: for devices with fewer storage
+    /// image descriptors. They count against `maxPerStageDescriptorSampledImages`, which
+    /// Vulkan guarantees to be at least 16.
+    Uniform,
+}
+
+impl TexelBuffers {
+    /// The descriptor type of the texel bindings.
+    pub fn descriptor_type(self) -> vk::DescriptorType {
+        match self {
+            TexelBuffers::Storage => vk::DescriptorType::STORAGE_TEXEL_BUFFER,
+            TexelBuffers::Uniform => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+        }
+    }
+
+    /// The usage of a buffer bound to a texel binding (and uploaded by a copy).
+    pub fn buffer_usage(self) -> vk::BufferUsageFlags {
+        let read = match self {
+            TexelBuffers::Storage => vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER,
+            TexelBuffers::Uniform => vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+        };
+        read | vk::BufferUsageFlags::TRANSFER_DST
+    }
+}
+
+/// The number of bindings read through texel buffers.
+pub fn texel_binding_count() -> u32 {
+    (0..BINDING_COUNT)
+        .filter(|&b| texel_format(b).is_some())
+        .count() as u32
+}
 
 /// Whether a binding is bound at a dynamic offset: the outputs and the ray input, which
 /// may exceed `maxStorageBufferRange` and are bound a window at a time. Their dynamic
@@ -53,11 +105,11 @@ pub fn texel_bytes(format: vk::Format) -> u64 {
     }
 }
 
-/// The descriptor type of each binding.
-pub fn descriptor_type(binding: u32) -> vk::DescriptorType {
+/// The descriptor type of each binding, with the texel bindings as `texels`.
+pub fn descriptor_type(binding: u32, texels: TexelBuffers) -> vk::DescriptorType {
     match binding {
         BINDING_FRAME | BINDING_ANALYTIC => vk::DescriptorType::UNIFORM_BUFFER,
-        b if texel_format(b).is_some() => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+        b if texel_format(b).is_some() => texels.descriptor_type(),
         b if is_dynamic(b) => vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         _ => vk::DescriptorType::STORAGE_BUFFER,
     }
@@ -191,7 +243,7 @@ impl Context {
             .map(|b| {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(b)
-                    .descriptor_type(descriptor_type(b))
+                    .descriptor_type(descriptor_type(b, self.texel_buffers))
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
@@ -230,12 +282,14 @@ impl Context {
     /// Makes the pipeline of `kernel` in `pipelines` unless it exists.
     pub fn create_kernel(&self, pipelines: &mut Pipelines, kernel: Kernel) -> Result<(), Error> {
         if pipelines.slot(kernel).is_none() {
+            let storage = self.texel_buffers == TexelBuffers::Storage;
+            let pick = |storage_spv, uniform_spv| if storage { storage_spv } else { uniform_spv };
             let (spv, aov) = match kernel {
-                Kernel::Render => (RENDER_SPV, false),
-                Kernel::RenderAov => (RENDER_SPV, true),
-                Kernel::Vertex => (VERTEX_SPV, false),
-                Kernel::Trace => (TRACE_SPV, false),
-                Kernel::Layout => (LAYOUT_SPV, false),
+                Kernel::Render => (pick(RENDER_SPV, RENDER_UNIFORM_TEXELS_SPV), false),
+                Kernel::RenderAov => (pick(RENDER_SPV, RENDER_UNIFORM_TEXELS_SPV), true),
+                Kernel::Vertex => (pick(VERTEX_SPV, VERTEX_UNIFORM_TEXELS_SPV), false),
+                Kernel::Trace => (pick(TRACE_SPV, TRACE_UNIFORM_TEXELS_SPV), false),
+                Kernel::Layout => (pick(LAYOUT_SPV, LAYOUT_UNIFORM_TEXELS_SPV), false),
             };
             let pipeline =
                 self.create_compute_pipeline(pipelines.layout, spv, pipelines.specialization, aov)?;

@@ -476,6 +476,7 @@ impl Renderer {
         made: &mut SceneBuffers,
     ) -> Result<(), Error> {
         let ctx = &mut self.context;
+        let texel_usage = ctx.texel_buffers.buffer_usage();
         let storage_usage =
             vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         let mut uploads: Vec<(u32, Bytes<'_>, vk::BufferUsageFlags)> = scene_arrays(scene)
@@ -485,10 +486,7 @@ impl Renderer {
                      binding: b, bytes, ..
                  }| {
                     let usage = match texel_format(b) {
-                        Some(_) => {
-                            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
-                                | vk::BufferUsageFlags::TRANSFER_DST
-                        }
+                        Some(_) => texel_usage,
                         None => storage_usage,
                     };
                     (b, bytes, usage)
@@ -593,9 +591,10 @@ impl Renderer {
             .pipelines
             .as_ref()
             .ok_or_else(|| Error::Gpu("no pipelines".into()))?;
+        let texels = ctx.texel_buffers;
         let sizes: Vec<vk::DescriptorPoolSize> = [
             vk::DescriptorType::UNIFORM_BUFFER,
-            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+            texels.descriptor_type(),
             vk::DescriptorType::STORAGE_BUFFER,
             vk::DescriptorType::STORAGE_BUFFER_DYNAMIC,
         ]
@@ -603,7 +602,7 @@ impl Renderer {
         .map(|ty| vk::DescriptorPoolSize {
             ty,
             descriptor_count: (0..BINDING_COUNT)
-                .filter(|&b| descriptor_type(b) == ty)
+                .filter(|&b| descriptor_type(b, texels) == ty)
                 .count() as u32,
         })
         .collect();
@@ -661,7 +660,7 @@ impl Renderer {
                     let write = vk::WriteDescriptorSet::default()
                         .dst_set(set)
                         .dst_binding(*binding)
-                        .descriptor_type(descriptor_type(*binding));
+                        .descriptor_type(descriptor_type(*binding, texels));
                     if texel_format(*binding).is_none() {
                         return Ok(write.buffer_info(std::slice::from_ref(info)));
                     }
