@@ -577,11 +577,7 @@ fn devices() -> Result<()> {
             d.subgroup_size,
             d.timestamp_period_ns,
             d.device_local_bytes >> 20,
-            if d.storage_texel_buffers {
-                "storage"
-            } else {
-                "uniform"
-            }
+            d.texel_buffers().name()
         );
     }
     Ok(())

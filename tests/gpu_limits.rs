@@ -21,6 +21,16 @@ fn renderer_with(options: ContextOptions) -> Option<Renderer> {
     common::gpu_renderer(&options, "the GPU limit tests")
 }
 
+/// The default renderer and one with `change` made to its options, both validated.
+fn default_and(change: impl FnOnce(&mut ContextOptions)) -> Option<(Renderer, Renderer)> {
+    let mut options = ContextOptions {
+        validation: true,
+        ..ContextOptions::default()
+    };
+    change(&mut options);
+    Some((renderer(None)?, renderer_with(options)?))
+}
+
 #[test]
 fn a_storage_buffer_over_the_limit_is_refused_with_the_numbers() {
     // The default scene's Gouraud mesh has 14.1 KiB of vertex colours, the one array of
@@ -194,14 +204,7 @@ fn an_image_bound_in_bands_equals_the_cpu_image() {
 fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
     // On lavapipe the default renderer writes in place and the other stages, as a
     // discrete GPU does; on a discrete GPU both stage, and the test only checks that.
-    let Some(mut in_place) = renderer(None) else {
-        return;
-    };
-    let Some(mut staged) = renderer_with(ContextOptions {
-        validation: true,
-        staged_upload: true,
-        ..ContextOptions::default()
-    }) else {
+    let Some((mut in_place, mut staged)) = default_and(|o| o.staged_upload = true) else {
         return;
     };
     assert!(!staged.context().uploads_in_place());
@@ -257,14 +260,7 @@ fn uniform_texel_buffers_render_and_trace_what_storage_ones_do() {
     // The kernels read the scene's arrays through storage texel buffers where the device
     // has the descriptors (lavapipe does), else through uniform ones: the same words,
     // so the same pixels and hits, bit for bit.
-    let Some(mut storage) = renderer(None) else {
-        return;
-    };
-    let Some(mut uniform) = renderer_with(ContextOptions {
-        validation: true,
-        uniform_texel_buffers: true,
-        ..ContextOptions::default()
-    }) else {
+    let Some((mut storage, mut uniform)) = default_and(|o| o.uniform_texel_buffers = true) else {
         return;
     };
     assert_eq!(uniform.context().texel_buffers, TexelBuffers::Uniform);

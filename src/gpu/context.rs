@@ -8,9 +8,10 @@ use std::sync::Mutex;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
-use super::pipeline::{TexelBuffers, texel_binding_count};
+use super::pipeline::{TexelBuffers, texel_binding_count, texel_format};
 use super::vk_error;
 use crate::error::Error;
+use crate::layout::BINDING_COUNT;
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -105,6 +106,16 @@ impl DeviceInfo {
     /// slower memory, so they keep the staging copy until measured.
     pub fn shares_host_memory(&self) -> bool {
         self.is_cpu()
+    }
+
+    /// How the kernels read the scene's arrays on this device, unless told otherwise
+    /// ([`ContextOptions::uniform_texel_buffers`]).
+    pub fn texel_buffers(&self) -> TexelBuffers {
+        if self.storage_texel_buffers {
+            TexelBuffers::Storage
+        } else {
+            TexelBuffers::Uniform
+        }
     }
 }
 
@@ -279,15 +290,13 @@ fn storage_texel_buffers(
     limits: &vk::PhysicalDeviceLimits,
 ) -> bool {
     let needed = texel_binding_count();
-    let formats_usable = [vk::Format::R32_UINT, vk::Format::R32G32B32A32_UINT]
-        .into_iter()
-        .all(|format| {
-            // SAFETY: `pd` came from this instance's enumeration.
-            let props = unsafe { instance.get_physical_device_format_properties(pd, format) };
-            props
-                .buffer_features
-                .contains(vk::FormatFeatureFlags::STORAGE_TEXEL_BUFFER)
-        });
+    let formats_usable = (0..BINDING_COUNT).filter_map(texel_format).all(|format| {
+        // SAFETY: `pd` came from this instance's enumeration.
+        let props = unsafe { instance.get_physical_device_format_properties(pd, format) };
+        props
+            .buffer_features
+            .contains(vk::FormatFeatureFlags::STORAGE_TEXEL_BUFFER)
+    });
     limits.max_per_stage_descriptor_storage_images >= needed
         && limits.max_descriptor_set_storage_images >= needed
         && formats_usable
@@ -445,10 +454,10 @@ impl Context {
         };
         Ok(Context {
             upload_in_place: info.shares_host_memory() && !options.staged_upload,
-            texel_buffers: if info.storage_texel_buffers && !options.uniform_texel_buffers {
-                TexelBuffers::Storage
-            } else {
+            texel_buffers: if options.uniform_texel_buffers {
                 TexelBuffers::Uniform
+            } else {
+                info.texel_buffers()
             },
             info,
             device,

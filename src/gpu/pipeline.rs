@@ -47,6 +47,14 @@ pub enum TexelBuffers {
 }
 
 impl TexelBuffers {
+    /// The kind's name in `specula devices`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TexelBuffers::Storage => "storage",
+            TexelBuffers::Uniform => "uniform",
+        }
+    }
+
     /// The descriptor type of the texel bindings.
     pub fn descriptor_type(self) -> vk::DescriptorType {
         match self {
