@@ -49,7 +49,7 @@ enum Command {
     Render(RenderArgs),
     /// Print a scene's triangles, lights, materials, bounds and BVH statistics.
     Info {
-        /// A .toml, .gltf or .glb scene.
+        /// A .toml, .gltf or .glb scene, or `default` for the built-in one.
         scene: PathBuf,
         /// BVH build preset.
         #[arg(long, value_enum, default_value_t)]
@@ -192,7 +192,7 @@ enum Backend {
 
 #[derive(Debug, clap::Args)]
 struct RenderArgs {
-    /// A .toml, .gltf or .glb scene; the built-in default scene when omitted.
+    /// A .toml, .gltf or .glb scene; the built-in default scene when omitted or `default`.
     scene: Option<PathBuf>,
     /// Output image: .png (8 or 16 bits, clamped), .exr or .hdr (linear, unclamped).
     #[arg(short, long, default_value = "out.png")]
@@ -323,8 +323,10 @@ fn diff(a: &Path, b: &Path, heatmap: Option<&Path>, threshold: f64, allow: f64) 
     }
 }
 
+/// Loads the scene at `path`: the built-in default scene when there is none or it is
+/// `default`, as `specula bench` names it.
 fn load_scene(path: Option<&Path>, camera: Option<usize>) -> Result<Scene> {
-    let scene = match path {
+    let scene = match path.filter(|p| p.as_os_str() != "default") {
         None => {
             if camera.is_some() {
                 bail!("--camera picks a glTF camera; the default scene has one camera");
@@ -763,12 +765,7 @@ fn bench(args: BenchArgs) -> Result<()> {
     }
     let mut rows = Vec::new();
     for path in &scenes {
-        let is_default = path.as_os_str() == "default";
-        let scene = if is_default {
-            scene::builtin::default_scene()?
-        } else {
-            Scene::load(path)?
-        };
+        let scene = load_scene(Some(path), None)?;
         let prepared = prepare(
             &scene,
             &RenderOptions {

@@ -1,6 +1,6 @@
 //! Output files: the format follows the extension, EXR and HDR keep unclamped linear
-//! values, 16-bit PNGs have 16-bit levels, `--json` is the only thing on stdout, and a
-//! failed render leaves the previous file alone.
+//! values, 16-bit PNGs have 16-bit levels, `--json` is the only thing on stdout, `default`
+//! names the built-in scene, and a failed render leaves the previous file alone.
 
 mod common;
 
@@ -118,6 +118,20 @@ fn json_is_the_only_thing_on_stdout() {
         !out.stderr.is_empty(),
         "the summary line still goes to stderr"
     );
+}
+
+#[test]
+fn default_names_the_built_in_scene() {
+    let small = ["--backend", "cpu", "--width", "24", "--height", "16"];
+    let omitted = specula(&[&["render", "-o", "omitted.png"][..], &small].concat());
+    assert!(omitted.status.success(), "{omitted:?}");
+    let named = specula(&[&["render", "default", "-o", "named.png"][..], &small].concat());
+    assert!(named.status.success(), "{named:?}");
+    let read = |name: &str| image::open(dir().join(name)).unwrap().to_rgba8();
+    assert_eq!(read("omitted.png"), read("named.png"));
+    let info = specula(&["info", "default"]);
+    assert!(info.status.success(), "{info:?}");
+    assert!(String::from_utf8_lossy(&info.stdout).contains("710 triangles"));
 }
 
 #[test]
