@@ -276,7 +276,8 @@ bool traverse_any(Ray ray, float t_max) {
     }
 }
 
-Hit closest_hit(Ray ray, float t_max) {
+// The closest hit of a ray with the planes and spheres, within (0, t_max).
+Hit closest_hit_analytic(Ray ray, float t_max) {
     Hit hit = hit_none(t_max);
     if (FEATURE_ANALYTIC) {
         for (uint i = 0u; i < plane_count(); ++i) {
@@ -292,11 +293,17 @@ Hit closest_hit(Ray ray, float t_max) {
             }
         }
     }
+    return hit;
+}
+
+Hit closest_hit(Ray ray, float t_max) {
+    Hit hit = closest_hit_analytic(ray, t_max);
     traverse_closest(ray, hit);
     return hit;
 }
 
-bool any_hit(Ray ray, float t_max) {
+// Whether a ray meets a plane or a sphere within (0, t_max).
+bool any_hit_analytic(Ray ray, float t_max) {
     if (FEATURE_ANALYTIC) {
         for (uint i = 0u; i < plane_count(); ++i) {
             float t;
@@ -311,5 +318,166 @@ bool any_hit(Ray ray, float t_max) {
             }
         }
     }
-    return traverse_any(ray, t_max);
+    return false;
 }
+
+bool any_hit(Ray ray, float t_max) {
+    return any_hit_analytic(ray, t_max) || traverse_any(ray, t_max);
+}
+
+#ifdef TRACE_PACKETS
+// Packets: TRACE_PACKET rays of one invocation walk the tree as one, each node's children
+// tested against every ray of the packet and entered where any ray meets them; each
+// triangle is tested against every ray. lavapipe runs an invocation's vectors component
+// by component, so a packet costs the sum of its rays' box and triangle tests, but the
+// node and triangle fetches, the stack and the loop's control are paid once for the
+// packet. For coherent rays (neighbouring pixels' camera or shadow rays) only.
+
+// The hit mask of node n's children (as intersect_children) met by any ray of the packet
+// within its own (0, t_max).
+uint intersect_children_packet(GpuWideNode n, Ray rays[TRACE_PACKET], vec3 inv_dirs[TRACE_PACKET], uint octant,
+                               float t_max[TRACE_PACKET]) {
+    uvec3 e = (uvec3(n.e_imask, n.e_imask >> 8u, n.e_imask >> 16u) & 0xffu) << 23u;
+    vec3 ef = uintBitsToFloat(e);
+    vec3 scale[TRACE_PACKET];
+    vec3 shift[TRACE_PACKET];
+    [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
+        scale[k] = ef * inv_dirs[k];
+        shift[k] = (n.p - rays[k].origin) * inv_dirs[k];
+    }
+    uint hit_mask = 0u;
+    [[unroll]] for (uint c = 0u; c < 8u; ++c) {
+        uint meta = byte_of(n.meta, c);
+        if (meta == 0u) {
+            continue;
+        }
+        vec3 lo = vec3(float(byte_of(n.min_x, c)), float(byte_of(n.min_y, c)), float(byte_of(n.min_z, c)));
+        vec3 hi = vec3(float(byte_of(n.max_x, c)), float(byte_of(n.max_y, c)), float(byte_of(n.max_z, c)));
+        bool met = false;
+        [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
+            vec3 t0 = lo * scale[k] + shift[k];
+            vec3 t1 = hi * scale[k] + shift[k];
+            vec3 near = min_of(t0, t1);
+            vec3 far = max_of(t0, t1);
+            float t_near = max_of(max_of(max_of(near.x, near.y), near.z), 0.0);
+            float t_far = min_of(min_of(min_of(far.x, far.y), far.z), t_max[k]) * SLAB_FAR_SCALE;
+            met = met || t_near <= t_far;
+        }
+        if (met) {
+            bool inner = (meta & (meta << 1u) & 0x10u) != 0u;
+            uint bit_index = (meta ^ (inner ? (octant & 0xffu) : 0u)) & 0x1fu;
+            hit_mask |= ((meta >> 5u) & 7u) << bit_index;
+        }
+    }
+    return hit_mask;
+}
+
+// The closest hits of a packet's rays with the tree's triangles, each within (0, hits[k].t).
+void traverse_closest_packet(Ray rays[TRACE_PACKET], inout Hit hits[TRACE_PACKET]) {
+    if (not_inlined(frame.node_count) == 0u) {
+        return;
+    }
+    vec3 inv_dirs[TRACE_PACKET];
+    float t_max[TRACE_PACKET];
+    bool meets = false;
+    [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
+        inv_dirs[k] = safe_inverse(rays[k].direction);
+        t_max[k] = hits[k].t;
+        meets = meets || meets_root(rays[k].origin, inv_dirs[k], t_max[k]);
+    }
+    if (!meets) {
+        return;
+    }
+    // The first ray's octant orders every node's children: the packet's rays share it
+    // but for those near an axis, for which the order costs a few visits, not a hit.
+    uint octant = octant_inverse(rays[0].direction);
+    uvec2 stack[STACK_SIZE];
+    uint stack_size = 0u;
+    uvec2 node_group = uvec2(0u, 0x80000000u);
+    for (;;) {
+        uvec2 triangle_group = uvec2(0u);
+        if ((node_group.y & 0xff000000u) != 0u) {
+            uint child = next_child(node_group, octant);
+            if ((node_group.y & 0xff000000u) != 0u) {
+                stack[stack_size++] = node_group;
+            }
+            GpuWideNode n = load_node(child);
+            uint hit_mask = intersect_children_packet(n, rays, inv_dirs, octant, t_max);
+            node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
+            triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
+        }
+        while (triangle_group.y != 0u) {
+            uint i = next_triangle(triangle_group);
+            GpuTriangle tri = load_triangle(i);
+            [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
+                vec3 tuv;
+                if (intersect_triangle(rays[k], tri, t_max[k], tuv)) {
+                    t_max[k] = tuv.x;
+                    hits[k] = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
+                }
+            }
+        }
+        if ((node_group.y & 0xff000000u) == 0u) {
+            if (stack_size == 0u) {
+                return;
+            }
+            node_group = stack[--stack_size];
+        }
+    }
+}
+
+// Whether each ray of a packet meets a triangle of the tree within (0, t_max[k]). A ray
+// found blocked leaves the walk: its t_max becomes -1, which no box or triangle meets.
+uint traverse_any_packet(Ray rays[TRACE_PACKET], float t_max[TRACE_PACKET]) {
+    uint all_rays = (1u << TRACE_PACKET) - 1u;
+    if (not_inlined(frame.node_count) == 0u) {
+        return 0u;
+    }
+    vec3 inv_dirs[TRACE_PACKET];
+    bool meets = false;
+    [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
+        inv_dirs[k] = safe_inverse(rays[k].direction);
+        meets = meets || meets_root(rays[k].origin, inv_dirs[k], t_max[k]);
+    }
+    if (!meets) {
+        return 0u;
+    }
+    uint octant = octant_inverse(rays[0].direction);
+    uint blocked = 0u;
+    uvec2 stack[STACK_SIZE];
+    uint stack_size = 0u;
+    uvec2 node_group = uvec2(0u, 0x80000000u);
+    for (;;) {
+        uvec2 triangle_group = uvec2(0u);
+        if ((node_group.y & 0xff000000u) != 0u) {
+            uint child = next_child(node_group, octant);
+            if ((node_group.y & 0xff000000u) != 0u) {
+                stack[stack_size++] = node_group;
+            }
+            GpuWideNode n = load_node(child);
+            uint hit_mask = intersect_children_packet(n, rays, inv_dirs, octant, t_max);
+            node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
+            triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
+        }
+        while (triangle_group.y != 0u) {
+            GpuTriangle tri = load_triangle(next_triangle(triangle_group));
+            [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
+                vec3 tuv;
+                if (intersect_triangle(rays[k], tri, t_max[k], tuv)) {
+                    blocked |= 1u << k;
+                    t_max[k] = -1.0;
+                }
+            }
+            if (blocked == all_rays) {
+                return blocked;
+            }
+        }
+        if ((node_group.y & 0xff000000u) == 0u) {
+            if (stack_size == 0u) {
+                return blocked;
+            }
+            node_group = stack[--stack_size];
+        }
+    }
+}
+#endif

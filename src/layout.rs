@@ -65,8 +65,10 @@ const _: () = assert!(
 );
 /// Workgroup size of the per-vertex Gouraud pass.
 pub const VERTEX_WORKGROUP_SIZE: u32 = 64;
-/// Workgroup size of the trace kernel (one invocation per ray).
+/// Workgroup size of the trace kernel (one invocation per packet of rays).
 pub const TRACE_WORKGROUP_SIZE: u32 = 64;
+/// Consecutive rays one invocation of the trace kernel walks the tree with as a packet.
+pub const TRACE_PACKET: u32 = 4;
 /// Trace-kernel mode (`GpuTile::height`): closest hit, writing t, kind and index.
 pub const TRACE_CLOSEST: u32 = 0;
 /// Trace-kernel mode: any hit, writing kind 1 for blocked rays and 0 for free ones.
@@ -504,6 +506,7 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("WRAP_CLAMP_TO_EDGE", u(WRAP_CLAMP_TO_EDGE)),
         ("WRAP_MIRRORED_REPEAT", u(WRAP_MIRRORED_REPEAT)),
         ("TRACE_WORKGROUP_SIZE", u(TRACE_WORKGROUP_SIZE)),
+        ("TRACE_PACKET", u(TRACE_PACKET)),
         ("TRACE_CLOSEST", u(TRACE_CLOSEST)),
         ("TRACE_ANY", u(TRACE_ANY)),
         ("RENDER_WORKGROUP_WIDTH", u(RENDER_WORKGROUP_WIDTH)),

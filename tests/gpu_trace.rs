@@ -1,7 +1,9 @@
 //! The trace kernel against the CPU traversal on the benchmark's own rays: the same
 //! closest primitive for (almost) every ray, the same any-hit answers. The oracle is the
 //! CPU backend; the few rays allowed to differ are those that graze an edge, where the
-//! two may round a barycentric test differently: at most 0.01% of rays.
+//! two may round a barycentric test differently: at most 0.01% of rays. Camera and shadow
+//! rays take the kernel's packets, random rays its one ray per invocation, and a list of
+//! both in turn the packets with their fallback to single rays.
 
 mod common;
 
@@ -9,7 +11,7 @@ use std::path::Path;
 
 use specula::bench::{BenchScene, cpu_trace};
 use specula::gpu::Renderer;
-use specula::layout::{TRACE_ANY, TRACE_CLOSEST};
+use specula::layout::{GpuRay, TRACE_ANY, TRACE_CLOSEST, TRACE_PACKET};
 use specula::{RenderOptions, Scene, prepare};
 
 fn renderer() -> Option<Renderer> {
@@ -28,12 +30,25 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
     .unwrap();
     let b = scene.bounds();
     let rays = BenchScene::new(name.to_string(), &prepared, (b.min, b.max), 20_000);
-    for (workload, list, mode) in [
-        ("primary", &rays.primary, TRACE_CLOSEST),
-        ("shadow", &rays.shadow, TRACE_ANY),
-        ("random", &rays.random, TRACE_CLOSEST),
+    // Three packets of camera rays, then one of random rays, and so on, one ray short of a
+    // whole packet at the end: the kernel walks them in packets, the random ones one by
+    // one.
+    let size = TRACE_PACKET as usize;
+    let mixed: Vec<GpuRay> = (rays.primary.chunks(3 * size))
+        .zip(rays.random.chunks(size))
+        .flat_map(|(camera, random)| camera.iter().chain(random))
+        .copied()
+        .collect();
+    let mixed = &mixed[..mixed.len() - 1];
+    for (workload, list, mode, packets) in [
+        ("primary", &rays.primary[..], TRACE_CLOSEST, true),
+        ("shadow", &rays.shadow[..], TRACE_ANY, true),
+        ("random", &rays.random[..], TRACE_CLOSEST, false),
+        ("mixed closest", mixed, TRACE_CLOSEST, true),
+        ("mixed any", mixed, TRACE_ANY, true),
     ] {
-        let (gpu, _) = renderer.trace(&prepared, list, mode).unwrap();
+        let (gpu, stats) = renderer.trace(&prepared, list, mode).unwrap();
+        assert_eq!(stats.packets, packets, "{name} {workload}: packets");
         let cpu = cpu_trace(&prepared, list, mode);
         assert_eq!(gpu.len(), cpu.len());
         let differing = gpu
@@ -51,7 +66,7 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             list.len()
         );
         assert!(
-            hits > 0 || workload == "shadow",
+            hits > 0 || mode == TRACE_ANY,
             "{name} {workload}: no ray hits anything"
         );
         assert!(

@@ -51,6 +51,9 @@ pub struct TraceStats {
     pub wall_seconds: f64,
     /// From timestamp queries around the dispatches, where the queue supports them.
     pub gpu_seconds: Option<f64>,
+    /// Whether the kernel walked the tree with packets of [`TRACE_PACKET`] consecutive
+    /// rays ([`packets_pay`]) rather than one ray per invocation.
+    pub packets: bool,
 }
 
 /// The GPU backend: a Vulkan context and pipelines for the last stack size used.
@@ -254,6 +257,12 @@ impl Renderer {
                 readback_bytes: hit_bytes,
             },
         )?;
+        let packets = packets_pay(rays);
+        let shared = GpuTile {
+            origin_y: if packets { TRACE_PACKET } else { 1 },
+            height: mode,
+            ..GpuTile::default()
+        };
         let ranges = DynamicRanges {
             output: 16,
             rays: (chunk.min(rays.len().max(1)) * size_of::<GpuRay>()) as u64,
@@ -264,7 +273,7 @@ impl Renderer {
             .and_then(|p| p.kernel(Kernel::Trace))
             .and_then(|trace| {
                 self.run(&buffers, ranges, |r, cb, set| {
-                    r.record_trace(trace, rays.len(), chunk, mode, cb, set)
+                    r.record_trace(trace, rays.len(), chunk, shared, cb, set)
                 })
             });
         let hits = result.and_then(|gpu_seconds| {
@@ -279,6 +288,7 @@ impl Renderer {
             TraceStats {
                 wall_seconds: start.elapsed().as_secs_f64(),
                 gpu_seconds,
+                packets,
             },
         ))
     }
@@ -334,13 +344,19 @@ impl Renderer {
             rays: 16,
             hits: copy_bytes.max(16),
         };
-        // Dispatched as the trace kernel is, in one chunk, the binding in place of the mode.
+        // Dispatched as the trace kernel is, in one chunk, the binding in place of the mode,
+        // an element for each invocation.
+        let shared = GpuTile {
+            origin_y: 1,
+            height: binding,
+            ..GpuTile::default()
+        };
         let copied = self
             .pipelines()
             .and_then(|p| p.kernel(Kernel::Layout))
             .and_then(|kernel| {
                 self.run(&buffers, ranges, |r, cb, set| {
-                    r.record_trace(kernel, count, count.max(1), binding, cb, set)
+                    r.record_trace(kernel, count, count.max(1), shared, cb, set)
                 })
             })
             .and_then(|_| Ok(buffers.get(TAG_READBACK).mapped()?[..copy_bytes as usize].to_vec()));
@@ -871,18 +887,21 @@ impl Renderer {
     }
 
     /// The trace kernel over `ray_count` rays, in chunks of `chunk` rays each bound at its
-    /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups. The layout
-    /// kernel is recorded the same way, over a scene array's elements in one chunk.
+    /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups. `shared`
+    /// holds the push constants of every dispatch: the mode in `height`, the rays each
+    /// invocation takes in `origin_y`; each dispatch sets its first ray and count. The
+    /// layout kernel is recorded the same way, over a scene array's elements in one chunk.
     fn record_trace(
         &self,
         trace: vk::Pipeline,
         ray_count: usize,
         chunk: usize,
-        mode: u32,
+        shared: GpuTile,
         cb: vk::CommandBuffer,
         set: vk::DescriptorSet,
     ) {
-        let per_dispatch = (MAX_DISPATCH_GROUPS * TRACE_WORKGROUP_SIZE) as usize;
+        let per_group = TRACE_WORKGROUP_SIZE * shared.origin_y;
+        let per_dispatch = (MAX_DISPATCH_GROUPS * per_group) as usize;
         for chunk_start in (0..ray_count).step_by(chunk) {
             let chunk_len = chunk.min(ray_count - chunk_start);
             let offsets = [
@@ -896,13 +915,33 @@ impl Renderer {
                 let tile = GpuTile {
                     origin_x: first as u32,
                     width: count,
-                    height: mode,
-                    ..GpuTile::default()
+                    ..shared
                 };
-                self.push_and_dispatch(cb, &tile, [count.div_ceil(TRACE_WORKGROUP_SIZE), 1]);
+                self.push_and_dispatch(cb, &tile, [count.div_ceil(per_group), 1]);
             }
         }
     }
+}
+
+/// Whether the trace kernel should walk `rays` in packets of [`TRACE_PACKET`] consecutive
+/// rays: when at least half the packets, judged from up to 1024 spread over the list,
+/// point into one octant, as neighbouring pixels' camera rays and shadow rays towards one
+/// light do. (The kernel still traces a packet whose rays part ways one by one; scattered
+/// rays are faster at one per invocation, which keeps a SIMD row's rays apart.)
+pub fn packets_pay(rays: &[GpuRay]) -> bool {
+    let size = TRACE_PACKET as usize;
+    let packets = rays.len() / size;
+    if packets == 0 {
+        return false;
+    }
+    // The kernel's octant: which components are below zero (-0.0 is not).
+    let octant = |r: &GpuRay| r.direction.map(|c| c < 0.0);
+    let samples = packets.min(1024);
+    let shared = (0..samples)
+        .map(|i| &rays[i * packets / samples * size..][..size])
+        .filter(|packet| packet.iter().all(|r| octant(r) == octant(&packet[0])))
+        .count();
+    2 * shared >= samples
 }
 
 fn barrier(
