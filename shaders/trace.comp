@@ -27,7 +27,7 @@ struct GpuRayHit {
     float t;
     uint kind;
     uint index;
-    uint _pad;
+    uint packet;
 };
 
 layout(set = 0, binding = BINDING_RAYS, std430) readonly buffer RayBuffer { GpuRay rays[]; };
@@ -89,10 +89,10 @@ void main() {
                 }
             }
         }
-        uint blocked = analytic | traverse_any_packet(packet, t_max);
+        uint blocked = traverse_any_packet(packet, t_max, analytic);
         [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
             if (first + k < count) {
-                ray_hits[base + k] = GpuRayHit(0.0, (blocked >> k) & 1u, 0u, 0u);
+                ray_hits[base + k] = GpuRayHit(0.0, (blocked >> k) & 1u, 0u, 1u);
             }
         }
     } else {
@@ -105,7 +105,7 @@ void main() {
             Hit hit = hits[k];
             uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
             if (first + k < count) {
-                ray_hits[base + k] = GpuRayHit(hit.t, hit.kind, primitive, 0u);
+                ray_hits[base + k] = GpuRayHit(hit.t, hit.kind, primitive, 1u);
             }
         }
     }

@@ -388,8 +388,8 @@ void traverse_closest_packet(Ray rays[TRACE_PACKET], inout Hit hits[TRACE_PACKET
     if (!meets) {
         return;
     }
-    // The first ray's octant orders every node's children: the packet's rays share it
-    // but for those near an axis, for which the order costs a few visits, not a hit.
+    // The first ray's octant orders every node's children (the callers walk a packet
+    // only where its rays share it; another order would cost visits, not hits).
     uint octant = octant_inverse(rays[0].direction);
     uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
@@ -426,12 +426,14 @@ void traverse_closest_packet(Ray rays[TRACE_PACKET], inout Hit hits[TRACE_PACKET
     }
 }
 
-// Whether each ray of a packet meets a triangle of the tree within (0, t_max[k]). A ray
-// found blocked leaves the walk: its t_max becomes -1, which no box or triangle meets.
-uint traverse_any_packet(Ray rays[TRACE_PACKET], float t_max[TRACE_PACKET]) {
+// The rays of a packet blocked by a triangle of the tree within (0, t_max[k]), as bits
+// added to `blocked`, the rays already blocked (whose t_max must be -1). A ray found
+// blocked leaves the walk: its t_max becomes -1, which no box or triangle meets, and the
+// walk ends when every ray is blocked.
+uint traverse_any_packet(Ray rays[TRACE_PACKET], float t_max[TRACE_PACKET], uint blocked) {
     uint all_rays = (1u << TRACE_PACKET) - 1u;
-    if (not_inlined(frame.node_count) == 0u) {
-        return 0u;
+    if (not_inlined(frame.node_count) == 0u || blocked == all_rays) {
+        return blocked;
     }
     vec3 inv_dirs[TRACE_PACKET];
     bool meets = false;
@@ -440,10 +442,9 @@ uint traverse_any_packet(Ray rays[TRACE_PACKET], float t_max[TRACE_PACKET]) {
         meets = meets || meets_root(rays[k].origin, inv_dirs[k], t_max[k]);
     }
     if (!meets) {
-        return 0u;
+        return blocked;
     }
     uint octant = octant_inverse(rays[0].direction);
-    uint blocked = 0u;
     uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
     uvec2 node_group = uvec2(0u, 0x80000000u);

@@ -65,7 +65,7 @@ const _: () = assert!(
 );
 /// Workgroup size of the per-vertex Gouraud pass.
 pub const VERTEX_WORKGROUP_SIZE: u32 = 64;
-/// Workgroup size of the trace kernel (one invocation per packet of rays).
+/// Workgroup size of the trace kernel (and of the layout kernel, dispatched as it is).
 pub const TRACE_WORKGROUP_SIZE: u32 = 64;
 /// Consecutive rays one invocation of the trace kernel walks the tree with as a packet.
 pub const TRACE_PACKET: u32 = 4;
@@ -435,14 +435,16 @@ pub struct GpuRay {
 
 /// What the trace kernel found for one ray, 16 bytes: `kind` is a `HIT_*` constant of
 /// `cpu::traverse` for closest-hit rays, 1 (blocked) or 0 for any-hit rays; `index` is a
-/// sphere's or plane's index, or a triangle's in scene order (`GpuTriangle::scene_index`).
+/// sphere's or plane's index, or a triangle's in scene order (`GpuTriangle::scene_index`);
+/// `packet` is 1 where the trace kernel walked the ray in a packet of [`TRACE_PACKET`]
+/// (the CPU writes 0), which the tests check.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuRayHit {
     pub t: f32,
     pub kind: u32,
     pub index: u32,
-    pub _pad: u32,
+    pub packet: u32,
 }
 
 /// Push constants of the render kernel: the tile of the image this dispatch covers, and

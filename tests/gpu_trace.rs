@@ -1,9 +1,9 @@
 //! The trace kernel against the CPU traversal on the benchmark's own rays: the same
 //! closest primitive for (almost) every ray, the same any-hit answers. The oracle is the
 //! CPU backend; the few rays allowed to differ are those that graze an edge, where the
-//! two may round a barycentric test differently: at most 0.01% of rays. Camera and shadow
-//! rays take the kernel's packets, random rays its one ray per invocation, and a list of
-//! both in turn the packets with their fallback to single rays.
+//! two may round a barycentric test differently: at most 0.01% of rays. On lavapipe camera
+//! and shadow rays take the kernel's packets, random rays its one ray per invocation, and
+//! a list of both in turn the packets with their fallback to single rays.
 
 mod common;
 
@@ -30,25 +30,43 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
     .unwrap();
     let b = scene.bounds();
     let rays = BenchScene::new(name.to_string(), &prepared, (b.min, b.max), 20_000);
-    // Three packets of camera rays, then one of random rays, and so on, one ray short of a
-    // whole packet at the end: the kernel walks them in packets, the random ones one by
-    // one.
+    // Three packets of camera rays, then one of random rays, and so on: the kernel walks
+    // the camera rays in packets and the random ones one by one.
     let size = TRACE_PACKET as usize;
     let mixed: Vec<GpuRay> = (rays.primary.chunks(3 * size))
         .zip(rays.random.chunks(size))
         .flat_map(|(camera, random)| camera.iter().chain(random))
         .copied()
         .collect();
-    let mixed = &mixed[..mixed.len() - 1];
-    for (workload, list, mode, packets) in [
-        ("primary", &rays.primary[..], TRACE_CLOSEST, true),
-        ("shadow", &rays.shadow[..], TRACE_ANY, true),
-        ("random", &rays.random[..], TRACE_CLOSEST, false),
-        ("mixed closest", mixed, TRACE_CLOSEST, true),
-        ("mixed any", mixed, TRACE_ANY, true),
+    // Camera rays one short of a whole number of packets: the last packet repeats a ray.
+    let short = &rays.primary[..rays.primary.len() - 1];
+    // The share of rays the kernel should walk in packets: all camera and shadow rays but
+    // those of packets that straddle an octant, three in four of the mixed list, none of
+    // the random rays.
+    for (workload, list, mode, packet_share) in [
+        ("primary", &rays.primary[..], TRACE_CLOSEST, 0.9),
+        ("primary short", short, TRACE_CLOSEST, 0.9),
+        ("shadow", &rays.shadow[..], TRACE_ANY, 0.9),
+        ("random", &rays.random[..], TRACE_CLOSEST, 0.0),
+        ("mixed closest", &mixed[..], TRACE_CLOSEST, 0.7),
+        ("mixed any", &mixed[..], TRACE_ANY, 0.7),
     ] {
         let (gpu, stats) = renderer.trace(&prepared, list, mode).unwrap();
+        let packets = packet_share > 0.0 && renderer.context().info.ray_packets();
         assert_eq!(stats.packets, packets, "{name} {workload}: packets");
+        let in_packets = gpu.iter().filter(|h| h.packet == 1).count();
+        if packets {
+            assert!(
+                in_packets as f64 >= packet_share * list.len() as f64,
+                "{name} {workload}: {in_packets} of {} rays in packets",
+                list.len()
+            );
+            // The repeated ray's packet is walked too.
+            let last = short.len() - short.len() % size;
+            assert!(workload != "primary short" || gpu[last..].iter().all(|h| h.packet == 1));
+        } else {
+            assert_eq!(in_packets, 0, "{name} {workload}: rays in packets");
+        }
         let cpu = cpu_trace(&prepared, list, mode);
         assert_eq!(gpu.len(), cpu.len());
         let differing = gpu
@@ -62,7 +80,7 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             .count();
         let hits = cpu.iter().filter(|h| h.kind != 0).count();
         eprintln!(
-            "{name} {workload}: {} rays, {hits} hits, {differing} differ",
+            "{name} {workload}: {} rays, {hits} hits, {differing} differ, {in_packets} in packets",
             list.len()
         );
         assert!(

@@ -72,7 +72,7 @@ fn single_hits(scene: &PreparedScene, rays: &[GpuRay]) -> Vec<GpuRayHit> {
                 t: hit.t,
                 kind: hit.kind,
                 index: hit.index,
-                _pad: 0,
+                packet: 0,
             }
         })
         .collect()

@@ -52,7 +52,8 @@ pub struct TraceStats {
     /// From timestamp queries around the dispatches, where the queue supports them.
     pub gpu_seconds: Option<f64>,
     /// Whether the kernel walked the tree with packets of [`TRACE_PACKET`] consecutive
-    /// rays ([`packets_pay`]) rather than one ray per invocation.
+    /// rays ([`packets_pay`], on devices that take them: `DeviceInfo::ray_packets`)
+    /// rather than one ray per invocation.
     pub packets: bool,
 }
 
@@ -257,7 +258,7 @@ impl Renderer {
                 readback_bytes: hit_bytes,
             },
         )?;
-        let packets = packets_pay(rays);
+        let packets = self.context.info.ray_packets() && packets_pay(rays);
         let shared = GpuTile {
             origin_y: if packets { TRACE_PACKET } else { 1 },
             height: mode,
