@@ -3,11 +3,12 @@
 #extension GL_EXT_control_flow_attributes : require
 // Ray queries without shading, for the benchmark workloads: closest hit or any hit (mode
 // in tile.height) for the rays of the input buffer, the first of this dispatch in
-// tile.origin_x and the count in tile.width. tile.origin_y says how many rays each
-// invocation takes: one, or a packet of TRACE_PACKET consecutive rays that walk the tree
-// together where they point into one octant (the host picks, src/gpu/render.rs
-// packets_pay). Mirrors the CPU side in src/bench.rs, which runs the CPU's packet
-// queries on the same rays.
+// tile.origin_x and the count in tile.width. tile.origin_y says how invocations take the
+// rays (TraceScheme in src/gpu/render.rs): one each; a packet of TRACE_PACKET consecutive
+// rays each, which walk the tree together where they point into one octant; or, with
+// TRACE_REFILLED, one after another, each invocation taking its next ray as soon as its
+// last is done. Mirrors the CPU side in src/bench.rs, which runs the CPU's packet queries
+// on the same rays.
 
 #define TRACE_PACKETS
 
@@ -47,8 +48,94 @@ void trace_one(uint index, uint mode) {
     }
 }
 
+// Rays gl_GlobalInvocationID.x, and every `stride`-th after it, of this dispatch, one
+// after another: an invocation takes its next ray as soon as its last is done, rather
+// than idling until the slowest lane of its SIMD row is done.
+void trace_refilled(uint count, uint mode) {
+    uint stride = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    uint index = gl_GlobalInvocationID.x;
+    if (index >= count) {
+        return;
+    }
+    bool fresh = true;
+    Ray ray;
+    vec3 inv_dir;
+    uint octant;
+    Hit hit;
+    uvec2 stack[STACK_SIZE];
+    uint stack_size = 0u;
+    uvec2 node_group = uvec2(0u);
+    for (;;) {
+        if (fresh) {
+            GpuRay r = rays[tile.origin_x + index];
+            ray = Ray(r.origin, r.direction);
+            inv_dir = safe_inverse(ray.direction);
+            octant = octant_inverse(ray.direction);
+            if (mode == TRACE_ANY) {
+                hit = hit_none(r.t_max);
+                if (any_hit_analytic(ray, r.t_max)) {
+                    hit.kind = 1u;
+                }
+            } else {
+                hit = closest_hit_analytic(ray, r.t_max);
+            }
+            bool walk = not_inlined(frame.node_count) != 0u && !(mode == TRACE_ANY && hit.kind != HIT_NONE)
+                && meets_root(ray.origin, inv_dir, hit.t);
+            node_group = walk ? uvec2(0u, 0x80000000u) : uvec2(0u);
+            stack_size = 0u;
+            fresh = false;
+        }
+        uvec2 triangle_group = uvec2(0u);
+        if ((node_group.y & 0xff000000u) != 0u) {
+            uint child = next_child(node_group, octant);
+            if ((node_group.y & 0xff000000u) != 0u) {
+                stack[stack_size++] = node_group;
+            }
+            visit_node(child, ray.origin, inv_dir, octant, hit.t, node_group, triangle_group);
+        }
+        bool done = false;
+        while (triangle_group.y != 0u) {
+            uint i = next_triangle(triangle_group);
+            vec3 tuv;
+            if (intersect_triangle(ray, load_triangle(i), hit.t, tuv)) {
+                if (mode == TRACE_ANY) {
+                    hit.kind = 1u;
+                    done = true;
+                    break;
+                }
+                hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
+            }
+        }
+        if (!done && (node_group.y & 0xff000000u) == 0u) {
+            if (stack_size == 0u) {
+                done = true;
+            } else {
+                node_group = stack[--stack_size];
+            }
+        }
+        if (done) {
+            uint slot = tile.origin_x + index;
+            if (mode == TRACE_ANY) {
+                ray_hits[slot] = GpuRayHit(0.0, hit.kind == HIT_NONE ? 0u : 1u, 0u, 0u);
+            } else {
+                uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
+                ray_hits[slot] = GpuRayHit(hit.t, hit.kind, primitive, 0u);
+            }
+            index += stride;
+            if (index >= count) {
+                return;
+            }
+            fresh = true;
+        }
+    }
+}
+
 void main() {
     uint count = not_inlined(tile.width);
+    if (not_inlined(tile.origin_y) == TRACE_REFILLED) {
+        trace_refilled(count, not_inlined(tile.height));
+        return;
+    }
     // One ray per invocation.
     if (not_inlined(tile.origin_y) == 1u) {
         if (gl_GlobalInvocationID.x < count) {

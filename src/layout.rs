@@ -69,6 +69,12 @@ pub const VERTEX_WORKGROUP_SIZE: u32 = 64;
 pub const TRACE_WORKGROUP_SIZE: u32 = 64;
 /// Consecutive rays one invocation of the trace kernel walks the tree with as a packet.
 pub const TRACE_PACKET: u32 = 4;
+/// `GpuTile::origin_y` of the trace kernel for refilled invocations (`TraceScheme`).
+pub const TRACE_REFILLED: u32 = 0;
+/// Rays a refilled invocation of the trace kernel takes on average: enough that its
+/// lanes rarely wait for one another at the end, few enough that a large host's cores
+/// all get workgroups.
+pub const TRACE_REFILLED_RAYS: u32 = 64;
 /// Trace-kernel mode (`GpuTile::height`): closest hit, writing t, kind and index.
 pub const TRACE_CLOSEST: u32 = 0;
 /// Trace-kernel mode: any hit, writing kind 1 for blocked rays and 0 for free ones.
@@ -509,6 +515,7 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("WRAP_MIRRORED_REPEAT", u(WRAP_MIRRORED_REPEAT)),
         ("TRACE_WORKGROUP_SIZE", u(TRACE_WORKGROUP_SIZE)),
         ("TRACE_PACKET", u(TRACE_PACKET)),
+        ("TRACE_REFILLED", u(TRACE_REFILLED)),
         ("TRACE_CLOSEST", u(TRACE_CLOSEST)),
         ("TRACE_ANY", u(TRACE_ANY)),
         ("RENDER_WORKGROUP_WIDTH", u(RENDER_WORKGROUP_WIDTH)),

@@ -2,8 +2,9 @@
 //! closest primitive for (almost) every ray, the same any-hit answers. The oracle is the
 //! CPU backend; the few rays allowed to differ are those that graze an edge, where the
 //! two may round a barycentric test differently: at most 0.01% of rays. On lavapipe camera
-//! and shadow rays take the kernel's packets, random rays its one ray per invocation, and
-//! a list of both in turn the packets with their fallback to single rays.
+//! and shadow rays take the kernel's packets, random rays its refilled invocations, and a
+//! list of both in turn the packets with their fallback to single rays; on a GPU, one ray
+//! an invocation.
 
 mod common;
 
@@ -11,6 +12,7 @@ use std::path::Path;
 
 use specula::bench::{BenchScene, cpu_trace};
 use specula::gpu::Renderer;
+use specula::gpu::render::TraceScheme;
 use specula::layout::{GpuRay, TRACE_ANY, TRACE_CLOSEST, TRACE_PACKET};
 use specula::{RenderOptions, Scene, prepare};
 
@@ -40,22 +42,27 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
         .collect();
     // Camera rays one short of a whole number of packets: the last packet repeats a ray.
     let short = &rays.primary[..rays.primary.len() - 1];
-    // The share of rays the kernel should walk in packets: all camera and shadow rays but
-    // those of packets that straddle an octant, three in four of the mixed list, none of
-    // the random rays.
+    // The share of rays the kernel should walk in packets on lavapipe: all camera and
+    // shadow rays but those of packets that straddle an octant, three in four of the mixed
+    // list; the random rays take refilled invocations.
     for (workload, list, mode, packet_share) in [
         ("primary", &rays.primary[..], TRACE_CLOSEST, 0.9),
         ("primary short", short, TRACE_CLOSEST, 0.9),
         ("shadow", &rays.shadow[..], TRACE_ANY, 0.9),
         ("random", &rays.random[..], TRACE_CLOSEST, 0.0),
+        ("random any", &rays.random[..], TRACE_ANY, 0.0),
         ("mixed closest", &mixed[..], TRACE_CLOSEST, 0.7),
         ("mixed any", &mixed[..], TRACE_ANY, 0.7),
     ] {
         let (gpu, stats) = renderer.trace(&prepared, list, mode).unwrap();
-        let packets = packet_share > 0.0 && renderer.context().info.ray_packets();
-        assert_eq!(stats.packets, packets, "{name} {workload}: packets");
+        let expected = match (renderer.context().info.is_cpu(), packet_share > 0.0) {
+            (false, _) => TraceScheme::One,
+            (true, true) => TraceScheme::Packets,
+            (true, false) => TraceScheme::Refilled,
+        };
+        assert_eq!(stats.scheme, expected, "{name} {workload}: scheme");
         let in_packets = gpu.iter().filter(|h| h.packet == 1).count();
-        if packets {
+        if expected == TraceScheme::Packets {
             assert!(
                 in_packets as f64 >= packet_share * list.len() as f64,
                 "{name} {workload}: {in_packets} of {} rays in packets",

@@ -108,18 +108,6 @@ impl DeviceInfo {
         self.is_cpu()
     }
 
-    /// Whether the trace kernel may walk coherent rays in packets of [`TRACE_PACKET`]
-    /// (`packets_pay` in `render.rs`): on lavapipe, which runs an invocation's vector
-    /// arithmetic component by component, a packet shares each node's fetches and the
-    /// loop's control among its rays. A GPU hides its fetches behind other threads
-    /// instead, and a packet would cost it threads and registers, so it keeps one ray per
-    /// invocation (not measured on one).
-    ///
-    /// [`TRACE_PACKET`]: crate::layout::TRACE_PACKET
-    pub fn ray_packets(&self) -> bool {
-        self.is_cpu()
-    }
-
     /// How the kernels read the scene's arrays on this device, unless told otherwise
     /// ([`ContextOptions::uniform_texel_buffers`]).
     pub fn texel_buffers(&self) -> TexelBuffers {

@@ -10,7 +10,7 @@ use glam::Vec3;
 use gpu_allocator::MemoryLocation;
 
 use super::buffers::Buffer;
-use super::context::{Context, ContextOptions};
+use super::context::{Context, ContextOptions, DeviceInfo};
 use super::pipeline::{
     Kernel, Pipelines, Specialization, descriptor_type, is_dynamic, texel_bytes, texel_format,
     uniform_count,
@@ -51,10 +51,61 @@ pub struct TraceStats {
     pub wall_seconds: f64,
     /// From timestamp queries around the dispatches, where the queue supports them.
     pub gpu_seconds: Option<f64>,
-    /// Whether the kernel walked the tree with packets of [`TRACE_PACKET`] consecutive
-    /// rays ([`packets_pay`], on devices that take them: `DeviceInfo::ray_packets`)
-    /// rather than one ray per invocation.
-    pub packets: bool,
+    /// How the kernel handed the rays to its invocations ([`TraceScheme::pick`]).
+    pub scheme: TraceScheme,
+}
+
+/// How the trace kernel hands a list of rays to its invocations (the kernel reads it from
+/// `GpuTile::origin_y`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TraceScheme {
+    /// One ray an invocation.
+    #[default]
+    One,
+    /// [`TRACE_PACKET`] consecutive rays an invocation, walking the tree together where
+    /// they point into one octant, else one by one.
+    Packets,
+    /// Rays `i`, `i + n`, `i + 2n`, ... for invocation `i` of `n`, each taken as soon as
+    /// the last is done, about [`TRACE_REFILLED_RAYS`] an invocation.
+    Refilled,
+}
+
+impl TraceScheme {
+    /// The scheme for `rays` on `device`. On lavapipe, which runs eight invocations as
+    /// one SIMD row on a host core and an invocation's vector arithmetic component by
+    /// component: packets where most groups of [`TRACE_PACKET`] consecutive rays point
+    /// into one octant ([`packets_pay`]), since a packet pays once for each node's texel
+    /// fetches and for the loop's control; otherwise refilled invocations, since a row of
+    /// scattered rays would idle until its slowest lane is done. A GPU hides its fetches
+    /// behind other threads, which packets would cost it, and schedules its own threads,
+    /// so it keeps one ray an invocation (neither scheme is measured on one).
+    pub fn pick(device: &DeviceInfo, rays: &[GpuRay]) -> TraceScheme {
+        if !device.is_cpu() {
+            TraceScheme::One
+        } else if packets_pay(rays) {
+            TraceScheme::Packets
+        } else {
+            TraceScheme::Refilled
+        }
+    }
+
+    /// The kernel's code for it (`GpuTile::origin_y`).
+    fn code(self) -> u32 {
+        match self {
+            TraceScheme::One => 1,
+            TraceScheme::Packets => TRACE_PACKET,
+            TraceScheme::Refilled => TRACE_REFILLED,
+        }
+    }
+
+    /// Rays an invocation takes (on average), for the size of a dispatch.
+    fn rays_per_invocation(self) -> u32 {
+        match self {
+            TraceScheme::One => 1,
+            TraceScheme::Packets => TRACE_PACKET,
+            TraceScheme::Refilled => TRACE_REFILLED_RAYS,
+        }
+    }
 }
 
 /// The GPU backend: a Vulkan context and pipelines for the last stack size used.
@@ -258,9 +309,9 @@ impl Renderer {
                 readback_bytes: hit_bytes,
             },
         )?;
-        let packets = self.context.info.ray_packets() && packets_pay(rays);
+        let scheme = TraceScheme::pick(&self.context.info, rays);
         let shared = GpuTile {
-            origin_y: if packets { TRACE_PACKET } else { 1 },
+            origin_y: scheme.code(),
             height: mode,
             ..GpuTile::default()
         };
@@ -274,7 +325,14 @@ impl Renderer {
             .and_then(|p| p.kernel(Kernel::Trace))
             .and_then(|trace| {
                 self.run(&buffers, ranges, |r, cb, set| {
-                    r.record_trace(trace, rays.len(), chunk, shared, cb, set)
+                    r.record_trace(
+                        trace,
+                        rays.len(),
+                        chunk,
+                        (shared, scheme.rays_per_invocation()),
+                        cb,
+                        set,
+                    )
                 })
             });
         let hits = result.and_then(|gpu_seconds| {
@@ -289,7 +347,7 @@ impl Renderer {
             TraceStats {
                 wall_seconds: start.elapsed().as_secs_f64(),
                 gpu_seconds,
-                packets,
+                scheme,
             },
         ))
     }
@@ -357,7 +415,7 @@ impl Renderer {
             .and_then(|p| p.kernel(Kernel::Layout))
             .and_then(|kernel| {
                 self.run(&buffers, ranges, |r, cb, set| {
-                    r.record_trace(kernel, count, count.max(1), shared, cb, set)
+                    r.record_trace(kernel, count, count.max(1), (shared, 1), cb, set)
                 })
             })
             .and_then(|_| Ok(buffers.get(TAG_READBACK).mapped()?[..copy_bytes as usize].to_vec()));
@@ -889,19 +947,20 @@ impl Renderer {
 
     /// The trace kernel over `ray_count` rays, in chunks of `chunk` rays each bound at its
     /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups. `shared`
-    /// holds the push constants of every dispatch: the mode in `height`, the rays each
-    /// invocation takes in `origin_y`; each dispatch sets its first ray and count. The
-    /// layout kernel is recorded the same way, over a scene array's elements in one chunk.
+    /// holds the push constants of every dispatch (the mode in `height`, the scheme in
+    /// `origin_y`), beside the rays an invocation takes; each dispatch sets its first ray
+    /// and count. The layout kernel is recorded the same way, over a scene array's
+    /// elements in one chunk.
     fn record_trace(
         &self,
         trace: vk::Pipeline,
         ray_count: usize,
         chunk: usize,
-        shared: GpuTile,
+        (shared, per_invocation): (GpuTile, u32),
         cb: vk::CommandBuffer,
         set: vk::DescriptorSet,
     ) {
-        let per_group = TRACE_WORKGROUP_SIZE * shared.origin_y;
+        let per_group = TRACE_WORKGROUP_SIZE * per_invocation;
         let per_dispatch = (MAX_DISPATCH_GROUPS * per_group) as usize;
         for chunk_start in (0..ray_count).step_by(chunk) {
             let chunk_len = chunk.min(ray_count - chunk_start);
