@@ -372,6 +372,16 @@ uint intersect_children_packet(GpuWideNode n, Ray rays[TRACE_PACKET], vec3 inv_d
     return hit_mask;
 }
 
+// visit_node for a packet: the groups of node `child`'s children and triangles that any
+// ray of the packet meets within its own (0, t_max).
+void visit_node_packet(uint child, Ray rays[TRACE_PACKET], vec3 inv_dirs[TRACE_PACKET], uint octant,
+                       float t_max[TRACE_PACKET], out uvec2 node_group, out uvec2 triangle_group) {
+    GpuWideNode n = load_node(child);
+    uint hit_mask = intersect_children_packet(n, rays, inv_dirs, octant, t_max);
+    node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
+    triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
+}
+
 // The closest hits of a packet's rays with the tree's triangles, each within (0, hits[k].t).
 void traverse_closest_packet(Ray rays[TRACE_PACKET], inout Hit hits[TRACE_PACKET]) {
     if (not_inlined(frame.node_count) == 0u) {
@@ -401,10 +411,7 @@ void traverse_closest_packet(Ray rays[TRACE_PACKET], inout Hit hits[TRACE_PACKET
             if ((node_group.y & 0xff000000u) != 0u) {
                 stack[stack_size++] = node_group;
             }
-            GpuWideNode n = load_node(child);
-            uint hit_mask = intersect_children_packet(n, rays, inv_dirs, octant, t_max);
-            node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
-            triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
+            visit_node_packet(child, rays, inv_dirs, octant, t_max, node_group, triangle_group);
         }
         while (triangle_group.y != 0u) {
             uint i = next_triangle(triangle_group);
@@ -455,10 +462,7 @@ uint traverse_any_packet(Ray rays[TRACE_PACKET], float t_max[TRACE_PACKET], uint
             if ((node_group.y & 0xff000000u) != 0u) {
                 stack[stack_size++] = node_group;
             }
-            GpuWideNode n = load_node(child);
-            uint hit_mask = intersect_children_packet(n, rays, inv_dirs, octant, t_max);
-            node_group = uvec2(n.child_base, (hit_mask & 0xff000000u) | (n.e_imask >> 24u));
-            triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
+            visit_node_packet(child, rays, inv_dirs, octant, t_max, node_group, triangle_group);
         }
         while (triangle_group.y != 0u) {
             GpuTriangle tri = load_triangle(next_triangle(triangle_group));
