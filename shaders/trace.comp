@@ -28,7 +28,7 @@ struct GpuRayHit {
     float t;
     uint kind;
     uint index;
-    uint packet;
+    uint walk;
 };
 
 layout(set = 0, binding = BINDING_RAYS, std430) readonly buffer RayBuffer { GpuRay rays[]; };
@@ -39,12 +39,12 @@ void trace_one(uint index, uint mode) {
     GpuRay r = rays[index];
     Ray ray = Ray(r.origin, r.direction);
     if (mode == TRACE_ANY) {
-        ray_hits[index] = GpuRayHit(0.0, any_hit(ray, r.t_max) ? 1u : 0u, 0u, 0u);
+        ray_hits[index] = GpuRayHit(0.0, any_hit(ray, r.t_max) ? 1u : 0u, 0u, WALK_ALONE);
     } else {
         Hit hit = closest_hit(ray, r.t_max);
         // A triangle by its scene-order index: the GPU's triangle slots are not the CPU's.
         uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
-        ray_hits[index] = GpuRayHit(hit.t, hit.kind, primitive, 0u);
+        ray_hits[index] = GpuRayHit(hit.t, hit.kind, primitive, WALK_ALONE);
     }
 }
 
@@ -116,10 +116,10 @@ void trace_refilled(uint count, uint mode) {
         if (done) {
             uint slot = tile.origin_x + index;
             if (mode == TRACE_ANY) {
-                ray_hits[slot] = GpuRayHit(0.0, hit.kind == HIT_NONE ? 0u : 1u, 0u, 0u);
+                ray_hits[slot] = GpuRayHit(0.0, hit.kind == HIT_NONE ? 0u : 1u, 0u, WALK_REFILLED);
             } else {
                 uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
-                ray_hits[slot] = GpuRayHit(hit.t, hit.kind, primitive, 0u);
+                ray_hits[slot] = GpuRayHit(hit.t, hit.kind, primitive, WALK_REFILLED);
             }
             index += stride;
             if (index >= count) {
@@ -179,7 +179,7 @@ void main() {
         uint blocked = traverse_any_packet(packet, t_max, analytic);
         [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
             if (first + k < count) {
-                ray_hits[base + k] = GpuRayHit(0.0, (blocked >> k) & 1u, 0u, 1u);
+                ray_hits[base + k] = GpuRayHit(0.0, (blocked >> k) & 1u, 0u, WALK_PACKET);
             }
         }
     } else {
@@ -192,7 +192,7 @@ void main() {
             Hit hit = hits[k];
             uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
             if (first + k < count) {
-                ray_hits[base + k] = GpuRayHit(hit.t, hit.kind, primitive, 1u);
+                ray_hits[base + k] = GpuRayHit(hit.t, hit.kind, primitive, WALK_PACKET);
             }
         }
     }

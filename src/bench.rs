@@ -288,7 +288,7 @@ pub fn cpu_trace_into(scene: &PreparedScene, rays: &[GpuRay], mode: u32, hits: &
                         t: 0.0,
                         kind: (blocked >> i) & 1,
                         index: 0,
-                        packet: 0,
+                        walk: 0,
                     };
                 }
             } else {
@@ -303,7 +303,7 @@ pub fn cpu_trace_into(scene: &PreparedScene, rays: &[GpuRay], mode: u32, hits: &
                         t: hit.t,
                         kind: hit.kind,
                         index,
-                        packet: 0,
+                        walk: 0,
                     };
                 }
             }

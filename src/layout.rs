@@ -71,10 +71,16 @@ pub const TRACE_WORKGROUP_SIZE: u32 = 64;
 pub const TRACE_PACKET: u32 = 4;
 /// `GpuTile::origin_y` of the trace kernel for refilled invocations (`TraceScheme`).
 pub const TRACE_REFILLED: u32 = 0;
-/// Rays a refilled invocation of the trace kernel takes on average: enough that its
-/// lanes rarely wait for one another at the end, few enough that a large host's cores
-/// all get workgroups.
+/// Rays a refilled invocation of the trace kernel takes at most (32 to 64 of a long
+/// list): enough that its lanes rarely wait for one another at the end, few enough that
+/// a long list's workgroups reach every core of a large host.
 pub const TRACE_REFILLED_RAYS: u32 = 64;
+/// `GpuRayHit::walk` of a ray the trace kernel walked alone.
+pub const WALK_ALONE: u32 = 1;
+/// `GpuRayHit::walk` of a ray walked in a packet of [`TRACE_PACKET`].
+pub const WALK_PACKET: u32 = 2;
+/// `GpuRayHit::walk` of a ray walked by a refilled invocation.
+pub const WALK_REFILLED: u32 = 3;
 /// Trace-kernel mode (`GpuTile::height`): closest hit, writing t, kind and index.
 pub const TRACE_CLOSEST: u32 = 0;
 /// Trace-kernel mode: any hit, writing kind 1 for blocked rays and 0 for free ones.
@@ -442,15 +448,15 @@ pub struct GpuRay {
 /// What the trace kernel found for one ray, 16 bytes: `kind` is a `HIT_*` constant of
 /// `cpu::traverse` for closest-hit rays, 1 (blocked) or 0 for any-hit rays; `index` is a
 /// sphere's or plane's index, or a triangle's in scene order (`GpuTriangle::scene_index`);
-/// `packet` is 1 where the trace kernel walked the ray in a packet of [`TRACE_PACKET`]
-/// (the CPU writes 0), which the tests check.
+/// `walk` says how the trace kernel walked the ray (a `WALK_*` constant; the CPU writes
+/// 0), which the tests check.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuRayHit {
     pub t: f32,
     pub kind: u32,
     pub index: u32,
-    pub packet: u32,
+    pub walk: u32,
 }
 
 /// Push constants of the render kernel: the tile of the image this dispatch covers, and
@@ -516,6 +522,9 @@ pub fn shader_defines() -> Vec<(&'static str, String)> {
         ("TRACE_WORKGROUP_SIZE", u(TRACE_WORKGROUP_SIZE)),
         ("TRACE_PACKET", u(TRACE_PACKET)),
         ("TRACE_REFILLED", u(TRACE_REFILLED)),
+        ("WALK_ALONE", u(WALK_ALONE)),
+        ("WALK_PACKET", u(WALK_PACKET)),
+        ("WALK_REFILLED", u(WALK_REFILLED)),
         ("TRACE_CLOSEST", u(TRACE_CLOSEST)),
         ("TRACE_ANY", u(TRACE_ANY)),
         ("RENDER_WORKGROUP_WIDTH", u(RENDER_WORKGROUP_WIDTH)),

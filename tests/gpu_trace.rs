@@ -13,7 +13,9 @@ use std::path::Path;
 use specula::bench::{BenchScene, cpu_trace};
 use specula::gpu::Renderer;
 use specula::gpu::render::TraceScheme;
-use specula::layout::{GpuRay, TRACE_ANY, TRACE_CLOSEST, TRACE_PACKET};
+use specula::layout::{
+    GpuRay, TRACE_ANY, TRACE_CLOSEST, TRACE_PACKET, WALK_ALONE, WALK_PACKET, WALK_REFILLED,
+};
 use specula::{RenderOptions, Scene, prepare};
 
 fn renderer() -> Option<Renderer> {
@@ -51,6 +53,8 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
         ("shadow", &rays.shadow[..], TRACE_ANY, 0.9),
         ("random", &rays.random[..], TRACE_CLOSEST, 0.0),
         ("random any", &rays.random[..], TRACE_ANY, 0.0),
+        // Fewer rays than one workgroup's invocations.
+        ("random few", &rays.random[..37], TRACE_CLOSEST, 0.0),
         ("mixed closest", &mixed[..], TRACE_CLOSEST, 0.7),
         ("mixed any", &mixed[..], TRACE_ANY, 0.7),
     ] {
@@ -61,18 +65,32 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             (true, false) => TraceScheme::Refilled,
         };
         assert_eq!(stats.scheme, expected, "{name} {workload}: scheme");
-        let in_packets = gpu.iter().filter(|h| h.packet == 1).count();
-        if expected == TraceScheme::Packets {
-            assert!(
-                in_packets as f64 >= packet_share * list.len() as f64,
-                "{name} {workload}: {in_packets} of {} rays in packets",
-                list.len()
-            );
-            // The repeated ray's packet is walked too.
-            let last = short.len() - short.len() % size;
-            assert!(workload != "primary short" || gpu[last..].iter().all(|h| h.packet == 1));
-        } else {
-            assert_eq!(in_packets, 0, "{name} {workload}: rays in packets");
+        // Every slot written, by the scheme's walk.
+        let walked = |walk: u32| gpu.iter().filter(|h| h.walk == walk).count();
+        let in_packets = walked(WALK_PACKET);
+        match expected {
+            TraceScheme::Packets => {
+                assert_eq!(
+                    in_packets + walked(WALK_ALONE),
+                    list.len(),
+                    "{name} {workload}"
+                );
+                assert!(
+                    in_packets as f64 >= packet_share * list.len() as f64,
+                    "{name} {workload}: {in_packets} of {} rays in packets",
+                    list.len()
+                );
+                // The repeated ray's packet is walked too.
+                let last = short.len() - short.len() % size;
+                assert!(
+                    workload != "primary short"
+                        || gpu[last..].iter().all(|h| h.walk == WALK_PACKET)
+                );
+            }
+            TraceScheme::Refilled => {
+                assert_eq!(walked(WALK_REFILLED), list.len(), "{name} {workload}")
+            }
+            TraceScheme::One => assert_eq!(walked(WALK_ALONE), list.len(), "{name} {workload}"),
         }
         let cpu = cpu_trace(&prepared, list, mode);
         assert_eq!(gpu.len(), cpu.len());

@@ -185,7 +185,7 @@ fn rust_and_glsl_layouts_agree() {
         ),
         ("AnalyticBlock", fields!(GpuAnalytic: spheres, planes)),
         ("GpuRay", fields!(GpuRay: origin, t_max, direction)),
-        ("GpuRayHit", fields!(GpuRayHit: t, kind, index, packet)),
+        ("GpuRayHit", fields!(GpuRayHit: t, kind, index, walk)),
         (
             "TileBlock",
             fields!(GpuTile: origin_x, origin_y, width, height, output_first_pixel, aov),

@@ -72,7 +72,7 @@ fn single_hits(scene: &PreparedScene, rays: &[GpuRay]) -> Vec<GpuRayHit> {
                 t: hit.t,
                 kind: hit.kind,
                 index: hit.index,
-                packet: 0,
+                walk: 0,
             }
         })
         .collect()

@@ -66,14 +66,14 @@ pub enum TraceScheme {
     /// they point into one octant, else one by one.
     Packets,
     /// Rays `i`, `i + n`, `i + 2n`, ... for invocation `i` of `n`, each taken as soon as
-    /// the last is done, about [`TRACE_REFILLED_RAYS`] an invocation.
+    /// the last is done, at most [`TRACE_REFILLED_RAYS`] an invocation.
     Refilled,
 }
 
 impl TraceScheme {
-    /// The scheme for `rays` on `device`. On lavapipe, which runs eight invocations as
-    /// one SIMD row on a host core and an invocation's vector arithmetic component by
-    /// component: packets where most groups of [`TRACE_PACKET`] consecutive rays point
+    /// The scheme for `rays` on `device`. On lavapipe, which runs invocations as SIMD rows
+    /// on a host core (eight lanes with AVX2) and an invocation's vector arithmetic
+    /// component by component: packets where most groups of [`TRACE_PACKET`] consecutive rays point
     /// into one octant ([`packets_pay`]), since a packet pays once for each node's texel
     /// fetches and for the loop's control; otherwise refilled invocations, since a row of
     /// scattered rays would idle until its slowest lane is done. A GPU hides its fetches
@@ -98,7 +98,7 @@ impl TraceScheme {
         }
     }
 
-    /// Rays an invocation takes (on average), for the size of a dispatch.
+    /// Rays an invocation takes (at most), for the size of a dispatch.
     fn rays_per_invocation(self) -> u32 {
         match self {
             TraceScheme::One => 1,
@@ -986,8 +986,7 @@ impl Renderer {
 /// Whether the trace kernel should walk `rays` in packets of [`TRACE_PACKET`] consecutive
 /// rays: when at least half the packets, judged from up to 1024 spread over the list,
 /// point into one octant, as neighbouring pixels' camera rays and shadow rays towards one
-/// light do. (The kernel still traces a packet whose rays part ways one by one; scattered
-/// rays are faster at one per invocation, which keeps a SIMD row's rays apart.)
+/// light do. (The kernel still traces a packet whose rays part ways one by one.)
 pub fn packets_pay(rays: &[GpuRay]) -> bool {
     let size = TRACE_PACKET as usize;
     let packets = rays.len() / size;
