@@ -4,7 +4,7 @@
 //! two may round a barycentric test differently: at most 0.01% of rays. On lavapipe camera
 //! and shadow rays take the kernel's packets, random rays its refilled invocations, and a
 //! list of both in turn the packets with their fallback to single rays; on a GPU, one ray
-//! an invocation.
+//! an invocation. Every list is then traced in every scheme, whatever the device picks.
 
 mod common;
 
@@ -58,6 +58,13 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
         ("mixed closest", &mixed[..], TRACE_CLOSEST, 0.7),
         ("mixed any", &mixed[..], TRACE_ANY, 0.7),
     ] {
+        let cpu = cpu_trace(&prepared, list, mode);
+        let hits = cpu.iter().filter(|h| h.kind != 0).count();
+        assert!(
+            hits > 0 || mode == TRACE_ANY,
+            "{name} {workload}: no ray hits anything"
+        );
+        // The scheme the device picks, then every scheme whatever the device.
         let (gpu, stats) = renderer.trace(&prepared, list, mode).unwrap();
         let expected = match (renderer.context().info.is_cpu(), packet_share > 0.0) {
             (false, _) => TraceScheme::One,
@@ -65,58 +72,59 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             (true, false) => TraceScheme::Refilled,
         };
         assert_eq!(stats.scheme, expected, "{name} {workload}: scheme");
-        // Every slot written, by the scheme's walk.
-        let walked = |walk: u32| gpu.iter().filter(|h| h.walk == walk).count();
-        let in_packets = walked(WALK_PACKET);
-        match expected {
-            TraceScheme::Packets => {
-                assert_eq!(
-                    in_packets + walked(WALK_ALONE),
-                    list.len(),
-                    "{name} {workload}"
-                );
-                assert!(
-                    in_packets as f64 >= packet_share * list.len() as f64,
-                    "{name} {workload}: {in_packets} of {} rays in packets",
-                    list.len()
-                );
-                // The repeated ray's packet is walked too.
-                let last = short.len() - short.len() % size;
-                assert!(
-                    workload != "primary short"
-                        || gpu[last..].iter().all(|h| h.walk == WALK_PACKET)
-                );
-            }
-            TraceScheme::Refilled => {
-                assert_eq!(walked(WALK_REFILLED), list.len(), "{name} {workload}")
-            }
-            TraceScheme::One => assert_eq!(walked(WALK_ALONE), list.len(), "{name} {workload}"),
+        let mut runs = vec![(gpu, expected)];
+        for scheme in [
+            TraceScheme::One,
+            TraceScheme::Packets,
+            TraceScheme::Refilled,
+        ] {
+            let (gpu, stats) = renderer.trace_in(&prepared, list, mode, scheme).unwrap();
+            assert_eq!(stats.scheme, scheme);
+            runs.push((gpu, scheme));
         }
-        let cpu = cpu_trace(&prepared, list, mode);
-        assert_eq!(gpu.len(), cpu.len());
-        let differing = gpu
-            .iter()
-            .zip(&cpu)
-            .filter(|(g, c)| {
-                g.kind != c.kind
-                    || g.index != c.index
-                    || (g.t - c.t).abs() > 1e-5 * c.t.abs().max(1.0)
-            })
-            .count();
-        let hits = cpu.iter().filter(|h| h.kind != 0).count();
-        eprintln!(
-            "{name} {workload}: {} rays, {hits} hits, {differing} differ, {in_packets} in packets",
-            list.len()
-        );
-        assert!(
-            hits > 0 || mode == TRACE_ANY,
-            "{name} {workload}: no ray hits anything"
-        );
-        assert!(
-            differing as f64 <= 1e-4 * list.len() as f64,
-            "{name} {workload}: {differing} of {} rays differ",
-            list.len()
-        );
+        for (gpu, scheme) in runs {
+            let what = format!("{name} {workload} ({scheme:?})");
+            // Every slot written, by the scheme's walk.
+            let walked = |walk: u32| gpu.iter().filter(|h| h.walk == walk).count();
+            let in_packets = walked(WALK_PACKET);
+            match scheme {
+                TraceScheme::Packets => {
+                    assert_eq!(in_packets + walked(WALK_ALONE), list.len(), "{what}");
+                    assert!(
+                        in_packets as f64 >= packet_share * list.len() as f64,
+                        "{what}: {in_packets} of {} rays in packets",
+                        list.len()
+                    );
+                    // The repeated ray's packet is walked too.
+                    let last = short.len() - short.len() % size;
+                    assert!(
+                        workload != "primary short"
+                            || gpu[last..].iter().all(|h| h.walk == WALK_PACKET)
+                    );
+                }
+                TraceScheme::Refilled => assert_eq!(walked(WALK_REFILLED), list.len(), "{what}"),
+                TraceScheme::One => assert_eq!(walked(WALK_ALONE), list.len(), "{what}"),
+            }
+            assert_eq!(gpu.len(), cpu.len());
+            let differing = gpu
+                .iter()
+                .zip(&cpu)
+                .filter(|(g, c)| {
+                    g.kind != c.kind
+                        || g.index != c.index
+                        || (g.t - c.t).abs() > 1e-5 * c.t.abs().max(1.0)
+                })
+                .count();
+            eprintln!(
+                "{what}: {} rays, {hits} hits, {differing} differ, {in_packets} in packets",
+                list.len()
+            );
+            assert!(
+                differing as f64 <= 1e-4 * list.len() as f64,
+                "{what}: {differing} of {} rays differ",
+                list.len()
+            );
+        }
     }
     common::assert_no_validation_messages(name);
 }

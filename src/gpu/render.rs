@@ -283,12 +283,26 @@ impl Renderer {
     }
 
     /// Traces `rays` through `scene` with the trace kernel: closest hit (`TRACE_CLOSEST`)
-    /// or any hit (`TRACE_ANY`). One hit per ray, in order.
+    /// or any hit (`TRACE_ANY`). One hit per ray, in order, in the scheme
+    /// [`TraceScheme::pick`] picks for the device and the rays.
     pub fn trace(
         &mut self,
         scene: &PreparedScene,
         rays: &[GpuRay],
         mode: u32,
+    ) -> Result<(Vec<GpuRayHit>, TraceStats), Error> {
+        let scheme = TraceScheme::pick(&self.context.info, rays);
+        self.trace_in(scene, rays, mode, scheme)
+    }
+
+    /// [`Renderer::trace`] in the given scheme, whatever the device and the rays: every
+    /// scheme finds the same hits on every device, only at another speed.
+    pub fn trace_in(
+        &mut self,
+        scene: &PreparedScene,
+        rays: &[GpuRay],
+        mode: u32,
+        scheme: TraceScheme,
     ) -> Result<(Vec<GpuRayHit>, TraceStats), Error> {
         let start = Instant::now();
         let ray_bytes = (rays.len() * (size_of::<GpuRay>() + size_of::<GpuRayHit>())) as u64;
@@ -309,7 +323,6 @@ impl Renderer {
                 readback_bytes: hit_bytes,
             },
         )?;
-        let scheme = TraceScheme::pick(&self.context.info, rays);
         let shared = GpuTile {
             origin_y: scheme.code(),
             height: mode,
