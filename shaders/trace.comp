@@ -34,17 +34,26 @@ struct GpuRayHit {
 layout(set = 0, binding = BINDING_RAYS, std430) readonly buffer RayBuffer { GpuRay rays[]; };
 layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer RayHitBuffer { GpuRayHit ray_hits[]; };
 
+// The closest hit of the ray in slot `slot`, walked as `walk` says (WALK_*).
+void write_closest(uint slot, Hit hit, uint walk) {
+    // A triangle by its scene-order index: the GPU's triangle slots are not the CPU's.
+    uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
+    ray_hits[slot] = GpuRayHit(hit.t, hit.kind, primitive, walk);
+}
+
+// Whether the ray in slot `slot` is blocked, walked as `walk` says.
+void write_any(uint slot, bool blocked, uint walk) {
+    ray_hits[slot] = GpuRayHit(0.0, blocked ? 1u : 0u, 0u, walk);
+}
+
 // Ray `index` of the buffer alone.
 void trace_one(uint index, uint mode) {
     GpuRay r = rays[index];
     Ray ray = Ray(r.origin, r.direction);
     if (mode == TRACE_ANY) {
-        ray_hits[index] = GpuRayHit(0.0, any_hit(ray, r.t_max) ? 1u : 0u, 0u, WALK_ALONE);
+        write_any(index, any_hit(ray, r.t_max), WALK_ALONE);
     } else {
-        Hit hit = closest_hit(ray, r.t_max);
-        // A triangle by its scene-order index: the GPU's triangle slots are not the CPU's.
-        uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
-        ray_hits[index] = GpuRayHit(hit.t, hit.kind, primitive, WALK_ALONE);
+        write_closest(index, closest_hit(ray, r.t_max), WALK_ALONE);
     }
 }
 
@@ -116,10 +125,9 @@ void trace_refilled(uint count, uint mode) {
         if (done) {
             uint slot = tile.origin_x + index;
             if (mode == TRACE_ANY) {
-                ray_hits[slot] = GpuRayHit(0.0, hit.kind == HIT_NONE ? 0u : 1u, 0u, WALK_REFILLED);
+                write_any(slot, hit.kind != HIT_NONE, WALK_REFILLED);
             } else {
-                uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
-                ray_hits[slot] = GpuRayHit(hit.t, hit.kind, primitive, WALK_REFILLED);
+                write_closest(slot, hit, WALK_REFILLED);
             }
             index += stride;
             if (index >= count) {
@@ -168,18 +176,16 @@ void main() {
     }
     if (mode == TRACE_ANY) {
         uint analytic = 0u;
-        if (FEATURE_ANALYTIC) {
-            [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
-                if (any_hit_analytic(packet[k], t_max[k])) {
-                    analytic |= 1u << k;
-                    t_max[k] = -1.0;
-                }
+        [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
+            if (any_hit_analytic(packet[k], t_max[k])) {
+                analytic |= 1u << k;
+                t_max[k] = -1.0;
             }
         }
         uint blocked = traverse_any_packet(packet, t_max, analytic);
         [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
             if (first + k < count) {
-                ray_hits[base + k] = GpuRayHit(0.0, (blocked >> k) & 1u, 0u, WALK_PACKET);
+                write_any(base + k, ((blocked >> k) & 1u) != 0u, WALK_PACKET);
             }
         }
     } else {
@@ -189,10 +195,8 @@ void main() {
         }
         traverse_closest_packet(packet, hits);
         [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
-            Hit hit = hits[k];
-            uint primitive = hit.kind == HIT_TRIANGLE ? load_triangle(hit.index).scene_index : hit.index;
             if (first + k < count) {
-                ray_hits[base + k] = GpuRayHit(hit.t, hit.kind, primitive, WALK_PACKET);
+                write_closest(base + k, hits[k], WALK_PACKET);
             }
         }
     }

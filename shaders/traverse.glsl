@@ -135,6 +135,32 @@ const float SLAB_FAR_SCALE = 1.0000008;
 
 // The hit mask of node n's children within (0, t_max): for each inner child hit, its
 // order bit in the top byte; for each leaf hit, its triangles' bits in the low 24.
+// Child c's box in its node's grid: the quantized planes, 0 to 255 on each axis.
+void child_box(GpuWideNode n, uint c, out vec3 lo, out vec3 hi) {
+    lo = vec3(float(byte_of(n.min_x, c)), float(byte_of(n.min_y, c)), float(byte_of(n.min_z, c)));
+    hi = vec3(float(byte_of(n.max_x, c)), float(byte_of(n.max_y, c)), float(byte_of(n.max_z, c)));
+}
+
+// The slab test of a child's box (lo, hi in the node's grid) for a ray whose distances to
+// the grid's planes are q * scale + shift: whether the ray meets it within (0, t_max).
+bool meets_child(vec3 lo, vec3 hi, vec3 scale, vec3 shift, float t_max) {
+    vec3 t0 = lo * scale + shift;
+    vec3 t1 = hi * scale + shift;
+    vec3 near = min_of(t0, t1);
+    vec3 far = max_of(t0, t1);
+    float t_near = max_of(max_of(max_of(near.x, near.y), near.z), 0.0);
+    float t_far = min_of(min_of(min_of(far.x, far.y), far.z), t_max) * SLAB_FAR_SCALE;
+    return t_near <= t_far;
+}
+
+// The bits a met child with meta byte `meta` adds to its node's hit mask.
+uint child_hit_bits(uint meta, uint octant) {
+    // Inner children have bits 3 and 4 set: their slot is reordered by the octant.
+    bool inner = (meta & (meta << 1u) & 0x10u) != 0u;
+    uint bit_index = (meta ^ (inner ? (octant & 0xffu) : 0u)) & 0x1fu;
+    return ((meta >> 5u) & 7u) << bit_index;
+}
+
 uint intersect_children(GpuWideNode n, vec3 origin, vec3 inv_dir, uint octant, float t_max) {
     uvec3 e = (uvec3(n.e_imask, n.e_imask >> 8u, n.e_imask >> 16u) & 0xffu) << 23u;
     vec3 scale = uintBitsToFloat(e) * inv_dir;
@@ -145,19 +171,11 @@ uint intersect_children(GpuWideNode n, vec3 origin, vec3 inv_dir, uint octant, f
         if (meta == 0u) {
             continue;
         }
-        vec3 lo = vec3(float(byte_of(n.min_x, c)), float(byte_of(n.min_y, c)), float(byte_of(n.min_z, c)));
-        vec3 hi = vec3(float(byte_of(n.max_x, c)), float(byte_of(n.max_y, c)), float(byte_of(n.max_z, c)));
-        vec3 t0 = lo * scale + shift;
-        vec3 t1 = hi * scale + shift;
-        vec3 near = min_of(t0, t1);
-        vec3 far = max_of(t0, t1);
-        float t_near = max_of(max_of(max_of(near.x, near.y), near.z), 0.0);
-        float t_far = min_of(min_of(min_of(far.x, far.y), far.z), t_max) * SLAB_FAR_SCALE;
-        if (t_near <= t_far) {
-            // Inner children have bits 3 and 4 set: their slot is reordered by the octant.
-            bool inner = (meta & (meta << 1u) & 0x10u) != 0u;
-            uint bit_index = (meta ^ (inner ? (octant & 0xffu) : 0u)) & 0x1fu;
-            hit_mask |= ((meta >> 5u) & 7u) << bit_index;
+        vec3 lo;
+        vec3 hi;
+        child_box(n, c, lo, hi);
+        if (meets_child(lo, hi, scale, shift, t_max)) {
+            hit_mask |= child_hit_bits(meta, octant);
         }
     }
     return hit_mask;
@@ -351,22 +369,17 @@ uint intersect_children_packet(GpuWideNode n, Ray rays[TRACE_PACKET], vec3 inv_d
         if (meta == 0u) {
             continue;
         }
-        vec3 lo = vec3(float(byte_of(n.min_x, c)), float(byte_of(n.min_y, c)), float(byte_of(n.min_z, c)));
-        vec3 hi = vec3(float(byte_of(n.max_x, c)), float(byte_of(n.max_y, c)), float(byte_of(n.max_z, c)));
+        vec3 lo;
+        vec3 hi;
+        child_box(n, c, lo, hi);
         bool met = false;
         [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
-            vec3 t0 = lo * scale[k] + shift[k];
-            vec3 t1 = hi * scale[k] + shift[k];
-            vec3 near = min_of(t0, t1);
-            vec3 far = max_of(t0, t1);
-            float t_near = max_of(max_of(max_of(near.x, near.y), near.z), 0.0);
-            float t_far = min_of(min_of(min_of(far.x, far.y), far.z), t_max[k]) * SLAB_FAR_SCALE;
-            met = met || t_near <= t_far;
+            // Every ray's test, not short-circuited: branches would cost more than the test.
+            bool meets = meets_child(lo, hi, scale[k], shift[k], t_max[k]);
+            met = met || meets;
         }
         if (met) {
-            bool inner = (meta & (meta << 1u) & 0x10u) != 0u;
-            uint bit_index = (meta ^ (inner ? (octant & 0xffu) : 0u)) & 0x1fu;
-            hit_mask |= ((meta >> 5u) & 7u) << bit_index;
+            hit_mask |= child_hit_bits(meta, octant);
         }
     }
     return hit_mask;

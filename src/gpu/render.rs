@@ -323,11 +323,6 @@ impl Renderer {
                 readback_bytes: hit_bytes,
             },
         )?;
-        let shared = GpuTile {
-            origin_y: scheme.code(),
-            height: mode,
-            ..GpuTile::default()
-        };
         let ranges = DynamicRanges {
             output: 16,
             rays: (chunk.min(rays.len().max(1)) * size_of::<GpuRay>()) as u64,
@@ -338,14 +333,7 @@ impl Renderer {
             .and_then(|p| p.kernel(Kernel::Trace))
             .and_then(|trace| {
                 self.run(&buffers, ranges, |r, cb, set| {
-                    r.record_trace(
-                        trace,
-                        rays.len(),
-                        chunk,
-                        (shared, scheme.rays_per_invocation()),
-                        cb,
-                        set,
-                    )
+                    r.record_trace(trace, rays.len(), chunk, (mode, scheme), cb, set)
                 })
             });
         let hits = result.and_then(|gpu_seconds| {
@@ -418,17 +406,19 @@ impl Renderer {
         };
         // Dispatched as the trace kernel is, in one chunk, the binding in place of the mode,
         // an element for each invocation.
-        let shared = GpuTile {
-            origin_y: 1,
-            height: binding,
-            ..GpuTile::default()
-        };
         let copied = self
             .pipelines()
             .and_then(|p| p.kernel(Kernel::Layout))
             .and_then(|kernel| {
                 self.run(&buffers, ranges, |r, cb, set| {
-                    r.record_trace(kernel, count, count.max(1), (shared, 1), cb, set)
+                    r.record_trace(
+                        kernel,
+                        count,
+                        count.max(1),
+                        (binding, TraceScheme::One),
+                        cb,
+                        set,
+                    )
                 })
             })
             .and_then(|_| Ok(buffers.get(TAG_READBACK).mapped()?[..copy_bytes as usize].to_vec()));
@@ -959,21 +949,19 @@ impl Renderer {
     }
 
     /// The trace kernel over `ray_count` rays, in chunks of `chunk` rays each bound at its
-    /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups. `shared`
-    /// holds the push constants of every dispatch (the mode in `height`, the scheme in
-    /// `origin_y`), beside the rays an invocation takes; each dispatch sets its first ray
-    /// and count. The layout kernel is recorded the same way, over a scene array's
-    /// elements in one chunk.
+    /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups, with `mode`
+    /// (in `GpuTile::height`) and `scheme` (in `origin_y`). The layout kernel is recorded
+    /// the same way, over a scene array's elements in one chunk, its binding as the mode.
     fn record_trace(
         &self,
         trace: vk::Pipeline,
         ray_count: usize,
         chunk: usize,
-        (shared, per_invocation): (GpuTile, u32),
+        (mode, scheme): (u32, TraceScheme),
         cb: vk::CommandBuffer,
         set: vk::DescriptorSet,
     ) {
-        let per_group = TRACE_WORKGROUP_SIZE * per_invocation;
+        let per_group = TRACE_WORKGROUP_SIZE * scheme.rays_per_invocation();
         let per_dispatch = (MAX_DISPATCH_GROUPS * per_group) as usize;
         for chunk_start in (0..ray_count).step_by(chunk) {
             let chunk_len = chunk.min(ray_count - chunk_start);
@@ -987,8 +975,10 @@ impl Renderer {
                 let count = per_dispatch.min(chunk_len - first) as u32;
                 let tile = GpuTile {
                     origin_x: first as u32,
+                    origin_y: scheme.code(),
                     width: count,
-                    ..shared
+                    height: mode,
+                    ..GpuTile::default()
                 };
                 self.push_and_dispatch(cb, &tile, [count.div_ceil(per_group), 1]);
             }
