@@ -360,3 +360,17 @@ fn auto_prefers_a_hardware_gpu_and_otherwise_the_cpu_backend() {
     );
     assert!(run("gpu").contains(", gpu ("), "--backend gpu");
 }
+
+#[test]
+fn one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does() {
+    // The Gouraud pass covers the Duck's vertices in dispatches of one workgroup each,
+    // each starting at its own vertex (tests/gpu_trace.rs slices the trace kernel's).
+    let Some((mut whole, mut sliced)) = default_and(|o| o.dispatch_group_limit = Some(1)) else {
+        return;
+    };
+    assert_eq!(sliced.context().info.max_compute_work_group_count[0], 1);
+    renders_and_traces_alike(&mut whole, &mut sliced, "the two dispatch limits");
+    common::assert_no_validation_messages(
+        "one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does",
+    );
+}

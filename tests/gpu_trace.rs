@@ -11,8 +11,8 @@ mod common;
 use std::path::Path;
 
 use specula::bench::{BenchScene, cpu_trace};
-use specula::gpu::Renderer;
 use specula::gpu::render::TraceScheme;
+use specula::gpu::{ContextOptions, Renderer};
 use specula::layout::{
     GpuRay, TRACE_ANY, TRACE_CLOSEST, TRACE_PACKET, WALK_ALONE, WALK_PACKET, WALK_REFILLED,
 };
@@ -138,4 +138,73 @@ fn trace_kernel_matches_cpu_traversal() {
     check_scene(&mut renderer, "default", &default);
     let helmet = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
     check_scene(&mut renderer, "FlightHelmet", &helmet);
+}
+
+/// Lists longer than a chunk and a dispatch: the device's limits are lowered so that the
+/// rays take several chunks, each bound at its own offset, and each chunk several
+/// dispatches, each starting at its own ray. The oracle is the same kernel over the same
+/// rays at the device's own limits, in one dispatch: every hit, and the walk that found
+/// it, the same.
+#[test]
+fn lists_in_chunks_and_dispatches_are_traced_as_in_one() {
+    let Some(mut whole) = renderer() else {
+        return;
+    };
+    let limited = |storage, groups| {
+        let options = ContextOptions {
+            validation: true,
+            storage_buffer_limit: Some(storage),
+            dispatch_group_limit: Some(groups),
+            ..ContextOptions::default()
+        };
+        common::gpu_renderer(&options, "the GPU trace test").expect("a device")
+    };
+    // 64 KiB holds 2048 rays a chunk and 1 MiB 32768. Two workgroups of 64 invocations
+    // cover 128 rays a dispatch one ray each, 512 in packets and 8192 refilled.
+    let mut slices = [limited(64 << 10, 2), limited(1 << 20, 2)];
+    let helmet = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
+    let prepared = prepare(
+        &helmet,
+        &RenderOptions {
+            width: Some(256),
+            height: Some(160),
+            ..RenderOptions::default()
+        },
+    )
+    .unwrap();
+    let b = helmet.bounds();
+    let rays = BenchScene::new("FlightHelmet".into(), &prepared, (b.min, b.max), 40_000);
+    for (workload, list, mode) in [
+        ("primary", &rays.primary[..], TRACE_CLOSEST),
+        ("shadow", &rays.shadow[..], TRACE_ANY),
+        ("random", &rays.random[..], TRACE_CLOSEST),
+        ("random any", &rays.random[..], TRACE_ANY),
+    ] {
+        // Shadow rays leave only from the camera rays' hits; the others fill two chunks
+        // of 32768.
+        let least = if mode == TRACE_ANY && workload == "shadow" {
+            2 * 2048
+        } else {
+            32768
+        };
+        assert!(list.len() > least, "{workload}: {} rays", list.len());
+        for scheme in [
+            TraceScheme::One,
+            TraceScheme::Packets,
+            TraceScheme::Refilled,
+        ] {
+            let (expected, _) = whole.trace_in(&prepared, list, mode, scheme).unwrap();
+            for (i, renderer) in slices.iter_mut().enumerate() {
+                let (hits, _) = renderer.trace_in(&prepared, list, mode, scheme).unwrap();
+                let what = format!("{workload} ({scheme:?}, limits {i})");
+                assert_eq!(hits.len(), expected.len(), "{what}");
+                let differing = hits
+                    .iter()
+                    .zip(&expected)
+                    .position(|(h, e)| bytemuck::bytes_of(h) != bytemuck::bytes_of(e));
+                assert_eq!(differing, None, "{what}: first differing ray");
+            }
+        }
+    }
+    common::assert_no_validation_messages("lists in chunks and dispatches");
 }

@@ -65,6 +65,12 @@ pub struct ContextOptions {
     /// Read the scene's arrays through uniform texel buffers even where the device has
     /// the descriptors for storage ones (to test that path on lavapipe).
     pub uniform_texel_buffers: bool,
+    /// Treat the device's `maxComputeWorkGroupCount[0]` as at most this many workgroups
+    /// (at least one): the dispatches that cover a list, the trace kernel's rays and the
+    /// Gouraud pass's vertices, are then sliced as on such a device, to test the slicing
+    /// without lists of millions. Vulkan guarantees 65535; a render's tiles, which need 32
+    /// a side, are dispatched whole whatever this says.
+    pub dispatch_group_limit: Option<u32>,
 }
 
 /// What `specula devices` shows of a device.
@@ -419,6 +425,10 @@ impl Context {
             info.max_storage_buffer_range = info
                 .max_storage_buffer_range
                 .min(limit.min(u32::MAX as u64) as u32);
+        }
+        if let Some(limit) = options.dispatch_group_limit {
+            info.max_compute_work_group_count[0] =
+                info.max_compute_work_group_count[0].min(limit.max(1));
         }
         if let Some(limit) = options.texel_buffer_limit {
             info.max_texel_buffer_elements = info

@@ -140,8 +140,9 @@ impl SceneBuffers {
 struct RunBuffers<'a> {
     /// Bytes of the output image buffer (16 when unused).
     output_bytes: u64,
-    /// Rays for the trace kernel (empty for renders).
-    rays: &'a [GpuRay],
+    /// Rays for the trace kernel (empty for renders), and the rays their buffer holds,
+    /// zeros after them ([`padded_rays`]).
+    rays: (&'a [GpuRay], usize),
     /// Bytes of the ray-hit buffer, where the layout kernel writes too (16 when unused).
     hits_bytes: u64,
     /// Which buffer the read-back copies, and how many bytes.
@@ -218,7 +219,7 @@ impl Renderer {
             scene,
             &RunBuffers {
                 output_bytes: bands.buffer_bytes,
-                rays: &[],
+                rays: (&[], 0),
                 hits_bytes: 16,
                 readback_from: BINDING_OUTPUT,
                 readback_bytes: image_bytes,
@@ -305,20 +306,21 @@ impl Renderer {
         scheme: TraceScheme,
     ) -> Result<(Vec<GpuRayHit>, TraceStats), Error> {
         let start = Instant::now();
-        let ray_bytes = (rays.len() * (size_of::<GpuRay>() + size_of::<GpuRayHit>())) as u64;
-        self.check_ranges(scene)?;
-        self.check_memory(scene, 16 + ray_bytes)?;
-        self.ensure_pipelines(scene, &[Kernel::Trace])?;
         let limit = self.context.info.max_storage_buffer_range as u64;
         let chunk = (limit / size_of::<GpuRay>() as u64) / RAY_CHUNK_ALIGN * RAY_CHUNK_ALIGN;
         let chunk = chunk.max(RAY_CHUNK_ALIGN) as usize;
+        let padded = padded_rays(rays.len(), chunk);
+        let ray_bytes = (padded * (size_of::<GpuRay>() + size_of::<GpuRayHit>())) as u64;
+        self.check_ranges(scene)?;
+        self.check_memory(scene, 16 + ray_bytes)?;
+        self.ensure_pipelines(scene, &[Kernel::Trace])?;
         let hit_bytes = (rays.len() * size_of::<GpuRayHit>()) as u64;
         let buffers = self.upload(
             scene,
             &RunBuffers {
                 output_bytes: 16,
-                rays,
-                hits_bytes: hit_bytes,
+                rays: (rays, padded),
+                hits_bytes: (padded * size_of::<GpuRayHit>()) as u64,
                 readback_from: BINDING_RAY_HITS,
                 readback_bytes: hit_bytes,
             },
@@ -393,7 +395,7 @@ impl Renderer {
             scene,
             &RunBuffers {
                 output_bytes: 16,
-                rays: &[],
+                rays: (&[], 0),
                 hits_bytes: copy_bytes,
                 readback_from: BINDING_RAY_HITS,
                 readback_bytes: copy_bytes,
@@ -574,7 +576,7 @@ impl Renderer {
         let analytic = analytic_block(scene);
         uploads.push((
             BINDING_RAYS,
-            Bytes::Slice(as_bytes(run.rays)),
+            Bytes::Padded(as_bytes(run.rays.0), run.rays.1 * size_of::<GpuRay>()),
             storage_usage,
         ));
         uploads.push((
@@ -895,8 +897,7 @@ impl Renderer {
             self.bind(cb, set, vertex, [0; 3]);
             // One dispatch per slice of vertices that fits maxComputeWorkGroupCount; the
             // push constants' origin_x is the slice's first vertex.
-            let slice = self.context.info.max_compute_work_group_count[0].min(MAX_DISPATCH_GROUPS)
-                * VERTEX_WORKGROUP_SIZE;
+            let slice = self.dispatch_groups() * VERTEX_WORKGROUP_SIZE;
             let vertex_count = scene.vertices.len() as u32;
             for first in (0..vertex_count).step_by(slice as usize) {
                 let count = slice.min(vertex_count - first);
@@ -948,10 +949,17 @@ impl Renderer {
         }
     }
 
+    /// Workgroups a one-dimensional dispatch over a list covers at most: the device's
+    /// `maxComputeWorkGroupCount[0]`, and no more than [`MAX_DISPATCH_GROUPS`].
+    fn dispatch_groups(&self) -> u32 {
+        self.context.info.max_compute_work_group_count[0].min(MAX_DISPATCH_GROUPS)
+    }
+
     /// The trace kernel over `ray_count` rays, in chunks of `chunk` rays each bound at its
-    /// own offset, in dispatches of at most [`MAX_DISPATCH_GROUPS`] workgroups, with `mode`
-    /// (in `GpuTile::height`) and `scheme` (in `origin_y`). The layout kernel is recorded
-    /// the same way, over a scene array's elements in one chunk, its binding as the mode.
+    /// own offset, in dispatches of at most [`Renderer::dispatch_groups`] workgroups,
+    /// with `mode` (in `GpuTile::height`) and `scheme` (in `origin_y`). The layout kernel
+    /// is recorded the same way, over a scene array's elements in one chunk, its binding
+    /// as the mode.
     fn record_trace(
         &self,
         trace: vk::Pipeline,
@@ -962,19 +970,25 @@ impl Renderer {
         set: vk::DescriptorSet,
     ) {
         let per_group = TRACE_WORKGROUP_SIZE * scheme.rays_per_invocation();
-        let per_dispatch = (MAX_DISPATCH_GROUPS * per_group) as usize;
+        let per_dispatch = (self.dispatch_groups() * per_group) as usize;
+        // Every chunk's bound range is `chunk` rays, and must lie within the buffers: the
+        // last, where it would run past their end, is bound that much earlier, and its
+        // dispatches skip the rays before it.
+        let last_bound = padded_rays(ray_count, chunk).saturating_sub(chunk);
         for chunk_start in (0..ray_count).step_by(chunk) {
             let chunk_len = chunk.min(ray_count - chunk_start);
+            let bound = chunk_start.min(last_bound);
+            let skip = chunk_start - bound;
             let offsets = [
                 0,
-                (chunk_start * size_of::<GpuRay>()) as u32,
-                (chunk_start * size_of::<GpuRayHit>()) as u32,
+                (bound * size_of::<GpuRay>()) as u32,
+                (bound * size_of::<GpuRayHit>()) as u32,
             ];
             self.bind(cb, set, trace, offsets);
             for first in (0..chunk_len).step_by(per_dispatch) {
                 let count = per_dispatch.min(chunk_len - first) as u32;
                 let tile = GpuTile {
-                    origin_x: first as u32,
+                    origin_x: (skip + first) as u32,
                     origin_y: scheme.code(),
                     width: count,
                     height: mode,
@@ -983,6 +997,17 @@ impl Renderer {
                 self.push_and_dispatch(cb, &tile, [count.div_ceil(per_group), 1]);
             }
         }
+    }
+}
+
+/// The rays that the buffers of a trace of `count` rays in chunks of `chunk` hold: `count`
+/// in one chunk, else `count` rounded up to [`RAY_CHUNK_ALIGN`], so that the last chunk
+/// can be bound whole at an aligned offset before the end.
+fn padded_rays(count: usize, chunk: usize) -> usize {
+    if count <= chunk {
+        count
+    } else {
+        count.next_multiple_of(RAY_CHUNK_ALIGN as usize)
     }
 }
 
@@ -1173,6 +1198,8 @@ enum Bytes<'a> {
     /// The triangles in the wide tree's leaf order: `triangles[slots[i]]`, gathered as
     /// they are written, so that the host never holds a second copy of them.
     Gathered(&'a [GpuTriangle], &'a [u32]),
+    /// The slice, then zeros to this many bytes in all.
+    Padded(&'a [u8], usize),
 }
 
 impl Bytes<'_> {
@@ -1180,6 +1207,7 @@ impl Bytes<'_> {
         match self {
             Bytes::Slice(bytes) => bytes.len(),
             Bytes::Gathered(_, slots) => slots.len() * size_of::<GpuTriangle>(),
+            Bytes::Padded(bytes, len) => bytes.len().max(*len),
         }
     }
 
@@ -1196,6 +1224,11 @@ impl Bytes<'_> {
                 for (chunk, &slot) in chunks.zip(slots.iter()) {
                     chunk.copy_from_slice(bytemuck::bytes_of(&triangles[slot as usize]));
                 }
+            }
+            Bytes::Padded(bytes, _) => {
+                let (head, tail) = out.split_at_mut(bytes.len());
+                head.copy_from_slice(bytes);
+                tail.fill(0);
             }
         }
     }
