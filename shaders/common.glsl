@@ -327,9 +327,20 @@ layout(push_constant) uniform TileBlock {
     uint height;
     uint output_first_pixel;
     uint aov;
-    uint _pad0;
-    uint _pad1;
+    uint group_stride;
+    uint _pad;
 } tile;
+
+// The workgroup whose work this one does: the rows of the dispatch's workgroups in
+// another order, row y of n doing the work of row y * tile.group_stride % n, the stride
+// coprime to n. lavapipe hands each of its threads a contiguous range of a dispatch's
+// workgroups, row by row; with a stride near n times the golden ratio, every such range
+// spreads over the whole tile or list, so that no thread gets all the sky and another all
+// the scene, while each row is still walked in order, as the memory's prefetchers like
+// (gpu::render::group_stride). A stride of 1 keeps the dispatch's own order.
+uvec2 spread_group() {
+    return uvec2(gl_WorkGroupID.x, gl_WorkGroupID.y * not_inlined(tile.group_stride) % gl_NumWorkGroups.y);
+}
 
 // Traversal stack entries, set from the BVH's real depth at pipeline creation.
 layout(constant_id = SPEC_STACK_SIZE) const uint STACK_SIZE = 64;

@@ -30,7 +30,7 @@ void main() {
     // arithmetic is that of an 8 x 8 workgroup (src/layout.rs asserts it).
     uint i = gl_LocalInvocationIndex;
     uvec2 in_group = uvec2((i >> 3u & 1u) * 4u + (i & 3u), (i >> 4u) * 2u + (i >> 2u & 1u));
-    uvec2 local = gl_WorkGroupID.xy * gl_WorkGroupSize.xy + in_group;
+    uvec2 local = spread_group() * gl_WorkGroupSize.xy + in_group;
     if (local.x >= not_inlined(tile.width) || local.y >= not_inlined(tile.height)) {
         return;
     }

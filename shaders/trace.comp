@@ -144,14 +144,16 @@ void main() {
         trace_refilled(count, not_inlined(tile.height));
         return;
     }
-    // One ray per invocation.
+    // One ray or packet per invocation, the workgroups spread over the list.
+    uvec2 group = spread_group();
+    uint invocation = (group.y * gl_NumWorkGroups.x + group.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
     if (not_inlined(tile.origin_y) == 1u) {
-        if (gl_GlobalInvocationID.x < count) {
-            trace_one(tile.origin_x + gl_GlobalInvocationID.x, not_inlined(tile.height));
+        if (invocation < count) {
+            trace_one(tile.origin_x + invocation, not_inlined(tile.height));
         }
         return;
     }
-    uint first = TRACE_PACKET * gl_GlobalInvocationID.x;
+    uint first = TRACE_PACKET * invocation;
     if (first >= count) {
         return;
     }

@@ -472,7 +472,10 @@ pub struct GpuTile {
     pub output_first_pixel: u32,
     /// What the render kernel writes: `AOV_COLOR`, or one of the other `AOV_*`.
     pub aov: u32,
-    pub _pad: [u32; 2],
+    /// The order of the dispatch's rows of workgroups: row `y` of `n` does the work of row
+    /// `y * group_stride % n` (`gpu::render::group_stride`).
+    pub group_stride: u32,
+    pub _pad: u32,
 }
 
 const _: () = {

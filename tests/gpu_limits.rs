@@ -374,3 +374,44 @@ fn one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does() {
         "one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does",
     );
 }
+
+#[test]
+fn the_order_of_a_dispatchs_rows_is_a_permutation() {
+    // The oracle: marking each row's work, every row's work exactly once.
+    for rows in (1..=4096).chain([65534, 65535]) {
+        let stride = specula::gpu::render::group_stride(rows);
+        let mut done = vec![false; rows as usize];
+        for y in 0..rows {
+            // As the kernels compute it, in 32 bits.
+            let work = y.checked_mul(stride).expect("no overflow") % rows;
+            assert!(!done[work as usize], "{rows} rows: work {work} twice");
+            done[work as usize] = true;
+        }
+    }
+}
+
+#[test]
+fn each_threads_rows_spread_over_the_whole_tile_or_list() {
+    // lavapipe gives each of its threads a contiguous range of a dispatch's rows of
+    // workgroups: a whole tile's 32, or a trace's hundreds. Each range's works should
+    // fall in every quarter of the tile or list about equally, not in its top or bottom.
+    for rows in [32u32, 57, 506, 4096] {
+        let stride = specula::gpu::render::group_stride(rows);
+        for threads in 2..=4u32 {
+            let share = rows / threads;
+            for t in 0..threads {
+                let mut per_quarter = [0u32; 4];
+                for y in t * share..(t + 1) * share {
+                    per_quarter[(4 * (y * stride % rows) / rows) as usize] += 1;
+                }
+                let even = share / 4;
+                assert!(
+                    per_quarter
+                        .iter()
+                        .all(|&n| n.abs_diff(even) <= (even / 8).max(2)),
+                    "{rows} rows, {threads} threads, thread {t}: {per_quarter:?}"
+                );
+            }
+        }
+    }
+}

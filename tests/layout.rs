@@ -188,7 +188,7 @@ fn rust_and_glsl_layouts_agree() {
         ("GpuRayHit", fields!(GpuRayHit: t, kind, index, walk)),
         (
             "TileBlock",
-            fields!(GpuTile: origin_x, origin_y, width, height, output_first_pixel, aov),
+            fields!(GpuTile: origin_x, origin_y, width, height, output_first_pixel, aov, group_stride),
         ),
     ];
     for (glsl, (size, members)) in &cases {

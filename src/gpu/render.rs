@@ -30,6 +30,11 @@ pub const TILE_SIZE: u32 = 256;
 /// `maxComputeWorkGroupCount[0]`.
 const MAX_DISPATCH_GROUPS: u32 = 65535;
 
+/// Workgroups in a row of a trace dispatch (one ray or packet an invocation): the rows are
+/// spread over the list (`GpuTile::group_stride`), the workgroups of a row are
+/// consecutive.
+const TRACE_ROW_GROUPS: u32 = 16;
+
 /// Bytes of one output pixel (linear RGBA, f32).
 const PIXEL_BYTES: u64 = 16;
 /// Output bands are a multiple of this many rows: 16 rows of 16-byte pixels are a multiple
@@ -937,15 +942,32 @@ impl Renderer {
                         height: TILE_SIZE.min(last_row - tile_y),
                         output_first_pixel: first_row * scene.width(),
                         aov,
-                        _pad: [0; 2],
+                        group_stride: 1,
+                        _pad: 0,
                     };
                     let groups = [
                         tile.width.div_ceil(RENDER_WORKGROUP_WIDTH),
                         tile.height.div_ceil(RENDER_WORKGROUP_HEIGHT),
                     ];
+                    let tile = GpuTile {
+                        group_stride: self.group_stride(groups[1]),
+                        ..tile
+                    };
                     self.push_and_dispatch(cb, &tile, groups);
                 }
             }
+        }
+    }
+
+    /// The order of a dispatch's `rows` of workgroups (`GpuTile::group_stride`): spread
+    /// by [`group_stride`] on a device that runs on the processor, whose threads take a
+    /// dispatch's workgroups in contiguous ranges; in order elsewhere, where the hardware
+    /// hands out workgroups as others finish and neighbouring ones share caches.
+    fn group_stride(&self, rows: u32) -> u32 {
+        if self.context.info.is_cpu() {
+            group_stride(rows)
+        } else {
+            1
         }
     }
 
@@ -987,17 +1009,54 @@ impl Renderer {
             self.bind(cb, set, trace, offsets);
             for first in (0..chunk_len).step_by(per_dispatch) {
                 let count = per_dispatch.min(chunk_len - first) as u32;
+                let groups = count.div_ceil(per_group);
+                // Refilled invocations stride over a one-row dispatch; the others take
+                // rows of up to TRACE_ROW_GROUPS workgroups, spread.
+                let dims = match scheme {
+                    TraceScheme::Refilled => [groups, 1],
+                    _ => {
+                        let row = groups.min(TRACE_ROW_GROUPS);
+                        [row, groups.div_ceil(row)]
+                    }
+                };
                 let tile = GpuTile {
                     origin_x: (skip + first) as u32,
                     origin_y: scheme.code(),
                     width: count,
                     height: mode,
+                    group_stride: self.group_stride(dims[1]),
                     ..GpuTile::default()
                 };
-                self.push_and_dispatch(cb, &tile, [count.div_ceil(per_group), 1]);
+                self.push_and_dispatch(cb, &tile, dims);
             }
         }
     }
+}
+
+/// A stride that spreads every contiguous range of a dispatch's `rows` rows of workgroups
+/// over all of its work: row `y` does the work of row `y * stride % rows`. The stride is
+/// the first one coprime to `rows` from `rows` times the golden ratio's conjugate
+/// (0.618...), so the map is a permutation, and the works of any run of consecutive rows
+/// lie as evenly spread as the multiples of an irrational number modulo 1 (the
+/// three-distance theorem bounds their gaps).
+///
+/// lavapipe splits a dispatch's workgroups into one contiguous range per thread; in
+/// dispatch order, a thread given the top half of a tile of sky idles while another
+/// renders the scene below it. The workgroups of a row keep their order, which spares the
+/// memory's prefetchers (spreading single workgroups made small scenes' renders and traces
+/// up to 1.2 times slower).
+pub fn group_stride(rows: u32) -> u32 {
+    let gcd = |mut a: u32, mut b: u32| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let mut stride = (f64::from(rows) * 0.618_033_988_749_895).round().max(1.0) as u32;
+    while gcd(stride, rows) != 1 {
+        stride += 1;
+    }
+    stride
 }
 
 /// The rays that the buffers of a trace of `count` rays in chunks of `chunk` hold: `count`
