@@ -415,3 +415,27 @@ fn each_threads_rows_spread_over_the_whole_tile_or_list() {
         }
     }
 }
+
+#[test]
+fn an_image_wider_than_a_tile_equals_the_cpu_image() {
+    // Two tiles side by side on any device: wider than a tile on lavapipe
+    // (CPU_TILE_SIZE), and sixteen on a GPU, each dispatched at its own origin.
+    let Some(mut renderer) = renderer(None) else {
+        return;
+    };
+    let width = specula::gpu::render::CPU_TILE_SIZE + 104;
+    let options = RenderOptions {
+        width: Some(width),
+        height: Some(12),
+        ..RenderOptions::default()
+    };
+    let prepared = prepare(&small_scene(), &options).unwrap();
+    let (gpu, _) = renderer.render(&prepared).unwrap();
+    let (cpu, _) = specula::cpu::render(&prepared, &|_| {});
+    let c = compare(&gpu, &cpu, false, &[2]);
+    assert!(
+        c.max_difference <= 2,
+        "tiles differ from the CPU image: {c:?}"
+    );
+    common::assert_no_validation_messages("an_image_wider_than_a_tile_equals_the_cpu_image");
+}

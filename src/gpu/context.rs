@@ -68,8 +68,8 @@ pub struct ContextOptions {
     /// Treat the device's `maxComputeWorkGroupCount[0]` as at most this many workgroups
     /// (at least one): the dispatches that cover a list, the trace kernel's rays and the
     /// Gouraud pass's vertices, are then sliced as on such a device, to test the slicing
-    /// without lists of millions. Vulkan guarantees 65535; a render's tiles, which need 32
-    /// a side, are dispatched whole whatever this says.
+    /// without lists of millions. Vulkan guarantees 65535; a render's tiles (at most 128
+    /// workgroups a side) are dispatched whole whatever this says.
     pub dispatch_group_limit: Option<u32>,
 }
 

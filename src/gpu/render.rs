@@ -22,9 +22,16 @@ use crate::image_io::Image;
 use crate::layout::*;
 use crate::prepared::PreparedScene;
 
-/// Pixels per side of the tile one dispatch covers: short enough dispatches for a desktop
-/// GPU's watchdog, and far below `maxComputeWorkGroupCount` (65535 workgroups).
+/// Pixels per side of the tile one dispatch covers on a GPU: short enough dispatches for
+/// a desktop GPU's watchdog, and far below `maxComputeWorkGroupCount` (65535 workgroups).
 pub const TILE_SIZE: u32 = 256;
+
+/// The same on a device that runs on the processor (lavapipe), which has no watchdog:
+/// larger, since every dispatch ends with its threads waiting for the slowest. Renders
+/// ran 1.02 to 1.05 times faster than in tiles of 256; whole frames in one dispatch lost
+/// 7% on the million triangles, whose spread rows of workgroups then jump across the frame
+/// and its tree.
+pub const CPU_TILE_SIZE: u32 = 1024;
 
 /// Workgroups a one-dimensional dispatch covers at most: Vulkan's guaranteed minimum of
 /// `maxComputeWorkGroupCount[0]`.
@@ -933,13 +940,18 @@ impl Renderer {
             let last_row = (first_row + bands.rows).min(crop.y1);
             let output_offset = (band as u64 * bands.band_bytes) as u32;
             self.bind(cb, set, kernel, [output_offset, 0, 0]);
-            for tile_y in (first_row..last_row).step_by(TILE_SIZE as usize) {
-                for tile_x in (crop.x0..crop.x1).step_by(TILE_SIZE as usize) {
+            let size = if self.context.info.is_cpu() {
+                CPU_TILE_SIZE
+            } else {
+                TILE_SIZE
+            };
+            for tile_y in (first_row..last_row).step_by(size as usize) {
+                for tile_x in (crop.x0..crop.x1).step_by(size as usize) {
                     let tile = GpuTile {
                         origin_x: tile_x,
                         origin_y: tile_y,
-                        width: TILE_SIZE.min(crop.x1 - tile_x),
-                        height: TILE_SIZE.min(last_row - tile_y),
+                        width: size.min(crop.x1 - tile_x),
+                        height: size.min(last_row - tile_y),
                         output_first_pixel: first_row * scene.width(),
                         aov,
                         group_stride: 1,
