@@ -208,3 +208,69 @@ fn lists_in_chunks_and_dispatches_are_traced_as_in_one() {
     }
     common::assert_no_validation_messages("lists in chunks and dispatches");
 }
+
+/// A scene kept on the device through batch after batch of rays, of both queries and
+/// every scheme, finds what one-shot traces (which upload the scene each time) find, bit
+/// for bit, with the upload in place and through a staging buffer.
+#[test]
+fn a_resident_scene_traces_batch_after_batch_as_one_shot_traces_do() {
+    let Some(mut one_shot) = renderer() else {
+        return;
+    };
+    let helmet = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
+    let prepared = prepare(
+        &helmet,
+        &RenderOptions {
+            width: Some(160),
+            height: Some(120),
+            ..RenderOptions::default()
+        },
+    )
+    .unwrap();
+    let b = helmet.bounds();
+    let rays = BenchScene::new("FlightHelmet".into(), &prepared, (b.min, b.max), 5000);
+    // Short and long batches in turn, so that each trace's buffers differ in size from
+    // the last one's.
+    let batches = [
+        (&rays.primary[..1000], TRACE_CLOSEST, TraceScheme::Packets),
+        (&rays.random[..37], TRACE_CLOSEST, TraceScheme::Refilled),
+        (&rays.shadow[..], TRACE_ANY, TraceScheme::Packets),
+        (&rays.primary[..], TRACE_CLOSEST, TraceScheme::One),
+        (&rays.random[..], TRACE_ANY, TraceScheme::Refilled),
+        (&rays.random[..], TRACE_CLOSEST, TraceScheme::One),
+    ];
+    let expected: Vec<_> = batches
+        .iter()
+        .map(|&(list, mode, scheme)| one_shot.trace_in(&prepared, list, mode, scheme).unwrap().0)
+        .collect();
+    assert!(
+        expected[3].iter().any(|h| h.kind != 0),
+        "no camera ray hits"
+    );
+    let staged = ContextOptions {
+        validation: true,
+        staged_upload: true,
+        ..ContextOptions::default()
+    };
+    let mut staged = common::gpu_renderer(&staged, "the GPU trace test").expect("a device");
+    for (renderer, upload) in [(&mut one_shot, "in place"), (&mut staged, "staged")] {
+        let mut resident = renderer.resident(&prepared).unwrap();
+        for (i, &(list, mode, scheme)) in batches.iter().enumerate() {
+            let (hits, stats) = resident.trace_in(list, mode, scheme).unwrap();
+            assert_eq!(stats.scheme, scheme);
+            assert!(
+                hits == expected[i],
+                "{upload}: batch {i} differs from its one-shot trace"
+            );
+        }
+        let (hits, _) = resident.trace(&rays.primary, TRACE_CLOSEST).unwrap();
+        assert!(
+            hits.iter()
+                .zip(&expected[3])
+                .all(|(h, e)| (h.t, h.kind, h.index) == (e.t, e.kind, e.index))
+        );
+    }
+    // The renderer is free again once the resident scene is dropped.
+    one_shot.render(&prepared).unwrap();
+    common::assert_no_validation_messages("a resident scene");
+}

@@ -11,7 +11,7 @@ pub mod render;
 pub use context::{
     Context, ContextOptions, DeviceInfo, DeviceSelector, list_devices, take_validation_messages,
 };
-pub use render::Renderer;
+pub use render::{Renderer, ResidentScene};
 
 use ash::vk;
 

@@ -137,14 +137,44 @@ struct SceneBuffers {
 }
 
 impl SceneBuffers {
+    fn find(&self, tag: u32) -> Option<&Buffer> {
+        self.buffers.iter().find(|(t, _)| *t == tag).map(|(_, b)| b)
+    }
+
     fn get(&self, tag: u32) -> &Buffer {
         // `upload` creates every tag before any lookup; a miss is a bug in this file.
-        &self
-            .buffers
+        self.find(tag).expect("buffer created by upload")
+    }
+}
+
+/// The buffers one run binds: the scene's and the run's own, uploaded together (one
+/// part) or apart (a [`ResidentScene`]'s, then the trace's).
+struct Bound<'a>(&'a [&'a SceneBuffers]);
+
+impl Bound<'_> {
+    fn get(&self, tag: u32) -> &Buffer {
+        // Every tag is uploaded in one of the parts; a miss is a bug in this file.
+        self.0
             .iter()
-            .find(|(t, _)| *t == tag)
+            .find_map(|part| part.find(tag))
             .expect("buffer created by upload")
-            .1
+    }
+
+    fn view(&self, binding: u32) -> Option<vk::BufferView> {
+        self.0.iter().find_map(|part| {
+            part.views
+                .iter()
+                .find(|(b, _)| *b == binding)
+                .map(|(_, view)| *view)
+        })
+    }
+
+    /// The binding the read-back copies: the one of the part with the read-back buffer.
+    fn readback_from(&self) -> u32 {
+        self.0
+            .iter()
+            .find(|part| part.find(TAG_READBACK).is_some())
+            .map_or(BINDING_OUTPUT, |part| part.readback_from)
     }
 }
 
@@ -228,14 +258,14 @@ impl Renderer {
         // The crop's rows are rendered and read back whole; the columns are cut out here.
         let image_bytes = crop_rows_bytes(scene);
         let buffers = self.upload(
-            scene,
-            &RunBuffers {
+            Some(scene),
+            Some(&RunBuffers {
                 output_bytes: bands.buffer_bytes,
                 rays: (&[], 0),
                 hits_bytes: 16,
                 readback_from: BINDING_OUTPUT,
                 readback_bytes: image_bytes,
-            },
+            }),
         )?;
         let mut since = start;
         let images = aovs
@@ -272,7 +302,7 @@ impl Renderer {
         let vertex = needs_vertex_pass(scene, aov)
             .then(|| pipelines.kernel(Kernel::Vertex))
             .transpose()?;
-        let gpu_seconds = self.run(buffers, ranges, |r, cb, set| {
+        let gpu_seconds = self.run(&[buffers], ranges, |r, cb, set| {
             r.record_render(scene, bands, (kernel, vertex), aov, cb, set)
         })?;
         let mapped = buffers.get(TAG_READBACK).mapped()?;
@@ -318,53 +348,32 @@ impl Renderer {
         scheme: TraceScheme,
     ) -> Result<(Vec<GpuRayHit>, TraceStats), Error> {
         let start = Instant::now();
-        let limit = self.context.info.max_storage_buffer_range as u64;
-        let chunk = (limit / size_of::<GpuRay>() as u64) / RAY_CHUNK_ALIGN * RAY_CHUNK_ALIGN;
-        let chunk = chunk.max(RAY_CHUNK_ALIGN) as usize;
-        let padded = padded_rays(rays.len(), chunk);
-        let ray_bytes = (padded * (size_of::<GpuRay>() + size_of::<GpuRayHit>())) as u64;
-        self.check_ranges(scene)?;
-        self.check_memory(scene, 16 + ray_bytes)?;
-        self.ensure_pipelines(scene, &[Kernel::Trace])?;
-        let hit_bytes = (rays.len() * size_of::<GpuRayHit>()) as u64;
-        let buffers = self.upload(
-            scene,
-            &RunBuffers {
-                output_bytes: 16,
-                rays: (rays, padded),
-                hits_bytes: (padded * size_of::<GpuRayHit>()) as u64,
-                readback_from: BINDING_RAY_HITS,
-                readback_bytes: hit_bytes,
-            },
-        )?;
-        let ranges = DynamicRanges {
-            output: 16,
-            rays: (chunk.min(rays.len().max(1)) * size_of::<GpuRay>()) as u64,
-            hits: (chunk.min(rays.len().max(1)) * size_of::<GpuRayHit>()) as u64,
-        };
-        let result = self
-            .pipelines()
-            .and_then(|p| p.kernel(Kernel::Trace))
-            .and_then(|trace| {
-                self.run(&buffers, ranges, |r, cb, set| {
-                    r.record_trace(trace, rays.len(), chunk, (mode, scheme), cb, set)
-                })
-            });
-        let hits = result.and_then(|gpu_seconds| {
-            let mapped = buffers.get(TAG_READBACK).mapped()?;
-            let hits: Vec<GpuRayHit> = bytemuck::cast_slice(&mapped[..hit_bytes as usize]).to_vec();
-            Ok((hits, gpu_seconds))
-        });
-        self.destroy_scene_buffers(buffers);
-        let (hits, gpu_seconds) = hits?;
+        let (hits, stats) = self.resident(scene)?.trace_in(rays, mode, scheme)?;
         Ok((
             hits,
             TraceStats {
                 wall_seconds: start.elapsed().as_secs_f64(),
-                gpu_seconds,
-                scheme,
+                ..stats
             },
         ))
+    }
+
+    /// Uploads `scene` for the trace kernel and keeps it on the device until the
+    /// returned [`ResidentScene`] is dropped: for a caller tracing batch after batch,
+    /// each then uploads only its rays.
+    pub fn resident<'r, 's>(
+        &'r mut self,
+        scene: &'s PreparedScene,
+    ) -> Result<ResidentScene<'r, 's>, Error> {
+        self.check_ranges(scene)?;
+        self.check_memory(scene, 16)?;
+        self.ensure_pipelines(scene, &[Kernel::Trace])?;
+        let buffers = self.upload(Some(scene), None)?;
+        Ok(ResidentScene {
+            renderer: self,
+            scene,
+            buffers: Some(buffers),
+        })
     }
 
     /// The scene's array at `binding` (one of [`texel_format`]'s) as the kernels read it:
@@ -404,14 +413,14 @@ impl Renderer {
         }
         self.ensure_pipelines(scene, &[Kernel::Layout])?;
         let buffers = self.upload(
-            scene,
-            &RunBuffers {
+            Some(scene),
+            Some(&RunBuffers {
                 output_bytes: 16,
                 rays: (&[], 0),
                 hits_bytes: copy_bytes,
                 readback_from: BINDING_RAY_HITS,
                 readback_bytes: copy_bytes,
-            },
+            }),
         )?;
         let ranges = DynamicRanges {
             output: 16,
@@ -424,7 +433,7 @@ impl Renderer {
             .pipelines()
             .and_then(|p| p.kernel(Kernel::Layout))
             .and_then(|kernel| {
-                self.run(&buffers, ranges, |r, cb, set| {
+                self.run(&[&buffers], ranges, |r, cb, set| {
                     r.record_trace(
                         kernel,
                         count,
@@ -545,7 +554,13 @@ impl Renderer {
         Ok(())
     }
 
-    fn upload(&mut self, scene: &PreparedScene, run: &RunBuffers) -> Result<SceneBuffers, Error> {
+    /// Uploads the scene's arrays, the run's buffers, or both (a one-shot render or trace)
+    /// into one set of buffers.
+    fn upload(
+        &mut self,
+        scene: Option<&PreparedScene>,
+        run: Option<&RunBuffers>,
+    ) -> Result<SceneBuffers, Error> {
         let mut made = SceneBuffers::default();
         let result = self.try_upload(scene, run, &mut made);
         if let Some(index) = made.buffers.iter().position(|(t, _)| *t == TAG_STAGING) {
@@ -563,17 +578,24 @@ impl Renderer {
 
     fn try_upload(
         &mut self,
-        scene: &PreparedScene,
-        run: &RunBuffers,
+        scene: Option<&PreparedScene>,
+        run: Option<&RunBuffers>,
         made: &mut SceneBuffers,
     ) -> Result<(), Error> {
         let ctx = &mut self.context;
         let texel_usage = ctx.texel_buffers.buffer_usage();
         let storage_usage =
             vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
-        let mut uploads: Vec<(u32, Bytes<'_>, vk::BufferUsageFlags)> = scene_arrays(scene)
-            .into_iter()
-            .map(
+        let uniform_usage =
+            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+        let device_usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let read_back_usage = device_usage | vk::BufferUsageFlags::TRANSFER_SRC;
+        let mut uploads: Vec<(u32, Bytes<'_>, vk::BufferUsageFlags)> = Vec::new();
+        // Buffers the device alone writes and reads.
+        let mut device_only: Vec<(u32, u64, vk::BufferUsageFlags)> = Vec::new();
+        let analytic = scene.map(analytic_block);
+        if let (Some(scene), Some(analytic)) = (scene, &analytic) {
+            uploads.extend(scene_arrays(scene).into_iter().map(
                 |SceneArray {
                      binding: b, bytes, ..
                  }| {
@@ -583,24 +605,32 @@ impl Renderer {
                     };
                     (b, bytes, usage)
                 },
-            )
-            .collect();
-        let analytic = analytic_block(scene);
-        uploads.push((
-            BINDING_RAYS,
-            Bytes::Padded(as_bytes(run.rays.0), run.rays.1 * size_of::<GpuRay>()),
-            storage_usage,
-        ));
-        uploads.push((
-            BINDING_ANALYTIC,
-            Bytes::Slice(bytemuck::bytes_of(&analytic)),
-            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
-        ));
-        uploads.push((
-            BINDING_FRAME,
-            Bytes::Slice(bytemuck::bytes_of(&scene.frame)),
-            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
-        ));
+            ));
+            uploads.push((
+                BINDING_ANALYTIC,
+                Bytes::Slice(bytemuck::bytes_of(analytic)),
+                uniform_usage,
+            ));
+            uploads.push((
+                BINDING_FRAME,
+                Bytes::Slice(bytemuck::bytes_of(&scene.frame)),
+                uniform_usage,
+            ));
+            device_only.push((
+                BINDING_VERTEX_COLORS,
+                vertex_colors_bytes(scene),
+                device_usage,
+            ));
+        }
+        if let Some(run) = run {
+            uploads.push((
+                BINDING_RAYS,
+                Bytes::Padded(as_bytes(run.rays.0), run.rays.1 * size_of::<GpuRay>()),
+                storage_usage,
+            ));
+            device_only.push((BINDING_OUTPUT, run.output_bytes, read_back_usage));
+            device_only.push((BINDING_RAY_HITS, run.hits_bytes, read_back_usage));
+        }
         if ctx.uploads_in_place() {
             // Written in place; the submission of the first dispatch makes host writes
             // to this (coherent) memory visible to the device.
@@ -620,36 +650,21 @@ impl Renderer {
         } else {
             upload_staged(ctx, &uploads, made)?;
         }
-        let device_only = [
-            (
-                BINDING_VERTEX_COLORS,
-                vertex_colors_bytes(scene),
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-            ),
-            (
-                BINDING_OUTPUT,
-                run.output_bytes,
-                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
-            ),
-            (
-                BINDING_RAY_HITS,
-                run.hits_bytes,
-                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
-            ),
-        ];
         for (binding, bytes, usage) in device_only {
             let buffer =
                 ctx.create_buffer(binding_name(binding), bytes, usage, MemoryLocation::GpuOnly)?;
             made.buffers.push((binding, buffer));
         }
-        let readback = ctx.create_buffer(
-            "read-back",
-            run.readback_bytes,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
-        made.buffers.push((TAG_READBACK, readback));
-        made.readback_from = run.readback_from;
+        if let Some(run) = run {
+            let readback = ctx.create_buffer(
+                "read-back",
+                run.readback_bytes,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?;
+            made.buffers.push((TAG_READBACK, readback));
+            made.readback_from = run.readback_from;
+        }
         for (binding, buffer) in &made.buffers {
             if let Some(format) = texel_format(*binding) {
                 let view = ctx.create_texel_view(buffer, format)?;
@@ -668,12 +683,13 @@ impl Renderer {
         }
     }
 
-    /// Makes the descriptor set for `buffers`, records with `record` between two
-    /// timestamps, copies the run's result to the read-back buffer, submits and waits.
-    /// Returns the device time where timestamps are supported.
+    /// Makes the descriptor set for the buffers of `parts` (the scene's and the run's, in
+    /// one part or two), records with `record` between two timestamps, copies the run's
+    /// result to the read-back buffer, submits and waits. Returns the device time where
+    /// timestamps are supported.
     fn run(
         &self,
-        buffers: &SceneBuffers,
+        parts: &[&SceneBuffers],
         ranges: DynamicRanges,
         record: impl FnOnce(&Renderer, vk::CommandBuffer, vk::DescriptorSet),
     ) -> Result<Option<f64>, Error> {
@@ -713,7 +729,8 @@ impl Renderer {
         } else {
             None
         };
-        let readback_from = buffers.readback_from;
+        let buffers = Bound(parts);
+        let readback_from = buffers.readback_from();
         let result = (|| {
             let layouts = [pipelines.set_layout];
             let alloc_info = vk::DescriptorSetAllocateInfo::default()
@@ -746,6 +763,9 @@ impl Renderer {
                     )
                 })
                 .collect();
+            let views: Vec<(u32, vk::BufferView)> = (0..BINDING_COUNT)
+                .filter_map(|b| Some((b, buffers.view(b)?)))
+                .collect();
             let writes = infos
                 .iter()
                 .map(|(binding, info)| {
@@ -757,12 +777,11 @@ impl Renderer {
                         return Ok(write.buffer_info(std::slice::from_ref(info)));
                     }
                     // `try_upload` makes a view for every texel binding; a miss is a bug.
-                    let (_, view) = buffers
-                        .views
+                    let view = views
                         .iter()
                         .find(|(b, _)| b == binding)
                         .ok_or_else(|| Error::Gpu(format!("binding {binding} has no view")))?;
-                    Ok(write.texel_buffer_view(std::slice::from_ref(view)))
+                    Ok(write.texel_buffer_view(std::slice::from_ref(&view.1)))
                 })
                 .collect::<Result<Vec<vk::WriteDescriptorSet>, Error>>()?;
             // SAFETY: every buffer in `writes` is alive; the set is not in use.
@@ -1069,6 +1088,95 @@ pub fn group_stride(rows: u32) -> u32 {
         stride += 1;
     }
     stride
+}
+
+/// A scene kept on the device for the trace kernel ([`Renderer::resident`]): each trace
+/// uploads only its rays and reads back only its hits. Its buffers are freed when it is
+/// dropped; the renderer stays borrowed until then, so that its pipelines stay the
+/// scene's.
+pub struct ResidentScene<'r, 's> {
+    renderer: &'r mut Renderer,
+    scene: &'s PreparedScene,
+    /// `None` only once dropped.
+    buffers: Option<SceneBuffers>,
+}
+
+impl ResidentScene<'_, '_> {
+    /// [`Renderer::trace`] through the resident scene.
+    pub fn trace(
+        &mut self,
+        rays: &[GpuRay],
+        mode: u32,
+    ) -> Result<(Vec<GpuRayHit>, TraceStats), Error> {
+        let scheme = TraceScheme::pick(&self.renderer.context.info, rays);
+        self.trace_in(rays, mode, scheme)
+    }
+
+    /// [`Renderer::trace_in`] through the resident scene; the wall time counts the rays'
+    /// upload, the dispatches and the hits' read-back.
+    pub fn trace_in(
+        &mut self,
+        rays: &[GpuRay],
+        mode: u32,
+        scheme: TraceScheme,
+    ) -> Result<(Vec<GpuRayHit>, TraceStats), Error> {
+        let start = Instant::now();
+        let renderer = &mut *self.renderer;
+        let limit = renderer.context.info.max_storage_buffer_range as u64;
+        let chunk = (limit / size_of::<GpuRay>() as u64) / RAY_CHUNK_ALIGN * RAY_CHUNK_ALIGN;
+        let chunk = chunk.max(RAY_CHUNK_ALIGN) as usize;
+        let padded = padded_rays(rays.len(), chunk);
+        let ray_bytes = (padded * (size_of::<GpuRay>() + size_of::<GpuRayHit>())) as u64;
+        renderer.check_memory(self.scene, 16 + ray_bytes)?;
+        let hit_bytes = (rays.len() * size_of::<GpuRayHit>()) as u64;
+        let run = renderer.upload(
+            None,
+            Some(&RunBuffers {
+                output_bytes: 16,
+                rays: (rays, padded),
+                hits_bytes: (padded * size_of::<GpuRayHit>()) as u64,
+                readback_from: BINDING_RAY_HITS,
+                readback_bytes: hit_bytes,
+            }),
+        )?;
+        let ranges = DynamicRanges {
+            output: 16,
+            rays: (chunk.min(rays.len().max(1)) * size_of::<GpuRay>()) as u64,
+            hits: (chunk.min(rays.len().max(1)) * size_of::<GpuRayHit>()) as u64,
+        };
+        let scene_buffers = self.buffers.as_ref().expect("alive until dropped");
+        let result = renderer
+            .pipelines()
+            .and_then(|p| p.kernel(Kernel::Trace))
+            .and_then(|trace| {
+                renderer.run(&[scene_buffers, &run], ranges, |r, cb, set| {
+                    r.record_trace(trace, rays.len(), chunk, (mode, scheme), cb, set)
+                })
+            });
+        let hits = result.and_then(|gpu_seconds| {
+            let mapped = run.get(TAG_READBACK).mapped()?;
+            let hits: Vec<GpuRayHit> = bytemuck::cast_slice(&mapped[..hit_bytes as usize]).to_vec();
+            Ok((hits, gpu_seconds))
+        });
+        renderer.destroy_scene_buffers(run);
+        let (hits, gpu_seconds) = hits?;
+        Ok((
+            hits,
+            TraceStats {
+                wall_seconds: start.elapsed().as_secs_f64(),
+                gpu_seconds,
+                scheme,
+            },
+        ))
+    }
+}
+
+impl Drop for ResidentScene<'_, '_> {
+    fn drop(&mut self) {
+        if let Some(buffers) = self.buffers.take() {
+            self.renderer.destroy_scene_buffers(buffers);
+        }
+    }
 }
 
 /// The rays that the buffers of a trace of `count` rays in chunks of `chunk` hold: `count`
