@@ -183,21 +183,29 @@ fn an_image_bound_in_bands_equals_the_cpu_image() {
     let Some(mut renderer) = renderer(Some(64 * 1024)) else {
         return;
     };
-    let scene = small_scene();
+    renders_small_scene_as_the_cpu_does(&mut renderer, (160, 120), "bands");
+    common::assert_no_validation_messages("an_image_bound_in_bands_equals_the_cpu_image");
+}
+
+/// [`small_scene`] at `width` × `height` on `renderer` and on the CPU: within 2/255.
+fn renders_small_scene_as_the_cpu_does(
+    renderer: &mut Renderer,
+    (width, height): (u32, u32),
+    what: &str,
+) {
     let options = RenderOptions {
-        width: Some(160),
-        height: Some(120),
+        width: Some(width),
+        height: Some(height),
         ..RenderOptions::default()
     };
-    let prepared = prepare(&scene, &options).unwrap();
+    let prepared = prepare(&small_scene(), &options).unwrap();
     let (gpu, _) = renderer.render(&prepared).unwrap();
     let (cpu, _) = specula::cpu::render(&prepared, &|_| {});
     let c = compare(&gpu, &cpu, false, &[2]);
     assert!(
         c.max_difference <= 2,
-        "bands differ from the CPU image: {c:?}"
+        "{what} differ from the CPU image: {c:?}"
     );
-    common::assert_no_validation_messages("an_image_bound_in_bands_equals_the_cpu_image");
 }
 
 #[test]
@@ -424,18 +432,6 @@ fn an_image_wider_than_a_tile_equals_the_cpu_image() {
         return;
     };
     let width = specula::gpu::render::CPU_TILE_SIZE + 104;
-    let options = RenderOptions {
-        width: Some(width),
-        height: Some(12),
-        ..RenderOptions::default()
-    };
-    let prepared = prepare(&small_scene(), &options).unwrap();
-    let (gpu, _) = renderer.render(&prepared).unwrap();
-    let (cpu, _) = specula::cpu::render(&prepared, &|_| {});
-    let c = compare(&gpu, &cpu, false, &[2]);
-    assert!(
-        c.max_difference <= 2,
-        "tiles differ from the CPU image: {c:?}"
-    );
+    renders_small_scene_as_the_cpu_does(&mut renderer, (width, 12), "tiles");
     common::assert_no_validation_messages("an_image_wider_than_a_tile_equals_the_cpu_image");
 }

@@ -16,24 +16,36 @@ use specula::gpu::{ContextOptions, Renderer};
 use specula::layout::{
     GpuRay, TRACE_ANY, TRACE_CLOSEST, TRACE_PACKET, WALK_ALONE, WALK_PACKET, WALK_REFILLED,
 };
-use specula::{RenderOptions, Scene, prepare};
+use specula::{PreparedScene, RenderOptions, Scene, prepare};
 
 fn renderer() -> Option<Renderer> {
     common::validated_gpu_renderer("the GPU trace test")
 }
 
-fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
-    let prepared = prepare(
-        scene,
-        &RenderOptions {
-            width: Some(200),
-            height: Some(150),
-            ..RenderOptions::default()
-        },
-    )
-    .unwrap();
+/// `scene` prepared at `width` × `height`.
+fn prepared_at(scene: &Scene, (width, height): (u32, u32)) -> PreparedScene {
+    let options = RenderOptions {
+        width: Some(width),
+        height: Some(height),
+        ..RenderOptions::default()
+    };
+    prepare(scene, &options).unwrap()
+}
+
+/// The benchmark's rays through `prepared`: its camera rays, their shadow rays and
+/// `random` random rays in `scene`'s bounds.
+fn bench_rays<'a>(scene: &Scene, prepared: &'a PreparedScene, random: u32) -> BenchScene<'a> {
     let b = scene.bounds();
-    let rays = BenchScene::new(name.to_string(), &prepared, (b.min, b.max), 20_000);
+    BenchScene::new("scene".into(), prepared, (b.min, b.max), random)
+}
+
+fn helmet() -> Scene {
+    Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap()
+}
+
+fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
+    let prepared = prepared_at(scene, (200, 150));
+    let rays = bench_rays(scene, &prepared, 20_000);
     // Three packets of camera rays, then one of random rays, and so on: the kernel walks
     // the camera rays in packets and the random ones one by one.
     let size = TRACE_PACKET as usize;
@@ -136,8 +148,7 @@ fn trace_kernel_matches_cpu_traversal() {
     };
     let default = specula::scene::builtin::default_scene().unwrap();
     check_scene(&mut renderer, "default", &default);
-    let helmet = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
-    check_scene(&mut renderer, "FlightHelmet", &helmet);
+    check_scene(&mut renderer, "FlightHelmet", &helmet());
 }
 
 /// Lists longer than a chunk and a dispatch: the device's limits are lowered so that the
@@ -162,18 +173,9 @@ fn lists_in_chunks_and_dispatches_are_traced_as_in_one() {
     // 64 KiB holds 2048 rays a chunk and 1 MiB 32768. Two workgroups of 64 invocations
     // cover 128 rays a dispatch one ray each, 512 in packets and 8192 refilled.
     let mut slices = [limited(64 << 10, 2), limited(1 << 20, 2)];
-    let helmet = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
-    let prepared = prepare(
-        &helmet,
-        &RenderOptions {
-            width: Some(256),
-            height: Some(160),
-            ..RenderOptions::default()
-        },
-    )
-    .unwrap();
-    let b = helmet.bounds();
-    let rays = BenchScene::new("FlightHelmet".into(), &prepared, (b.min, b.max), 40_000);
+    let helmet = helmet();
+    let prepared = prepared_at(&helmet, (256, 160));
+    let rays = bench_rays(&helmet, &prepared, 40_000);
     for (workload, list, mode) in [
         ("primary", &rays.primary[..], TRACE_CLOSEST),
         ("shadow", &rays.shadow[..], TRACE_ANY),
@@ -217,18 +219,9 @@ fn a_resident_scene_traces_batch_after_batch_as_one_shot_traces_do() {
     let Some(mut one_shot) = renderer() else {
         return;
     };
-    let helmet = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
-    let prepared = prepare(
-        &helmet,
-        &RenderOptions {
-            width: Some(160),
-            height: Some(120),
-            ..RenderOptions::default()
-        },
-    )
-    .unwrap();
-    let b = helmet.bounds();
-    let rays = BenchScene::new("FlightHelmet".into(), &prepared, (b.min, b.max), 5000);
+    let helmet = helmet();
+    let prepared = prepared_at(&helmet, (160, 120));
+    let rays = bench_rays(&helmet, &prepared, 5000);
     // Short and long batches in turn, so that each trace's buffers differ in size from
     // the last one's.
     let batches = [
