@@ -37,10 +37,16 @@ pub const CPU_TILE_SIZE: u32 = 1024;
 /// `maxComputeWorkGroupCount[0]`.
 const MAX_DISPATCH_GROUPS: u32 = 65535;
 
-/// Workgroups in a row of a trace dispatch (one ray or packet an invocation): the rows are
-/// spread over the list (`GpuTile::group_stride`), the workgroups of a row are
-/// consecutive.
-const TRACE_ROW_GROUPS: u32 = 16;
+/// Workgroups in a row of a trace dispatch (one ray or packet an invocation) at most: the
+/// rows are spread over the list (`GpuTile::group_stride`), the workgroups of a row are
+/// consecutive. Long rows keep neighbouring camera rays together (the million triangles'
+/// camera rays 1.04 to 1.09 times faster in rows of up to 64 than of 16)...
+const TRACE_ROW_GROUPS: u32 = 64;
+
+/// ...but a dispatch keeps at least this many rows where it has the workgroups: short
+/// lists, such as shadow rays from a few hits, in a few long rows split unevenly between
+/// lavapipe's threads (the Duck's shadow rays 0.82 times as fast in rows of 64 as of 16).
+const TRACE_MIN_ROWS: u32 = 64;
 
 /// Bytes of one output pixel (linear RGBA, f32).
 const PIXEL_BYTES: u64 = 16;
@@ -1042,11 +1048,11 @@ impl Renderer {
                 let count = per_dispatch.min(chunk_len - first) as u32;
                 let groups = count.div_ceil(per_group);
                 // Refilled invocations stride over a one-row dispatch; the others take
-                // rows of up to TRACE_ROW_GROUPS workgroups, spread.
+                // spread rows of up to TRACE_ROW_GROUPS workgroups.
                 let dims = match scheme {
                     TraceScheme::Refilled => [groups, 1],
                     _ => {
-                        let row = groups.min(TRACE_ROW_GROUPS);
+                        let row = (groups / TRACE_MIN_ROWS).clamp(1, TRACE_ROW_GROUPS);
                         [row, groups.div_ceil(row)]
                     }
                 };
