@@ -395,21 +395,26 @@ void visit_node_packet(uint child, Ray rays[TRACE_PACKET], vec3 inv_dirs[TRACE_P
     triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
 }
 
-// The closest hits of a packet's rays with the tree's triangles, each within (0, hits[k].t).
-void traverse_closest_packet(Ray rays[TRACE_PACKET], inout Hit hits[TRACE_PACKET]) {
-    if (not_inlined(frame.node_count) == 0u) {
-        return;
+// The walk of a packet's rays through the tree, for its closest hits (any_hit false:
+// hits[k] and t_max[k] take each nearer triangle) or for the rays a triangle blocks
+// (any_hit true: bits added to `blocked`, the rays already blocked, whose t_max must be -1;
+// a ray found blocked leaves the walk, its t_max becoming -1, which no box or triangle
+// meets, and the walk ends when every ray is blocked). The callers pass any_hit as a
+// constant, so each inlined copy keeps only its own query's code.
+uint walk_packet(Ray rays[TRACE_PACKET], inout float t_max[TRACE_PACKET], inout Hit hits[TRACE_PACKET],
+                 uint blocked, bool any_hit) {
+    uint all_rays = (1u << TRACE_PACKET) - 1u;
+    if (not_inlined(frame.node_count) == 0u || blocked == all_rays) {
+        return blocked;
     }
     vec3 inv_dirs[TRACE_PACKET];
-    float t_max[TRACE_PACKET];
     bool meets = false;
     [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
         inv_dirs[k] = safe_inverse(rays[k].direction);
-        t_max[k] = hits[k].t;
         meets = meets || meets_root(rays[k].origin, inv_dirs[k], t_max[k]);
     }
     if (!meets) {
-        return;
+        return blocked;
     }
     // The first ray's octant orders every node's children (the callers walk a packet
     // only where its rays share it; another order would cost visits, not hits).
@@ -432,70 +437,41 @@ void traverse_closest_packet(Ray rays[TRACE_PACKET], inout Hit hits[TRACE_PACKET
             [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
                 vec3 tuv;
                 if (intersect_triangle(rays[k], tri, t_max[k], tuv)) {
-                    t_max[k] = tuv.x;
-                    hits[k] = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
+                    if (any_hit) {
+                        blocked |= 1u << k;
+                        t_max[k] = -1.0;
+                    } else {
+                        t_max[k] = tuv.x;
+                        hits[k] = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
+                    }
                 }
+            }
+            if (any_hit && blocked == all_rays) {
+                return blocked;
             }
         }
         if ((node_group.y & 0xff000000u) == 0u) {
             if (stack_size == 0u) {
-                return;
+                return blocked;
             }
             node_group = stack[--stack_size];
         }
     }
 }
 
-// The rays of a packet blocked by a triangle of the tree within (0, t_max[k]), as bits
-// added to `blocked`, the rays already blocked (whose t_max must be -1). A ray found
-// blocked leaves the walk: its t_max becomes -1, which no box or triangle meets, and the
-// walk ends when every ray is blocked.
-uint traverse_any_packet(Ray rays[TRACE_PACKET], float t_max[TRACE_PACKET], uint blocked) {
-    uint all_rays = (1u << TRACE_PACKET) - 1u;
-    if (not_inlined(frame.node_count) == 0u || blocked == all_rays) {
-        return blocked;
-    }
-    vec3 inv_dirs[TRACE_PACKET];
-    bool meets = false;
+// The closest hits of a packet's rays with the tree's triangles, each within (0, hits[k].t).
+void traverse_closest_packet(Ray rays[TRACE_PACKET], inout Hit hits[TRACE_PACKET]) {
+    float t_max[TRACE_PACKET];
     [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
-        inv_dirs[k] = safe_inverse(rays[k].direction);
-        meets = meets || meets_root(rays[k].origin, inv_dirs[k], t_max[k]);
+        t_max[k] = hits[k].t;
     }
-    if (!meets) {
-        return blocked;
-    }
-    uint octant = octant_inverse(rays[0].direction);
-    uvec2 stack[STACK_SIZE];
-    uint stack_size = 0u;
-    uvec2 node_group = uvec2(0u, 0x80000000u);
-    for (;;) {
-        uvec2 triangle_group = uvec2(0u);
-        if ((node_group.y & 0xff000000u) != 0u) {
-            uint child = next_child(node_group, octant);
-            if ((node_group.y & 0xff000000u) != 0u) {
-                stack[stack_size++] = node_group;
-            }
-            visit_node_packet(child, rays, inv_dirs, octant, t_max, node_group, triangle_group);
-        }
-        while (triangle_group.y != 0u) {
-            GpuTriangle tri = load_triangle(next_triangle(triangle_group));
-            [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
-                vec3 tuv;
-                if (intersect_triangle(rays[k], tri, t_max[k], tuv)) {
-                    blocked |= 1u << k;
-                    t_max[k] = -1.0;
-                }
-            }
-            if (blocked == all_rays) {
-                return blocked;
-            }
-        }
-        if ((node_group.y & 0xff000000u) == 0u) {
-            if (stack_size == 0u) {
-                return blocked;
-            }
-            node_group = stack[--stack_size];
-        }
-    }
+    walk_packet(rays, t_max, hits, 0u, false);
+}
+
+// The rays of a packet blocked by a triangle of the tree within (0, t_max[k]), as bits
+// added to `blocked`, the rays already blocked (whose t_max must be -1).
+uint traverse_any_packet(Ray rays[TRACE_PACKET], float t_max[TRACE_PACKET], uint blocked) {
+    Hit unused[TRACE_PACKET];
+    return walk_packet(rays, t_max, unused, blocked, true);
 }
 #endif
