@@ -128,12 +128,75 @@ fn pieces_that_do_not_belong_together_are_refused() {
     }
 }
 
+/// Two coplanar grids of triangles, the second rotated, offset and cut along the other
+/// diagonal: where they overlap, each pixel shows whichever face the BVH walk meets first
+/// at the same distance, and the two meshes' leaves interleave, so that the order depends
+/// on which rays share a packet.
+fn coplanar_grids() -> String {
+    let grid = |n: usize, (lo, hi): (f32, f32), angle: f32, flip: bool, material: &str| {
+        let (sin, cos) = angle.sin_cos();
+        let mut positions = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                let (x, y) = (
+                    lo + (hi - lo) * i as f32 / n as f32,
+                    lo + (hi - lo) * j as f32 / n as f32,
+                );
+                positions.push(format!(
+                    "[{}, {}, 0.0]",
+                    cos * x - sin * y,
+                    sin * x + cos * y
+                ));
+            }
+        }
+        let mut indices = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let a = j * (n + 1) + i;
+                let (b, d, e) = (a + 1, a + n + 1, a + n + 2);
+                if flip {
+                    indices.push(format!("[{a}, {b}, {e}], [{a}, {e}, {d}]"));
+                } else {
+                    indices.push(format!("[{a}, {b}, {d}], [{b}, {e}, {d}]"));
+                }
+            }
+        }
+        format!(
+            "[[mesh]]\npositions = [{}]\nindices = [{}]\nmaterial = \"{material}\"\n",
+            positions.join(", "),
+            indices.join(", ")
+        )
+    };
+    format!(
+        r#"
+        [camera]
+        eye = [0.3, 0.4, 3.0]
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = 45.0
+        width = 200
+        height = 110
+        [[material]]
+        name = "red"
+        diffuse = [0.9, 0.1, 0.1]
+        [[material]]
+        name = "blue"
+        diffuse = [0.1, 0.1, 0.9]
+        [[light]]
+        position = [1.0, 2.0, 3.0, 1.0]
+{}{}"#,
+        grid(16, (-1.0, 1.0), 0.0, false, "red"),
+        grid(13, (-1.05, 0.95), 0.07, true, "blue")
+    )
+}
+
 /// Where two coplanar faces overlap, which one a pixel shows depends on rounding and on
 /// the order the BVH is walked in; crops that start off the CPU's packet grid must still
-/// reproduce the whole frame.
+/// reproduce the whole frame. (The CPU's packets aligned to the crop instead of the frame
+/// change 13 of these pixels.)
 #[test]
 fn crops_of_coplanar_faces_equal_the_whole_frame_on_the_cpu() {
-    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/zfight.toml");
+    std::fs::write(dir().join("zfight.toml"), coplanar_grids()).unwrap();
+    let scene = "zfight.toml";
     ok(&[
         "render",
         scene,
@@ -142,6 +205,18 @@ fn crops_of_coplanar_faces_equal_the_whole_frame_on_the_cpu() {
         "-o",
         "zfight-whole.png",
     ]);
+    // Both meshes show: the generated scene is the one meant.
+    let whole = pixels("zfight-whole.png");
+    let (red, blue) = whole.chunks(3).fold((0, 0), |(r, b), p| {
+        (
+            r + usize::from(p[0] > 2 * p[2]),
+            b + usize::from(p[2] > 2 * p[0]),
+        )
+    });
+    assert!(
+        red > 1000 && blue > 1000,
+        "{red} red and {blue} blue pixels"
+    );
     let crops = ["0,0,37,110", "37,0,101,60", "101,0,200,60", "37,60,200,110"];
     let mut args = vec!["merge".to_string()];
     for (i, crop) in crops.iter().enumerate() {
