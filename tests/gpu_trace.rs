@@ -56,6 +56,16 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
         .collect();
     // Camera rays one short of a whole number of packets: the last packet repeats a ray.
     let short = &rays.primary[..rays.primary.len() - 1];
+    // Random rays cut short, each at its own limit up to the scene's size: camera and
+    // random rays reach infinity, and a closest hit beyond its ray's limit must not count.
+    let b = scene.bounds();
+    let size_of_scene = (b.max - b.min).length();
+    let limited: Vec<GpuRay> = (rays.random.iter().enumerate())
+        .map(|(i, r)| GpuRay {
+            t_max: size_of_scene * ((i % 7) as f32 + 0.5) / 7.0,
+            ..*r
+        })
+        .collect();
     // The share of rays the kernel should walk in packets on lavapipe: all camera and
     // shadow rays but those of packets that straddle an octant, three in four of the mixed
     // list; the random rays take refilled invocations.
@@ -63,6 +73,9 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
         ("primary", &rays.primary[..], TRACE_CLOSEST, 0.9),
         ("primary short", short, TRACE_CLOSEST, 0.9),
         ("shadow", &rays.shadow[..], TRACE_ANY, 0.9),
+        // Shadow rays end at their light: closest hits within a finite limit.
+        ("shadow closest", &rays.shadow[..], TRACE_CLOSEST, 0.9),
+        ("random limited", &limited[..], TRACE_CLOSEST, 0.0),
         ("random", &rays.random[..], TRACE_CLOSEST, 0.0),
         ("random any", &rays.random[..], TRACE_ANY, 0.0),
         // Fewer rays than one workgroup's invocations.
@@ -124,7 +137,8 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
                 .filter(|(g, c)| {
                     g.kind != c.kind
                         || g.index != c.index
-                        || (g.t - c.t).abs() > 1e-5 * c.t.abs().max(1.0)
+                        // Equal (a miss's infinity), or close; a NaN differs.
+                        || (g.t != c.t && !((g.t - c.t).abs() <= 1e-5 * c.t.abs().max(1.0)))
                 })
                 .count();
             eprintln!(
