@@ -43,7 +43,11 @@ fn a_storage_buffer_over_the_limit_is_refused_with_the_numbers() {
     let message = renderer.render(&prepared).unwrap_err().to_string();
     assert!(message.contains("too large"), "{message}");
     assert!(message.contains("maxStorageBufferRange"), "{message}");
-    assert!(message.contains("vertex colours buffer needs"), "{message}");
+    // The array's size and the limit, each where it belongs.
+    assert!(
+        message.contains("vertex colours buffer needs 14.1 KiB, the device allows 4.0 KiB"),
+        "{message}"
+    );
 }
 
 #[test]

@@ -29,8 +29,9 @@ fn pixels(name: &str) -> Vec<u8> {
     image::open(dir().join(name)).unwrap().to_rgb8().into_raw()
 }
 
+/// Whether the GPU half runs: under CI a missing device fails the test instead.
 fn gpu_present() -> bool {
-    specula::gpu::Renderer::new(&Default::default()).is_ok()
+    common::gpu_renderer(&Default::default(), "the GPU tile tests").is_some()
 }
 
 #[test]
