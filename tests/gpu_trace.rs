@@ -135,10 +135,9 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
                 .iter()
                 .zip(&cpu)
                 .filter(|(g, c)| {
-                    g.kind != c.kind
-                        || g.index != c.index
-                        // Equal (a miss's infinity), or close; a NaN differs.
-                        || (g.t != c.t && !((g.t - c.t).abs() <= 1e-5 * c.t.abs().max(1.0)))
+                    // Equal (a miss's infinity), or close; a NaN is neither.
+                    let close = g.t == c.t || (g.t - c.t).abs() <= 1e-5 * c.t.abs().max(1.0);
+                    g.kind != c.kind || g.index != c.index || !close
                 })
                 .count();
             eprintln!(
