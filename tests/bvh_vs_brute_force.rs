@@ -386,14 +386,17 @@ fn coherent_queries(rng: &mut Lcg, triangles: &[[Vec3; 3]], lo: Vec3, hi: Vec3) 
     } else {
         0.0
     };
-    let t_max = if rng.unit() < 0.25 {
-        rng.range(0.0, extent)
-    } else {
-        f32::INFINITY
-    };
+    // Half the packets give each lane its own limit, short or infinite: a packet's
+    // lanes must not share one.
+    let limited = rng.unit() < 0.5;
     (0..LANES)
         .map(|i| {
             let (x, y) = ((i % 4) as f32 - 1.5, (i / 4) as f32 - 0.5);
+            let t_max = if limited && rng.unit() < 0.6 {
+                rng.range(0.0, extent)
+            } else {
+                f32::INFINITY
+            };
             Query {
                 ray: Ray {
                     origin: eye + origin_spacing * (x * right + y * up),
