@@ -259,7 +259,7 @@ fn renders_and_traces_alike(a: &mut Renderer, b: &mut Renderer, what: &str) {
     }
     let bounds = scene.bounds();
     let rays =
-        specula::bench::BenchScene::new("Duck".into(), &prepared, (bounds.min, bounds.max), 500);
+        specula::bench::BenchScene::new("Duck".into(), &prepared, (bounds.min, bounds.max), 5000);
     let mode = specula::layout::TRACE_CLOSEST;
     let (hits_a, _) = a.trace(&prepared, &rays.random, mode).unwrap();
     let (hits_b, _) = b.trace(&prepared, &rays.random, mode).unwrap();
@@ -376,7 +376,8 @@ fn auto_prefers_a_hardware_gpu_and_otherwise_the_cpu_backend() {
 #[test]
 fn one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does() {
     // The Gouraud pass covers the Duck's vertices in dispatches of one workgroup each,
-    // each starting at its own vertex (tests/gpu_trace.rs slices the trace kernel's).
+    // each starting at its own vertex, and the 5000 random rays take two dispatches of
+    // refilled invocations (tests/gpu_trace.rs slices the trace kernel's lists further).
     let Some((mut whole, mut sliced)) = default_and(|o| o.dispatch_group_limit = Some(1)) else {
         return;
     };
