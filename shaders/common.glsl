@@ -342,6 +342,14 @@ uvec2 spread_group() {
     return uvec2(gl_WorkGroupID.x, gl_WorkGroupID.y * not_inlined(tile.group_stride) % gl_NumWorkGroups.y);
 }
 
+// The invocation's place in a list dispatched in spread rows of one-dimensional
+// workgroups (the trace kernel's one ray or packet an invocation, the layout kernel's
+// elements: Renderer::record_trace).
+uint list_invocation() {
+    uvec2 group = spread_group();
+    return (group.y * gl_NumWorkGroups.x + group.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
+}
+
 // Traversal stack entries, set from the BVH's real depth at pipeline creation.
 layout(constant_id = SPEC_STACK_SIZE) const uint STACK_SIZE = 64;
 // Ray stack entries of the Whitted walk, the scene's max_depth plus one: lavapipe zeroes

@@ -25,10 +25,12 @@ layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer TextureCopy
 layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer TexelCopy { vec4 texel_copy[]; };
 
 void main() {
-    if (gl_GlobalInvocationID.x >= not_inlined(tile.width)) {
+    // Dispatched as the trace kernel's one ray an invocation is.
+    uint invocation = list_invocation();
+    if (invocation >= not_inlined(tile.width)) {
         return;
     }
-    uint i = tile.origin_x + gl_GlobalInvocationID.x;
+    uint i = tile.origin_x + invocation;
     switch (not_inlined(tile.height)) {
     case BINDING_NODES:
         node_copy[i] = load_node(i);

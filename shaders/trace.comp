@@ -145,8 +145,7 @@ void main() {
         return;
     }
     // One ray or packet per invocation, the workgroups spread over the list.
-    uvec2 group = spread_group();
-    uint invocation = (group.y * gl_NumWorkGroups.x + group.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
+    uint invocation = list_invocation();
     if (not_inlined(tile.origin_y) == 1u) {
         if (invocation < count) {
             trace_one(tile.origin_x + invocation, not_inlined(tile.height));
