@@ -209,9 +209,10 @@ fn crops_of_coplanar_faces_equal_the_whole_frame_on_the_cpu() {
     // Both meshes show: the generated scene is the one meant.
     let whole = pixels("zfight-whole.png");
     let (red, blue) = whole.chunks(3).fold((0, 0), |(r, b), p| {
+        let (red, blue) = (u32::from(p[0]), u32::from(p[2]));
         (
-            r + usize::from(p[0] > 2 * p[2]),
-            b + usize::from(p[2] > 2 * p[0]),
+            r + usize::from(red > 2 * blue),
+            b + usize::from(blue > 2 * red),
         )
     });
     assert!(
