@@ -133,8 +133,6 @@ uint byte_of(uvec2 bytes, uint c) {
 // "Physically Based Rendering", 4th ed., 6.8.2).
 const float SLAB_FAR_SCALE = 1.0000008;
 
-// The hit mask of node n's children within (0, t_max): for each inner child hit, its
-// order bit in the top byte; for each leaf hit, its triangles' bits in the low 24.
 // Child c's box in its node's grid: the quantized planes, 0 to 255 on each axis.
 void child_box(GpuWideNode n, uint c, out vec3 lo, out vec3 hi) {
     lo = vec3(float(byte_of(n.min_x, c)), float(byte_of(n.min_y, c)), float(byte_of(n.min_z, c)));
@@ -161,6 +159,8 @@ uint child_hit_bits(uint meta, uint octant) {
     return ((meta >> 5u) & 7u) << bit_index;
 }
 
+// The hit mask of node n's children within (0, t_max): for each inner child hit, its
+// order bit in the top byte; for each leaf hit, its triangles' bits in the low 24.
 uint intersect_children(GpuWideNode n, vec3 origin, vec3 inv_dir, uint octant, float t_max) {
     uvec3 e = (uvec3(n.e_imask, n.e_imask >> 8u, n.e_imask >> 16u) & 0xffu) << 23u;
     vec3 scale = uintBitsToFloat(e) * inv_dir;

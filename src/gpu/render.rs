@@ -166,12 +166,12 @@ impl Bound<'_> {
             .expect("buffer created by upload")
     }
 
-    fn view(&self, binding: u32) -> Option<vk::BufferView> {
+    fn view(&self, binding: u32) -> Option<&vk::BufferView> {
         self.0.iter().find_map(|part| {
             part.views
                 .iter()
                 .find(|(b, _)| *b == binding)
-                .map(|(_, view)| *view)
+                .map(|(_, view)| view)
         })
     }
 
@@ -769,9 +769,6 @@ impl Renderer {
                     )
                 })
                 .collect();
-            let views: Vec<(u32, vk::BufferView)> = (0..BINDING_COUNT)
-                .filter_map(|b| Some((b, buffers.view(b)?)))
-                .collect();
             let writes = infos
                 .iter()
                 .map(|(binding, info)| {
@@ -783,11 +780,10 @@ impl Renderer {
                         return Ok(write.buffer_info(std::slice::from_ref(info)));
                     }
                     // `try_upload` makes a view for every texel binding; a miss is a bug.
-                    let view = views
-                        .iter()
-                        .find(|(b, _)| b == binding)
+                    let view = buffers
+                        .view(*binding)
                         .ok_or_else(|| Error::Gpu(format!("binding {binding} has no view")))?;
-                    Ok(write.texel_buffer_view(std::slice::from_ref(&view.1)))
+                    Ok(write.texel_buffer_view(std::slice::from_ref(view)))
                 })
                 .collect::<Result<Vec<vk::WriteDescriptorSet>, Error>>()?;
             // SAFETY: every buffer in `writes` is alive; the set is not in use.
@@ -972,23 +968,20 @@ impl Renderer {
             };
             for tile_y in (first_row..last_row).step_by(size as usize) {
                 for tile_x in (crop.x0..crop.x1).step_by(size as usize) {
+                    let (width, height) = (size.min(crop.x1 - tile_x), size.min(last_row - tile_y));
+                    let groups = [
+                        width.div_ceil(RENDER_WORKGROUP_WIDTH),
+                        height.div_ceil(RENDER_WORKGROUP_HEIGHT),
+                    ];
                     let tile = GpuTile {
                         origin_x: tile_x,
                         origin_y: tile_y,
-                        width: size.min(crop.x1 - tile_x),
-                        height: size.min(last_row - tile_y),
+                        width,
+                        height,
                         output_first_pixel: first_row * scene.width(),
                         aov,
-                        group_stride: 1,
-                        _pad: 0,
-                    };
-                    let groups = [
-                        tile.width.div_ceil(RENDER_WORKGROUP_WIDTH),
-                        tile.height.div_ceil(RENDER_WORKGROUP_HEIGHT),
-                    ];
-                    let tile = GpuTile {
                         group_stride: self.group_stride(groups[1]),
-                        ..tile
+                        _pad: 0,
                     };
                     self.push_and_dispatch(cb, &tile, groups);
                 }
@@ -1145,10 +1138,12 @@ impl ResidentScene<'_, '_> {
                 readback_bytes: hit_bytes,
             }),
         )?;
+        // Each chunk is bound at a dynamic offset with this many rays.
+        let bound = chunk.min(rays.len().max(1));
         let ranges = DynamicRanges {
             output: 16,
-            rays: (chunk.min(rays.len().max(1)) * size_of::<GpuRay>()) as u64,
-            hits: (chunk.min(rays.len().max(1)) * size_of::<GpuRayHit>()) as u64,
+            rays: (bound * size_of::<GpuRay>()) as u64,
+            hits: (bound * size_of::<GpuRayHit>()) as u64,
         };
         let scene_buffers = self.buffers.as_ref().expect("alive until dropped");
         let result = renderer
