@@ -1,34 +1,33 @@
-//! Compiles `shaders/*.comp` to SPIR-V with shaderc (glslang), handing it every constant of
-//! `src/layout.rs` as a macro definition. A GLSL error fails the build with glslang's
-//! message and line.
+//! Writes the GLSL header `abi.glsl` from `src/abi` (every struct, constant, binding and
+//! push constant the kernels share with the host) and compiles the kernels of
+//! `shaders/` to SPIR-V with shaderc (glslang). A GLSL error fails the build with
+//! glslang's message and line.
 
 use std::path::{Path, PathBuf};
 
-#[path = "src/layout.rs"]
+#[path = "src/abi/mod.rs"]
 #[allow(dead_code)]
-mod layout;
+mod abi;
+#[path = "src/abi/glsl.rs"]
+mod glsl;
 
-/// Entry points: (source in shaders/, SPIR-V name in OUT_DIR). Each is compiled twice:
-/// reading the scene's arrays through storage texel buffers (`STORAGE_TEXELS` defined,
-/// into `<name>.spv`) and through uniform texel buffers (into
-/// `<name>-uniform-texels.spv`), for devices with too few storage image descriptors
-/// (`gpu::pipeline::TexelBuffers`).
+/// The header's name in `#include` and in `OUT_DIR`.
+const HEADER: &str = "abi.glsl";
+
+/// Each kernel is compiled twice: reading the scene's arrays through storage texel buffers
+/// (`STORAGE_TEXELS` defined, into `<stem>.spv`) and through uniform texel buffers (into
+/// `<stem>-uniform-texels.spv`), for devices with too few storage image descriptors
+/// (`gpu::bindings::TexelBuffers`).
 ///
 /// They are compiled without spirv-opt: the driver's compiler optimises anyway, and on
-/// lavapipe the optimised SPIR-V of the render kernel ran 1.6 times slower (0.64 s
-/// against 0.41 s for a 1920×1080 frame of a sphere and a plane). Unoptimised SPIR-V
-/// also keeps every name, which tests/layout.rs reads struct offsets by.
-const SHADERS: &[(&str, &str)] = &[
-    ("render.comp", "render.spv"),
-    ("vertex.comp", "vertex.spv"),
-    ("trace.comp", "trace.spv"),
-    ("layout.comp", "layout.spv"),
-];
+/// lavapipe the optimised SPIR-V of the render kernel ran slower (docs/performance.md).
+/// Unoptimised SPIR-V also keeps every name, which the layout test reads offsets by.
+const VARIANTS: [(bool, &str); 2] = [(true, ""), (false, "-uniform-texels")];
 
 fn main() {
     let shader_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
-    println!("cargo:rerun-if-changed=src/layout.rs");
+    println!("cargo:rerun-if-changed=src/abi");
     println!("cargo:rerun-if-changed=shaders");
     let mut sources: Vec<_> = std::fs::read_dir(&shader_dir)
         .expect("shaders/ exists")
@@ -39,61 +38,81 @@ fn main() {
         println!("cargo:rerun-if-changed={}", source.display());
     }
 
+    let header = glsl::header();
+    let header_path = out_dir.join(HEADER);
+    std::fs::write(&header_path, &header).expect("OUT_DIR is writable");
+
     let compiler = shaderc::Compiler::new().expect("shaderc initialises");
-    let variants = [(true, ""), (false, "-uniform-texels")];
-    for (&(source_name, spv_name), (storage_texels, suffix)) in SHADERS
-        .iter()
-        .flat_map(|shader| variants.iter().map(move |v| (shader, *v)))
-    {
-        let spv_name = spv_name.replace(".spv", &format!("{suffix}.spv"));
-        let path = shader_dir.join(source_name);
-        let text =
-            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mut options = shaderc::CompileOptions::new().expect("shaderc options");
-        options.set_target_env(
-            shaderc::TargetEnv::Vulkan,
-            shaderc::EnvVersion::Vulkan1_1 as u32,
-        );
-        options.set_source_language(shaderc::SourceLanguage::GLSL);
-        options.set_optimization_level(shaderc::OptimizationLevel::Zero);
-        for (name, value) in layout::shader_defines() {
-            options.add_macro_definition(name, Some(&value));
-        }
-        if storage_texels {
-            options.add_macro_definition("STORAGE_TEXELS", None);
-        }
-        let include_dir = shader_dir.clone();
-        options.set_include_callback(move |requested, _kind, _from, _depth| {
-            let path = include_dir.join(requested);
-            std::fs::read_to_string(&path)
-                .map(|content| shaderc::ResolvedInclude {
-                    resolved_name: path.display().to_string(),
-                    content,
-                })
-                .map_err(|e| format!("{}: {e}", path.display()))
-        });
-        let artifact = compiler.compile_into_spirv(
-            &text,
-            shaderc::ShaderKind::Compute,
-            &path.display().to_string(),
-            "main",
-            Some(&options),
-        );
-        match artifact {
-            Ok(artifact) => {
-                if artifact.get_num_warnings() > 0 {
-                    println!(
-                        "cargo:warning={}",
-                        artifact.get_warning_messages().replace('\n', " | ")
-                    );
+    let mut spirv_table = String::from(
+        "// Generated by build.rs: each kernel's SPIR-V, in `abi::Kernel` order, reading the\n\
+         // scene through storage and through uniform texel buffers.\n\
+         pub(crate) const SPIRV: [[&[u8]; 2]; crate::abi::KERNELS.len()] = [\n",
+    );
+    for kernel in &abi::KERNELS {
+        let stem = kernel.source.trim_end_matches(".comp");
+        spirv_table.push_str("    [\n");
+        for (storage_texels, suffix) in VARIANTS {
+            let spv_name = format!("{stem}{suffix}.spv");
+            let path = shader_dir.join(kernel.source);
+            let text = std::fs::read_to_string(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let mut options = shaderc::CompileOptions::new().expect("shaderc options");
+            options.set_target_env(
+                shaderc::TargetEnv::Vulkan,
+                shaderc::EnvVersion::Vulkan1_1 as u32,
+            );
+            options.set_source_language(shaderc::SourceLanguage::GLSL);
+            options.set_optimization_level(shaderc::OptimizationLevel::Zero);
+            options.add_macro_definition(kernel.define, None);
+            if storage_texels {
+                options.add_macro_definition("STORAGE_TEXELS", None);
+            }
+            let include_dir = shader_dir.clone();
+            let (header_name, header_text) = (header_path.display().to_string(), header.clone());
+            options.set_include_callback(move |requested, _kind, _from, _depth| {
+                if requested == HEADER {
+                    return Ok(shaderc::ResolvedInclude {
+                        resolved_name: header_name.clone(),
+                        content: header_text.clone(),
+                    });
                 }
-                std::fs::write(out_dir.join(spv_name), artifact.as_binary_u8())
-                    .expect("OUT_DIR is writable");
+                let path = include_dir.join(requested);
+                std::fs::read_to_string(&path)
+                    .map(|content| shaderc::ResolvedInclude {
+                        resolved_name: path.display().to_string(),
+                        content,
+                    })
+                    .map_err(|e| format!("{}: {e}", path.display()))
+            });
+            let artifact = compiler.compile_into_spirv(
+                &text,
+                shaderc::ShaderKind::Compute,
+                &path.display().to_string(),
+                "main",
+                Some(&options),
+            );
+            match artifact {
+                Ok(artifact) => {
+                    if artifact.get_num_warnings() > 0 {
+                        println!(
+                            "cargo:warning={}",
+                            artifact.get_warning_messages().replace('\n', " | ")
+                        );
+                    }
+                    std::fs::write(out_dir.join(&spv_name), artifact.as_binary_u8())
+                        .expect("OUT_DIR is writable");
+                }
+                Err(e) => {
+                    eprintln!("GLSL compile error in {}:\n{e}", kernel.source);
+                    std::process::exit(1);
+                }
             }
-            Err(e) => {
-                eprintln!("GLSL compile error in {source_name}:\n{e}");
-                std::process::exit(1);
-            }
+            spirv_table.push_str(&format!(
+                "        include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{spv_name}\")),\n"
+            ));
         }
+        spirv_table.push_str("    ],\n");
     }
+    spirv_table.push_str("];\n");
+    std::fs::write(out_dir.join("spirv.rs"), spirv_table).expect("OUT_DIR is writable");
 }

@@ -9,10 +9,11 @@ use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
-use specula::bench::{BenchScene, cpu_trace_into};
+use specula::abi::{HitKind, Query};
+use specula::bench::BenchScene;
+use specula::cpu::trace_into as cpu_trace_into;
 use specula::cpu::traverse::{self, Hit, Ray};
 use specula::gpu::{ContextOptions, Renderer};
-use specula::layout::{TRACE_ANY, TRACE_CLOSEST};
 use specula::{RenderOptions, Scene, prepare};
 
 fn traversal(c: &mut Criterion) {
@@ -33,18 +34,18 @@ fn traversal(c: &mut Criterion) {
     let mut group = c.benchmark_group("FlightHelmet 512x512");
     group.sample_size(10);
     for (name, list, mode) in [
-        ("cpu primary", &rays.primary, TRACE_CLOSEST),
-        ("cpu shadow", &rays.shadow, TRACE_ANY),
-        ("cpu random", &rays.random, TRACE_CLOSEST),
+        ("cpu primary", &rays.primary, Query::Closest),
+        ("cpu shadow", &rays.shadow, Query::Any),
+        ("cpu random", &rays.random, Query::Closest),
     ] {
         group.throughput(Throughput::Elements(list.len() as u64));
-        let mut hits = vec![specula::layout::GpuRayHit::default(); list.len()];
+        let mut hits = vec![specula::abi::GpuRayHit::default(); list.len()];
         group.bench_function(name, |bench| {
             bench.iter(|| cpu_trace_into(&prepared, list, mode, &mut hits))
         });
     }
     // One thread, one ray at a time, on every so many of the same rays.
-    let one_by_one = |list: &[specula::layout::GpuRay], wide: bool| {
+    let one_by_one = |list: &[specula::abi::GpuRay], wide: bool| {
         let mut hits = 0u32;
         for r in list.iter().step_by((list.len() >> 16).max(1)) {
             let ray = Ray {
@@ -57,7 +58,7 @@ fn traversal(c: &mut Criterion) {
             } else {
                 traverse::traverse_closest(&prepared.nodes, &prepared.triangles, &ray, &mut hit);
             }
-            hits += (hit.kind != 0) as u32;
+            hits += (hit.kind != HitKind::None) as u32;
         }
         hits
     };
@@ -76,7 +77,7 @@ fn traversal(c: &mut Criterion) {
             group.throughput(Throughput::Elements(rays.primary.len() as u64));
             group.bench_function("gpu primary (with upload and read-back)", |bench| {
                 bench.iter(|| {
-                    gpu.trace(&prepared, &rays.primary, TRACE_CLOSEST)
+                    gpu.trace(&prepared, &rays.primary, Query::Closest)
                         .expect("trace")
                 })
             });

@@ -1,7 +1,10 @@
 #version 460
 #extension GL_EXT_samplerless_texture_functions : require
 // One invocation per pixel of the tile in the push constants: the Whitted ray tree of
-// each camera ray (shading with shadow rays at every hit), the mean over the samples. Mirrors src/cpu/mod.rs.
+// each camera ray (shading with shadow rays at every hit), the mean over the samples.
+// Mirrors src/cpu/mod.rs.
+
+#include "abi.glsl"
 
 layout(local_size_x = RENDER_WORKGROUP_WIDTH, local_size_y = RENDER_WORKGROUP_HEIGHT) in;
 
@@ -9,10 +12,9 @@ layout(local_size_x = RENDER_WORKGROUP_WIDTH, local_size_y = RENDER_WORKGROUP_HE
 #include "traverse.glsl"
 #include "shading.glsl"
 
-
-// The band of image rows this dispatch writes, bound at a dynamic offset (a whole image
-// may exceed maxStorageBufferRange): element 0 is pixel `tile.output_first_pixel`.
-layout(set = 0, binding = BINDING_OUTPUT, std430) writeonly buffer OutputBuffer { vec4 pixels[]; };
+// The output `pixels` is the band of image rows this dispatch writes, bound at a dynamic
+// offset (a whole image may exceed maxStorageBufferRange): its element 0 is pixel
+// push.output_first_pixel.
 
 Ray primary_ray(uint x, uint y, vec2 offset) {
     float px = 2.0 * (float(x) + offset.x) / float(frame.width) - 1.0;
@@ -27,19 +29,19 @@ Ray primary_ray(uint x, uint y, vec2 offset) {
 void main() {
     // Eight consecutive invocations (one SIMD row on lavapipe) cover a 4 x 2 block of
     // pixels rather than a row of eight: their rays stay closer together. The bit
-    // arithmetic is that of an 8 x 8 workgroup (src/layout.rs asserts it).
+    // arithmetic is that of an 8 x 8 workgroup (src/abi/kernels.rs asserts it).
     uint i = gl_LocalInvocationIndex;
     uvec2 in_group = uvec2((i >> 3u & 1u) * 4u + (i & 3u), (i >> 4u) * 2u + (i >> 2u & 1u));
-    uvec2 local = spread_group() * gl_WorkGroupSize.xy + in_group;
-    if (local.x >= not_inlined(tile.width) || local.y >= not_inlined(tile.height)) {
+    uvec2 local = spread_group(push.group_stride) * gl_WorkGroupSize.xy + in_group;
+    if (local.x >= not_inlined(push.width) || local.y >= not_inlined(push.height)) {
         return;
     }
-    uint x = tile.origin_x + local.x;
-    uint y = tile.origin_y + local.y;
+    uint x = push.origin_x + local.x;
+    uint y = push.origin_y + local.y;
     uint pixel_index = y * frame.width + x;
     if (FEATURE_AOV) {
-        vec4 value = vec4(aov_value(primary_ray(x, y, vec2(0.5)), not_inlined(tile.aov), pixel_index), 1.0);
-        pixels[pixel_index - tile.output_first_pixel] = value;
+        vec4 value = vec4(aov_value(primary_ray(x, y, vec2(0.5)), not_inlined(push.aov), pixel_index), 1.0);
+        pixels[pixel_index - push.output_first_pixel] = value;
         return;
     }
     vec3 sum = vec3(0.0);
@@ -47,5 +49,5 @@ void main() {
     for (uint s = 0u; s < spp; ++s) {
         sum += trace(primary_ray(x, y, pixel_sample_offset(pixel_index, s, spp)), pixel_index, s);
     }
-    pixels[pixel_index - tile.output_first_pixel] = vec4(sum / float(spp), 1.0);
+    pixels[pixel_index - push.output_first_pixel] = vec4(sum / float(spp), 1.0);
 }

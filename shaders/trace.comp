@@ -1,38 +1,21 @@
 #version 460
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
-// Ray queries without shading, for the benchmark workloads: closest hit or any hit (mode
-// in tile.height) for the rays of the input buffer, the first of this dispatch in
-// tile.origin_x and the count in tile.width. tile.origin_y says how invocations take the
-// rays (TraceScheme in src/gpu/render.rs): one each; a packet of TRACE_PACKET consecutive
-// rays each, which walk the tree together where they point into one octant; or, with
-// TRACE_REFILLED, one after another, each invocation taking its next ray as soon as its
-// last is done. Mirrors the CPU side in src/bench.rs, which runs the CPU's packet queries
-// on the same rays.
+// Ray queries without shading, for the benchmark workloads and the library's tracing:
+// closest hit or any hit (push.query) for the rays of the bound chunk, the first of this
+// dispatch at push.first_ray and push.ray_count of them. push.scheme says how invocations
+// take the rays (TraceScheme in src/abi/trace.rs): one each; a packet of TRACE_PACKET
+// consecutive rays each, which walk the tree together where they point into one octant;
+// or refilled, one after another, each invocation taking its next ray as soon as its last
+// is done. Mirrors the CPU side in src/bench.rs, which runs the CPU's packet queries on
+// the same rays.
 
-#define TRACE_PACKETS
+#include "abi.glsl"
 
 layout(local_size_x = TRACE_WORKGROUP_SIZE) in;
 
 #include "common.glsl"
 #include "traverse.glsl"
-
-struct GpuRay {
-    vec3 origin;
-    float t_max;
-    vec3 direction;
-    uint _pad;
-};
-
-struct GpuRayHit {
-    float t;
-    uint kind;
-    uint index;
-    uint walk;
-};
-
-layout(set = 0, binding = BINDING_RAYS, std430) readonly buffer RayBuffer { GpuRay rays[]; };
-layout(set = 0, binding = BINDING_RAY_HITS, std430) writeonly buffer RayHitBuffer { GpuRayHit ray_hits[]; };
 
 // The closest hit of the ray in slot `slot`, walked as `walk` says (WALK_*).
 void write_closest(uint slot, Hit hit, uint walk) {
@@ -47,108 +30,97 @@ void write_any(uint slot, bool blocked, uint walk) {
 }
 
 // Ray `index` of the buffer alone.
-void trace_one(uint index, uint mode) {
+void trace_one(uint index, uint query) {
     GpuRay r = rays[index];
     Ray ray = Ray(r.origin, r.direction);
-    if (mode == TRACE_ANY) {
+    if (query == QUERY_ANY) {
         write_any(index, any_hit(ray, r.t_max), WALK_ALONE);
     } else {
         write_closest(index, closest_hit(ray, r.t_max), WALK_ALONE);
     }
 }
 
+// Ray `index` of the dispatch as a refilled invocation takes it up: its hit with the
+// planes and spheres (for any hits, kind 1 where one blocks it), and the group its walk
+// of the tree starts from (none where it misses the tree or is blocked already).
+void start_refilled(uint index, uint query, out Ray ray, out vec3 inv_dir, out uint octant, out Hit hit,
+                    out uvec2 node_group) {
+    GpuRay r = rays[push.first_ray + index];
+    ray = Ray(r.origin, r.direction);
+    inv_dir = safe_inverse(ray.direction);
+    octant = octant_inverse(ray.direction);
+    if (query == QUERY_ANY) {
+        hit = hit_none(r.t_max);
+        if (any_hit_analytic(ray, r.t_max)) {
+            hit.kind = 1u;
+        }
+    } else {
+        hit = closest_hit_analytic(ray, r.t_max);
+    }
+    bool walk = not_inlined(frame.node_count) != 0u && !(query == QUERY_ANY && hit.kind != HIT_NONE)
+        && meets_root(ray.origin, inv_dir, hit.t);
+    node_group = walk ? ROOT_GROUP : uvec2(0u);
+}
+
 // Rays gl_GlobalInvocationID.x, and every `stride`-th after it, of this dispatch, one
-// after another: an invocation takes its next ray as soon as its last is done, rather
-// than idling until the slowest lane of its SIMD row is done.
-void trace_refilled(uint count, uint mode) {
+// after another: an invocation takes its next ray as soon as its last is done, within
+// the same walk of the tree, rather than idling until the slowest lane of its SIMD row
+// is done.
+void trace_refilled(uint count, uint query) {
     uint stride = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
     uint index = gl_GlobalInvocationID.x;
     if (index >= count) {
         return;
     }
-    bool fresh = true;
     Ray ray;
     vec3 inv_dir;
     uint octant;
     Hit hit;
+    uvec2 node_group;
     uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
-    uvec2 node_group = uvec2(0u);
-    for (;;) {
-        if (fresh) {
-            GpuRay r = rays[tile.origin_x + index];
-            ray = Ray(r.origin, r.direction);
-            inv_dir = safe_inverse(ray.direction);
-            octant = octant_inverse(ray.direction);
-            if (mode == TRACE_ANY) {
-                hit = hit_none(r.t_max);
-                if (any_hit_analytic(ray, r.t_max)) {
-                    hit.kind = 1u;
-                }
-            } else {
-                hit = closest_hit_analytic(ray, r.t_max);
-            }
-            bool walk = not_inlined(frame.node_count) != 0u && !(mode == TRACE_ANY && hit.kind != HIT_NONE)
-                && meets_root(ray.origin, inv_dir, hit.t);
-            node_group = walk ? uvec2(0u, 0x80000000u) : uvec2(0u);
-            stack_size = 0u;
-            fresh = false;
-        }
-        uvec2 triangle_group = uvec2(0u);
-        if ((node_group.y & 0xff000000u) != 0u) {
-            uint child = next_child(node_group, octant);
-            if ((node_group.y & 0xff000000u) != 0u) {
-                stack[stack_size++] = node_group;
-            }
-            visit_node(child, ray.origin, inv_dir, octant, hit.t, node_group, triangle_group);
-        }
-        bool done = false;
-        while (triangle_group.y != 0u) {
-            uint i = next_triangle(triangle_group);
-            vec3 tuv;
-            if (intersect_triangle(ray, load_triangle(i), hit.t, tuv)) {
-                if (mode == TRACE_ANY) {
-                    hit.kind = 1u;
-                    done = true;
-                    break;
-                }
-                hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
-            }
-        }
-        if (!done && (node_group.y & 0xff000000u) == 0u) {
-            if (stack_size == 0u) {
-                done = true;
-            } else {
-                node_group = stack[--stack_size];
-            }
-        }
-        if (done) {
-            uint slot = tile.origin_x + index;
-            if (mode == TRACE_ANY) {
-                write_any(slot, hit.kind != HIT_NONE, WALK_REFILLED);
-            } else {
-                write_closest(slot, hit, WALK_REFILLED);
-            }
-            index += stride;
-            if (index >= count) {
-                return;
-            }
-            fresh = true;
-        }
+    start_refilled(index, query, ray, inv_dir, octant, hit, node_group);
+#define WALK_VISIT(child) visit_node(child, ray.origin, inv_dir, octant, hit.t, node_group, triangle_group)
+    // An any-hit ray found blocked empties its walk, which ends it.
+#define WALK_TEST(slot)                                     \
+    if (hits_triangle(ray, slot, hit) && query == QUERY_ANY) { \
+        hit.kind = 1u;                                      \
+        triangle_group.y = 0u;                              \
+        node_group.y = 0u;                                  \
+        stack_size = 0u;                                    \
     }
+#define WALK_DONE                                                           \
+    uint slot = push.first_ray + index;                                     \
+    if (query == QUERY_ANY) {                                               \
+        write_any(slot, hit.kind != HIT_NONE, WALK_REFILLED);               \
+    } else {                                                                \
+        write_closest(slot, hit, WALK_REFILLED);                            \
+    }                                                                       \
+    index += stride;                                                        \
+    if (index >= count) {                                                   \
+        return;                                                             \
+    }                                                                       \
+    start_refilled(index, query, ray, inv_dir, octant, hit, node_group);    \
+    stack_size = 0u
+    WALK_WIDE_TREE(octant)
+#undef WALK_VISIT
+#undef WALK_TEST
+#undef WALK_DONE
 }
 
 void main() {
-    uint count = not_inlined(tile.width);
-    if (not_inlined(tile.origin_y) == TRACE_REFILLED) {
-        trace_refilled(count, not_inlined(tile.height));
+    uint count = not_inlined(push.ray_count);
+    uint scheme = not_inlined(push.scheme);
+    uint query = not_inlined(push.query);
+    if (scheme == TRACE_SCHEME_REFILLED) {
+        trace_refilled(count, query);
         return;
     }
     // One ray or packet per invocation, the workgroups spread over the list.
-    uint invocation = list_invocation();
-    if (not_inlined(tile.origin_y) == 1u) {
+    uint invocation = list_invocation(push.group_stride);
+    if (scheme == TRACE_SCHEME_ONE) {
         if (invocation < count) {
-            trace_one(tile.origin_x + invocation, not_inlined(tile.height));
+            trace_one(push.first_ray + invocation, query);
         }
         return;
     }
@@ -156,8 +128,7 @@ void main() {
     if (first >= count) {
         return;
     }
-    uint base = tile.origin_x + first;
-    uint mode = not_inlined(tile.height);
+    uint base = push.first_ray + first;
     Ray packet[TRACE_PACKET];
     float t_max[TRACE_PACKET];
     bool same_octant = true;
@@ -171,11 +142,11 @@ void main() {
     // Rays in different octants are faster one by one, as on the CPU (src/cpu/packet.rs).
     if (!same_octant) {
         for (uint k = 0u; k < min(TRACE_PACKET, count - first); ++k) {
-            trace_one(base + k, mode);
+            trace_one(base + k, query);
         }
         return;
     }
-    if (mode == TRACE_ANY) {
+    if (query == QUERY_ANY) {
         uint analytic = 0u;
         [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
             if (any_hit_analytic(packet[k], t_max[k])) {

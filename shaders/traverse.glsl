@@ -2,11 +2,6 @@
 // The queries and the primitive tests of src/cpu/traverse.rs; the tree walked is the
 // GPU's compressed eight-wide one (GpuWideNode), where the CPU walks the binary tree.
 
-const uint HIT_NONE = 0u;
-const uint HIT_TRIANGLE = 1u;
-const uint HIT_SPHERE = 2u;
-const uint HIT_PLANE = 3u;
-
 struct Ray {
     vec3 origin;
     vec3 direction;
@@ -220,78 +215,72 @@ uint next_triangle(inout uvec2 group) {
     return group.x + k;
 }
 
-void traverse_closest(Ray ray, inout Hit hit) {
+// The walk of the wide tree, written once for every query and kind of ray (obvhs's
+// traverse! macro is the model). The caller declares `node_group` (the children of the
+// node visited last that are still to enter, nearest first for the octant), `stack` and
+// `stack_size` (the groups put aside), and defines three hooks: WALK_VISIT(child) sets
+// node_group and triangle_group from node `child`, the children and triangles its rays
+// meet; WALK_TEST(slot) tests the triangle in `slot` (and may leave the walk, or empty it
+// to end it); WALK_DONE runs when no group is left, and leaves the walk or starts
+// another ray (the trace kernel's refilled invocations).
+#define WALK_WIDE_TREE(octant)                                      \
+    for (;;) {                                                      \
+        uvec2 triangle_group = uvec2(0u);                           \
+        if ((node_group.y & 0xff000000u) != 0u) {                   \
+            uint child = next_child(node_group, octant);            \
+            if ((node_group.y & 0xff000000u) != 0u) {               \
+                stack[stack_size++] = node_group;                   \
+            }                                                       \
+            WALK_VISIT(child);                                      \
+        }                                                           \
+        while (triangle_group.y != 0u) {                            \
+            WALK_TEST(next_triangle(triangle_group));               \
+        }                                                           \
+        if ((node_group.y & 0xff000000u) == 0u) {                   \
+            if (stack_size == 0u) {                                 \
+                WALK_DONE;                                          \
+            } else {                                                \
+                node_group = stack[--stack_size];                   \
+            }                                                       \
+        }                                                           \
+    }
+
+// The group of the root alone, as the group of a parent above it would hold it.
+const uvec2 ROOT_GROUP = uvec2(0u, 0x80000000u);
+
+// Whether triangle `slot` is hit within (0, hit.t): then `hit` becomes it.
+bool hits_triangle(Ray ray, uint slot, inout Hit hit) {
+    vec3 tuv;
+    if (intersect_triangle(ray, load_triangle(slot), hit.t, tuv)) {
+        hit = Hit(tuv.x, HIT_TRIANGLE, slot, tuv.y, tuv.z);
+        return true;
+    }
+    return false;
+}
+
+// One ray's walk of the tree: for its closest hit (any_hit false: `hit` takes each nearer
+// triangle within (0, hit.t)), or for whether a triangle blocks it within (0, hit.t)
+// (any_hit true: the answer). The callers pass any_hit as a constant, so each inlined
+// copy keeps only its own query's code.
+bool walk_single(Ray ray, inout Hit hit, bool any_hit) {
     if (not_inlined(frame.node_count) == 0u) {
-        return;
+        return false;
     }
     vec3 inv_dir = safe_inverse(ray.direction);
     if (!meets_root(ray.origin, inv_dir, hit.t)) {
-        return;
-    }
-    uint octant = octant_inverse(ray.direction);
-    uvec2 stack[STACK_SIZE];
-    uint stack_size = 0u;
-    // The root alone, as the group of a parent above it.
-    uvec2 node_group = uvec2(0u, 0x80000000u);
-    for (;;) {
-        uvec2 triangle_group = uvec2(0u);
-        if ((node_group.y & 0xff000000u) != 0u) {
-            uint child = next_child(node_group, octant);
-            if ((node_group.y & 0xff000000u) != 0u) {
-                stack[stack_size++] = node_group;
-            }
-            visit_node(child, ray.origin, inv_dir, octant, hit.t, node_group, triangle_group);
-        }
-        while (triangle_group.y != 0u) {
-            uint i = next_triangle(triangle_group);
-            vec3 tuv;
-            if (intersect_triangle(ray, load_triangle(i), hit.t, tuv)) {
-                hit = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
-            }
-        }
-        if ((node_group.y & 0xff000000u) == 0u) {
-            if (stack_size == 0u) {
-                return;
-            }
-            node_group = stack[--stack_size];
-        }
-    }
-}
-
-bool traverse_any(Ray ray, float t_max) {
-    if (not_inlined(frame.node_count) == 0u) {
-        return false;
-    }
-    vec3 inv_dir = safe_inverse(ray.direction);
-    if (!meets_root(ray.origin, inv_dir, t_max)) {
         return false;
     }
     uint octant = octant_inverse(ray.direction);
     uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
-    uvec2 node_group = uvec2(0u, 0x80000000u);
-    for (;;) {
-        uvec2 triangle_group = uvec2(0u);
-        if ((node_group.y & 0xff000000u) != 0u) {
-            uint child = next_child(node_group, octant);
-            if ((node_group.y & 0xff000000u) != 0u) {
-                stack[stack_size++] = node_group;
-            }
-            visit_node(child, ray.origin, inv_dir, octant, t_max, node_group, triangle_group);
-        }
-        while (triangle_group.y != 0u) {
-            vec3 tuv;
-            if (intersect_triangle(ray, load_triangle(next_triangle(triangle_group)), t_max, tuv)) {
-                return true;
-            }
-        }
-        if ((node_group.y & 0xff000000u) == 0u) {
-            if (stack_size == 0u) {
-                return false;
-            }
-            node_group = stack[--stack_size];
-        }
-    }
+    uvec2 node_group = ROOT_GROUP;
+#define WALK_VISIT(child) visit_node(child, ray.origin, inv_dir, octant, hit.t, node_group, triangle_group)
+#define WALK_TEST(slot) if (hits_triangle(ray, slot, hit) && any_hit) { return true; }
+#define WALK_DONE return false
+    WALK_WIDE_TREE(octant)
+#undef WALK_VISIT
+#undef WALK_TEST
+#undef WALK_DONE
 }
 
 // The closest hit of a ray with the planes and spheres, within (0, t_max).
@@ -316,7 +305,7 @@ Hit closest_hit_analytic(Ray ray, float t_max) {
 
 Hit closest_hit(Ray ray, float t_max) {
     Hit hit = closest_hit_analytic(ray, t_max);
-    traverse_closest(ray, hit);
+    walk_single(ray, hit, false);
     return hit;
 }
 
@@ -340,10 +329,14 @@ bool any_hit_analytic(Ray ray, float t_max) {
 }
 
 bool any_hit(Ray ray, float t_max) {
-    return any_hit_analytic(ray, t_max) || traverse_any(ray, t_max);
+    if (any_hit_analytic(ray, t_max)) {
+        return true;
+    }
+    Hit hit = hit_none(t_max);
+    return walk_single(ray, hit, true);
 }
 
-#ifdef TRACE_PACKETS
+#ifdef KERNEL_TRACE
 // Packets: TRACE_PACKET rays of one invocation walk the tree as one, each node's children
 // tested against every ray of the packet and entered where any ray meets them; each
 // triangle is tested against every ray. lavapipe runs an invocation's vectors component
@@ -395,6 +388,26 @@ void visit_node_packet(uint child, Ray rays[TRACE_PACKET], vec3 inv_dirs[TRACE_P
     triangle_group = uvec2(n.primitive_base, hit_mask & 0x00ffffffu);
 }
 
+// Triangle `slot` against every ray of a packet: for closest hits (any_hit false), each
+// ray's hit and t_max take it where it is nearer; for any hits (any_hit true), the rays it
+// blocks join `blocked`, their t_max becoming -1, which no box or triangle meets.
+void test_packet(uint slot, Ray rays[TRACE_PACKET], inout float t_max[TRACE_PACKET], inout Hit hits[TRACE_PACKET],
+                 inout uint blocked, bool any_hit) {
+    GpuTriangle tri = load_triangle(slot);
+    [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
+        vec3 tuv;
+        if (intersect_triangle(rays[k], tri, t_max[k], tuv)) {
+            if (any_hit) {
+                blocked |= 1u << k;
+                t_max[k] = -1.0;
+            } else {
+                t_max[k] = tuv.x;
+                hits[k] = Hit(tuv.x, HIT_TRIANGLE, slot, tuv.y, tuv.z);
+            }
+        }
+    }
+}
+
 // The walk of a packet's rays through the tree, for its closest hits (any_hit false:
 // hits[k] and t_max[k] take each nearer triangle) or for the rays a triangle blocks
 // (any_hit true: bits added to `blocked`, the rays already blocked, whose t_max must be -1;
@@ -421,42 +434,15 @@ uint walk_packet(Ray rays[TRACE_PACKET], inout float t_max[TRACE_PACKET], inout 
     uint octant = octant_inverse(rays[0].direction);
     uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
-    uvec2 node_group = uvec2(0u, 0x80000000u);
-    for (;;) {
-        uvec2 triangle_group = uvec2(0u);
-        if ((node_group.y & 0xff000000u) != 0u) {
-            uint child = next_child(node_group, octant);
-            if ((node_group.y & 0xff000000u) != 0u) {
-                stack[stack_size++] = node_group;
-            }
-            visit_node_packet(child, rays, inv_dirs, octant, t_max, node_group, triangle_group);
-        }
-        while (triangle_group.y != 0u) {
-            uint i = next_triangle(triangle_group);
-            GpuTriangle tri = load_triangle(i);
-            [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
-                vec3 tuv;
-                if (intersect_triangle(rays[k], tri, t_max[k], tuv)) {
-                    if (any_hit) {
-                        blocked |= 1u << k;
-                        t_max[k] = -1.0;
-                    } else {
-                        t_max[k] = tuv.x;
-                        hits[k] = Hit(tuv.x, HIT_TRIANGLE, i, tuv.y, tuv.z);
-                    }
-                }
-            }
-            if (any_hit && blocked == all_rays) {
-                return blocked;
-            }
-        }
-        if ((node_group.y & 0xff000000u) == 0u) {
-            if (stack_size == 0u) {
-                return blocked;
-            }
-            node_group = stack[--stack_size];
-        }
-    }
+    uvec2 node_group = ROOT_GROUP;
+#define WALK_VISIT(child) visit_node_packet(child, rays, inv_dirs, octant, t_max, node_group, triangle_group)
+#define WALK_TEST(slot) test_packet(slot, rays, t_max, hits, blocked, any_hit); \
+    if (any_hit && blocked == all_rays) { return blocked; }
+#define WALK_DONE return blocked
+    WALK_WIDE_TREE(octant)
+#undef WALK_VISIT
+#undef WALK_TEST
+#undef WALK_DONE
 }
 
 // The closest hits of a packet's rays with the tree's triangles, each within (0, hits[k].t).

@@ -4,6 +4,8 @@
 // its normal (front colour) and with its normal flipped (back colour). Mirrors
 // shading::vertex_colors in src/shading.rs.
 
+#include "abi.glsl"
+
 layout(local_size_x = VERTEX_WORKGROUP_SIZE) in;
 
 #include "common.glsl"
@@ -11,10 +13,10 @@ layout(local_size_x = VERTEX_WORKGROUP_SIZE) in;
 #include "shading.glsl"
 
 void main() {
-    if (gl_GlobalInvocationID.x >= not_inlined(tile.width)) {
+    if (gl_GlobalInvocationID.x >= not_inlined(push.vertex_count)) {
         return;
     }
-    uint index = tile.origin_x + gl_GlobalInvocationID.x;
+    uint index = push.first_vertex + gl_GlobalInvocationID.x;
     if (index >= not_inlined(frame.vertex_count)) {
         return;
     }

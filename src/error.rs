@@ -1,4 +1,6 @@
 //! The library's error type: every failure a user can cause, with the context to fix it.
+//! Messages speak of the library (what is wrong and the numbers); the command line adds
+//! its flags' names where it maps an error to a flag.
 
 use std::path::{Path, PathBuf};
 
@@ -12,15 +14,65 @@ pub enum Error {
         path: PathBuf,
         error: std::io::Error,
     },
-    /// A scene file is malformed or describes something impossible.
+    /// A scene file (or a scene built in code, named by its source) is malformed or
+    /// describes something impossible.
     #[error("{}: {message}", path.display())]
     Scene { path: PathBuf, message: String },
-    /// A render parameter is impossible (a zero size, a frame buffer too large, ...).
+    /// A render setting is out of range: `message` starts with the value given.
+    #[error("{setting} {message}")]
+    Setting { setting: Setting, message: String },
+    /// The frame buffer and the BVH would need more host memory than
+    /// [`RenderOptions::max_memory`](crate::RenderOptions::max_memory) allows.
+    #[error(
+        "the frame buffer ({frame_mib} MiB for {pixels} pixels) and the BVH ({bvh_mib} MiB for {triangles} triangles) need about {total_mib} MiB, more than the limit of {limit_mib} MiB"
+    )]
+    MemoryLimit {
+        frame_mib: u64,
+        pixels: u64,
+        bvh_mib: u64,
+        triangles: usize,
+        total_mib: u64,
+        limit_mib: u64,
+    },
+    /// Any other impossible parameter (a zero size, a frame buffer too large, ...).
     #[error("{0}")]
     Parameter(String),
+    /// The scene or its image does not fit the Vulkan device: one of its limits or its
+    /// memory. (The CPU backend has neither.)
+    #[error("{0}")]
+    TooLargeForDevice(String),
+    /// No Vulkan device matches the one asked for (an index or part of a name) among the
+    /// `found` with a compute queue.
+    #[error("no Vulkan device matches {wanted:?} ({found} found)")]
+    NoSuchDevice { wanted: String, found: usize },
     /// The Vulkan backend could not start or failed while rendering.
     #[error("Vulkan: {0}")]
     Gpu(String),
+}
+
+/// A render setting an [`Error::Setting`] is about: a field of
+/// [`RenderOptions`](crate::RenderOptions), or a piece of a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Setting {
+    /// `RenderOptions::crop`.
+    Crop,
+    /// A tile of the frame ([`Crop::tile`](crate::Crop::tile)).
+    Tile,
+    /// `RenderOptions::spp`.
+    Spp,
+    /// `RenderOptions::max_depth`.
+    MaxDepth,
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Setting::Crop => "crop",
+            Setting::Tile => "tile",
+            Setting::Spp => "spp",
+            Setting::MaxDepth => "max_depth",
+        })
+    }
 }
 
 impl Error {
@@ -35,6 +87,13 @@ impl Error {
         Error::Io {
             path: path.to_path_buf(),
             error,
+        }
+    }
+
+    pub(crate) fn setting(setting: Setting, message: impl Into<String>) -> Error {
+        Error::Setting {
+            setting,
+            message: message.into(),
         }
     }
 }

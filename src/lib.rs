@@ -2,7 +2,7 @@
 //! and a CPU reference renderer that agree within a stated tolerance.
 //!
 //! A [`scene::Scene`] (loaded from TOML or glTF, or built in code) is flattened by
-//! [`prepared::prepare`] into the arrays both backends read; [`cpu::render`] and
+//! [`prepare()`] into the arrays both backends read; [`cpu::render`] and
 //! [`gpu::Renderer`] turn those into an [`image_io::Image`]. [`render`] does all of it
 //! in one call:
 //!
@@ -13,38 +13,28 @@
 //! # Ok::<(), specula::Error>(())
 //! ```
 
+pub mod abi;
 pub mod bench;
 pub mod bvh;
 pub mod compare;
 pub mod cpu;
+pub mod engine;
 pub mod error;
 pub mod gpu;
 pub mod image_io;
-pub mod layout;
-pub mod prepared;
-pub mod sampling;
+pub mod prepare;
 pub mod scene;
-pub mod shading;
-pub mod texture;
 pub mod tiles;
+pub mod units;
 
-pub use error::{Error, Result};
+#[cfg(test)]
+mod test_support;
+
+pub use engine::{Backend, Engine};
+pub use error::{Error, Result, Setting};
 pub use image_io::Image;
-pub use prepared::{PreparedScene, RenderOptions, prepare};
+pub use prepare::{Crop, PreparedScene, RenderOptions, prepare};
 pub use scene::Scene;
-
-/// Which renderer [`render`] uses.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Backend {
-    /// A hardware Vulkan device when one can be used, else the CPU backend (which is
-    /// faster than a Vulkan implementation running on the same processor).
-    #[default]
-    Auto,
-    /// The Vulkan compute backend on the preferred device; an error without one.
-    Gpu,
-    /// The CPU reference renderer.
-    Cpu,
-}
 
 /// Renders `scene` with `options` on `backend`: the image (of the crop, when the options
 /// ask for one) in linear RGB, and what the render measured.
@@ -53,16 +43,9 @@ pub fn render(
     options: &RenderOptions,
     backend: Backend,
 ) -> Result<(Image, RenderStats)> {
-    let prepared = prepare(scene, options)?;
-    let gpu = match backend {
-        Backend::Cpu => None,
-        Backend::Gpu => Some(gpu::Renderer::new(&Default::default())?),
-        Backend::Auto => gpu::Renderer::for_auto(&Default::default()).ok().flatten(),
-    };
-    match gpu {
-        Some(mut renderer) => renderer.render(&prepared),
-        None => Ok(cpu::render(&prepared, &|_| {})),
-    }
+    let mut engine = Engine::new(backend, &Default::default())?;
+    let prepared = engine.prepare(scene, options)?;
+    engine.render(&prepared, &|_| {})
 }
 
 /// What a render measured.

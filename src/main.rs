@@ -22,7 +22,7 @@ fn main() -> std::process::ExitCode {
     match cli::run(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            eprintln!("error: {}", cli::error_message(&e).replace('\n', " "));
             std::process::ExitCode::FAILURE
         }
     }

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
 use crate::image_io::{Image, png_samples, write_png_samples};
-use crate::prepared::{Crop, PreparedScene};
+use crate::prepare::{Crop, PreparedScene};
 
 /// The `tEXt` keyword of the metadata.
 pub const TEXT_KEYWORD: &str = "specula";

@@ -7,8 +7,9 @@ mod common;
 use std::path::Path;
 
 use glam::Vec3;
-use specula::cpu::traverse::{HIT_PLANE, HIT_SPHERE, closest_hit};
-use specula::layout::{AOV_ALBEDO, AOV_DEPTH, AOV_NORMAL, AOV_PRIMITIVE, AOV_SHADOW};
+use specula::abi::Aov;
+use specula::abi::HitKind;
+use specula::cpu::traverse::closest_hit;
 use specula::{RenderOptions, prepare};
 
 fn scene() -> specula::Scene {
@@ -44,32 +45,41 @@ fn scene() -> specula::Scene {
 fn known_answers_from_above() {
     // Looking straight down from y = 5: the plane is 5 away, the sphere's top 3 away.
     let prepared = prepare(&scene(), &RenderOptions::default()).unwrap();
-    let images: Vec<_> = [AOV_DEPTH, AOV_NORMAL, AOV_PRIMITIVE, AOV_ALBEDO, AOV_SHADOW]
-        .map(|aov| (aov, specula::cpu::render_aov(&prepared, aov)))
-        .into();
-    let at = |aov: u32, x: u32, y: u32| {
+    let images: Vec<_> = [
+        Aov::Depth,
+        Aov::Normal,
+        Aov::Primitive,
+        Aov::Albedo,
+        Aov::Shadow,
+    ]
+    .map(|aov| (aov, specula::cpu::render_aov(&prepared, aov)))
+    .into();
+    let at = |aov: Aov, x: u32, y: u32| {
         let (_, image) = images.iter().find(|(a, _)| *a == aov).expect("rendered");
         image.pixel(x, y)
     };
     let centre = (32, 32);
     // The pixel centre is 1/32 of a unit off the sphere's axis.
-    assert!((at(AOV_DEPTH, centre.0, centre.1).x - 3.0).abs() < 1e-3);
-    assert!((at(AOV_DEPTH, 1, 1).x - 5.0).abs() < 1e-5);
-    assert!((at(AOV_NORMAL, centre.0, centre.1) - Vec3::Y).length() < 0.05);
-    assert_eq!(at(AOV_NORMAL, 1, 1), Vec3::Y);
+    assert!((at(Aov::Depth, centre.0, centre.1).x - 3.0).abs() < 1e-3);
+    assert!((at(Aov::Depth, 1, 1).x - 5.0).abs() < 1e-5);
+    assert!((at(Aov::Normal, centre.0, centre.1) - Vec3::Y).length() < 0.05);
+    assert_eq!(at(Aov::Normal, 1, 1), Vec3::Y);
     assert_eq!(
-        at(AOV_PRIMITIVE, centre.0, centre.1),
-        Vec3::new(HIT_SPHERE as f32, 0.0, 0.0)
+        at(Aov::Primitive, centre.0, centre.1),
+        Vec3::new(HitKind::Sphere.code() as f32, 0.0, 0.0)
     );
     assert_eq!(
-        at(AOV_PRIMITIVE, 1, 1),
-        Vec3::new(HIT_PLANE as f32, 0.0, 0.0)
+        at(Aov::Primitive, 1, 1),
+        Vec3::new(HitKind::Plane.code() as f32, 0.0, 0.0)
     );
-    assert_eq!(at(AOV_ALBEDO, centre.0, centre.1), Vec3::new(0.9, 0.1, 0.1));
-    assert_eq!(at(AOV_ALBEDO, 1, 1), Vec3::splat(0.8));
+    assert_eq!(
+        at(Aov::Albedo, centre.0, centre.1),
+        Vec3::new(0.9, 0.1, 0.1)
+    );
+    assert_eq!(at(Aov::Albedo, 1, 1), Vec3::splat(0.8));
     // The light shines straight down: all that is seen from above is lit.
-    assert_eq!(at(AOV_SHADOW, centre.0, centre.1), Vec3::ONE);
-    assert_eq!(at(AOV_SHADOW, 1, 1), Vec3::ONE);
+    assert_eq!(at(Aov::Shadow, centre.0, centre.1), Vec3::ONE);
+    assert_eq!(at(Aov::Shadow, 1, 1), Vec3::ONE);
     // With the light low in the +x direction, the plane beside the sphere on -x is dark.
     let mut low = scene();
     low.lights[0].kind = specula::scene::LightKind::Directional {
@@ -77,9 +87,12 @@ fn known_answers_from_above() {
     };
     let prepared = prepare(&low, &RenderOptions::default()).unwrap();
     let ray = specula::cpu::primary_ray(&prepared, 12, 32, 0.5, 0.5);
-    assert_eq!(closest_hit(&prepared, &ray, f32::INFINITY).kind, HIT_PLANE);
     assert_eq!(
-        specula::cpu::render_aov(&prepared, AOV_SHADOW).pixel(12, 32),
+        closest_hit(&prepared, &ray, f32::INFINITY).kind,
+        HitKind::Plane
+    );
+    assert_eq!(
+        specula::cpu::render_aov(&prepared, Aov::Shadow).pixel(12, 32),
         Vec3::ZERO
     );
 }
@@ -96,7 +109,7 @@ fn gpu_aovs_match_the_cpu() {
         ..RenderOptions::default()
     };
     let prepared = prepare(&default, &options).unwrap();
-    let primitive = specula::cpu::render_aov(&prepared, AOV_PRIMITIVE);
+    let primitive = specula::cpu::render_aov(&prepared, Aov::Primitive);
     let (w, h) = (prepared.width() as i64, prepared.height() as i64);
     let interior = |i: usize| {
         let (x, y) = (i as i64 % w, i as i64 / w);
@@ -108,7 +121,13 @@ fn gpu_aovs_match_the_cpu() {
         })
     };
     // Every output from one upload of the scene, the last one also on its own.
-    let aovs = [AOV_DEPTH, AOV_PRIMITIVE, AOV_NORMAL, AOV_ALBEDO, AOV_SHADOW];
+    let aovs = [
+        Aov::Depth,
+        Aov::Primitive,
+        Aov::Normal,
+        Aov::Albedo,
+        Aov::Shadow,
+    ];
     let mut on_gpu: Vec<_> = gpu
         .render_aovs(&prepared, &aovs)
         .unwrap()
@@ -116,19 +135,19 @@ fn gpu_aovs_match_the_cpu() {
         .map(|(image, _)| image)
         .collect();
     assert_eq!(on_gpu.len(), aovs.len());
-    let (alone, _) = gpu.render_aov(&prepared, AOV_SHADOW).unwrap();
+    let (alone, _) = gpu.render_aov(&prepared, Aov::Shadow).unwrap();
     assert_eq!(alone.pixels, on_gpu[4].pixels);
     for ((aov, tolerance), on_gpu) in [
-        (AOV_DEPTH, 1e-4),
-        (AOV_PRIMITIVE, 0.0),
-        (AOV_NORMAL, 1.0 / 255.0),
-        (AOV_ALBEDO, 1.0 / 255.0),
+        (Aov::Depth, 1e-4),
+        (Aov::Primitive, 0.0),
+        (Aov::Normal, 1.0 / 255.0),
+        (Aov::Albedo, 1.0 / 255.0),
     ]
     .into_iter()
     .zip(&on_gpu)
     {
         let rendered;
-        let cpu = if aov == AOV_PRIMITIVE {
+        let cpu = if aov == Aov::Primitive {
             &primitive
         } else {
             rendered = specula::cpu::render_aov(&prepared, aov);
@@ -136,19 +155,19 @@ fn gpu_aovs_match_the_cpu() {
         };
         let mut edge_differences = 0;
         for (i, (g, c)) in on_gpu.pixels.iter().zip(&cpu.pixels).enumerate() {
-            let scale = if aov == AOV_DEPTH { c.x.max(1.0) } else { 1.0 };
+            let scale = if aov == Aov::Depth { c.x.max(1.0) } else { 1.0 };
             if (*g - *c).abs().max_element() > tolerance * scale {
-                assert!(!interior(i), "AOV {aov}, pixel {i}: GPU {g}, CPU {c}");
+                assert!(!interior(i), "AOV {aov:?}, pixel {i}: GPU {g}, CPU {c}");
                 edge_differences += 1;
             }
         }
         assert!(
             edge_differences as f64 <= 0.001 * cpu.pixels.len() as f64,
-            "AOV {aov}"
+            "AOV {aov:?}"
         );
     }
     // Shadow visibility may flip along shadow edges: the same bar as the image.
-    let cpu = specula::cpu::render_aov(&prepared, AOV_SHADOW);
+    let cpu = specula::cpu::render_aov(&prepared, Aov::Shadow);
     let on_gpu = on_gpu.pop().unwrap();
     let c = specula::compare::compare(&on_gpu, &cpu, false, &[2, 8]);
     assert!(
@@ -185,6 +204,6 @@ fn the_cli_writes_each_aov_beside_the_image() {
     for aov in ["depth", "normal", "albedo", "primitive", "shadow"] {
         let (w, h, _) =
             specula::image_io::read_rgb_f32(&dir.join(format!("frame.{aov}.exr"))).unwrap();
-        assert_eq!((w, h), (32, 18), "{aov}");
+        assert_eq!((w, h), (32, 18), "{aov:?}");
     }
 }

@@ -7,8 +7,8 @@ use std::path::Path;
 use std::process::Output;
 
 use glam::Vec3;
+use specula::abi::{GpuRay, GpuRayHit, GpuTriangle};
 use specula::cpu::traverse::{Ray, intersect_triangle};
-use specula::layout::{GpuRay, GpuRayHit, GpuTriangle};
 
 const DUCK: &str = "tests/data/Duck/Duck.gltf";
 

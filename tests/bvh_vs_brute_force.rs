@@ -16,14 +16,14 @@ use std::path::Path;
 
 use common::{Lcg, random_triangles};
 use glam::Vec3;
+use specula::abi::GpuTriangle;
+use specula::abi::HitKind;
 use specula::bvh::BvhPreset;
+use specula::bvh::MAX_BVH_DEPTH;
 use specula::cpu::bvh8;
 use specula::cpu::packet::{self, LANES};
 use specula::cpu::simd::{Level, levels};
-use specula::cpu::traverse::{
-    HIT_NONE, HIT_TRIANGLE, Hit, Ray, intersect_triangle, traverse_any, traverse_closest,
-};
-use specula::layout::{GpuTriangle, MAX_BVH_DEPTH};
+use specula::cpu::traverse::{Hit, Ray, intersect_triangle, traverse_any, traverse_closest};
 use specula::scene::{Mesh, Scene};
 use specula::{PreparedScene, RenderOptions};
 
@@ -222,7 +222,8 @@ fn check_closest(
     match brute_closest(scene, ray, t_max) {
         None => {
             assert_eq!(
-                hit.kind, HIT_NONE,
+                hit.kind,
+                HitKind::None,
                 "{what}: BVH hit {hit:?}, brute force none"
             );
             assert_eq!(hit.t, t_max, "{what}");
@@ -230,7 +231,8 @@ fn check_closest(
         }
         Some((t, index)) => {
             assert_eq!(
-                hit.kind, HIT_TRIANGLE,
+                hit.kind,
+                HitKind::Triangle,
                 "{what}: BVH missed, brute force t = {t}"
             );
             let found = prepared.triangles[hit.index as usize].scene_index;
@@ -563,7 +565,7 @@ fn empty_scene_has_no_nodes_and_no_hits() {
     };
     let mut hit = Hit::none(f32::INFINITY);
     traverse_closest(&prepared.nodes, &prepared.triangles, &ray, &mut hit);
-    assert_eq!(hit.kind, HIT_NONE);
+    assert_eq!(hit.kind, HitKind::None);
     assert!(!traverse_any(
         &prepared.nodes,
         &prepared.triangles,
@@ -632,7 +634,7 @@ fn a_leaf_longer_than_a_batch_keeps_the_scalar_loops_hit() {
         let (lo, hi) = corners.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
             (lo.min(p), hi.max(p))
         });
-        specula::layout::GpuBvhNode {
+        specula::bvh::BvhNode {
             aabb_min: lo.to_array(),
             first,
             aabb_max: hi.to_array(),
@@ -656,20 +658,20 @@ fn a_leaf_longer_than_a_batch_keeps_the_scalar_loops_hit() {
         let all: Vec<GpuTriangle> = long.iter().chain(&short).copied().collect();
         let (n, m) = (long.len() as u32, short.len() as u32);
         let nodes = [node(1, 0, &all), node(0, n, &long), node(n, m, &short)];
-        let wide = bvh8::Bvh8::collapse(&nodes).expect("a wide tree");
+        let wide = specula::bvh::eight::Bvh8::collapse(&nodes).expect("a wide tree");
         let mut expected = Hit::none(f32::INFINITY);
         for (i, tri) in all.iter().enumerate() {
             if let Some((t, u, v)) = intersect_triangle(&ray, tri, expected.t) {
                 expected = Hit {
                     t,
-                    kind: HIT_TRIANGLE,
+                    kind: HitKind::Triangle,
                     index: i as u32,
                     u,
                     v,
                 };
             }
         }
-        assert_eq!(expected.kind, HIT_TRIANGLE);
+        assert_eq!(expected.kind, HitKind::Triangle);
         for level in levels() {
             let mut hit = Hit::none(f32::INFINITY);
             bvh8::traverse_closest(level, &wide, &all, &ray, &mut hit);

@@ -5,7 +5,7 @@
 mod common;
 
 use specula::compare::compare;
-use specula::gpu::pipeline::TexelBuffers;
+use specula::gpu::TexelBuffers;
 use specula::gpu::{ContextOptions, Renderer};
 use specula::{PreparedScene, RenderOptions, prepare};
 
@@ -99,7 +99,7 @@ fn whole_and_tile(tile: u32) -> (PreparedScene, PreparedScene) {
         crop,
         ..RenderOptions::default()
     };
-    let crop = specula::prepared::Crop::tile(tile, 8, 1024, 1024).unwrap();
+    let crop = specula::prepare::Crop::tile(tile, 8, 1024, 1024).unwrap();
     (
         prepare(&scene, &options(None)).unwrap(),
         prepare(&scene, &options(Some(crop))).unwrap(),
@@ -245,22 +245,22 @@ fn renders_and_traces_alike(a: &mut Renderer, b: &mut Renderer, what: &str) {
     };
     let prepared = prepare(&scene, &options).unwrap();
     assert!(!prepared.textures.is_empty() && prepared.has_gouraud());
-    for aov in [specula::layout::AOV_COLOR, specula::layout::AOV_NORMAL] {
+    for aov in [specula::abi::Aov::Color, specula::abi::Aov::Normal] {
         let (image_a, _) = a.render_aov(&prepared, aov).unwrap();
         let (image_b, _) = b.render_aov(&prepared, aov).unwrap();
         assert_eq!(
             image_a.pixels, image_b.pixels,
-            "{what} render output {aov} differently"
+            "{what} render output {aov:?} differently"
         );
         assert!(
             image_a.pixels.iter().any(|p| p.max_element() > 0.0),
-            "output {aov} is black"
+            "output {aov:?} is black"
         );
     }
     let bounds = scene.bounds();
     let rays =
         specula::bench::BenchScene::new("Duck".into(), &prepared, (bounds.min, bounds.max), 5000);
-    let mode = specula::layout::TRACE_CLOSEST;
+    let mode = specula::abi::Query::Closest;
     let (hits_a, _) = a.trace(&prepared, &rays.random, mode).unwrap();
     let (hits_b, _) = b.trace(&prepared, &rays.random, mode).unwrap();
     assert_eq!(hits_a, hits_b, "{what} trace different hits");
@@ -392,7 +392,7 @@ fn one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does() {
 fn the_order_of_a_dispatchs_rows_is_a_permutation() {
     // The oracle: marking each row's work, every row's work exactly once.
     for rows in (1..=4096).chain([65534, 65535]) {
-        let stride = specula::gpu::render::group_stride(rows);
+        let stride = specula::gpu::group_stride(rows);
         let mut done = vec![false; rows as usize];
         for y in 0..rows {
             // As the kernels compute it, in 32 bits.
@@ -409,7 +409,7 @@ fn each_threads_rows_spread_over_the_whole_tile_or_list() {
     // workgroups: a whole tile's 32, or a trace's hundreds. Each range's works should
     // fall in every quarter of the tile or list about equally, not in its top or bottom.
     for rows in [32u32, 57, 506, 4096] {
-        let stride = specula::gpu::render::group_stride(rows);
+        let stride = specula::gpu::group_stride(rows);
         for threads in 2..=4u32 {
             let share = rows / threads;
             for t in 0..threads {
@@ -436,7 +436,7 @@ fn an_image_wider_than_a_tile_equals_the_cpu_image() {
     let Some(mut renderer) = renderer(None) else {
         return;
     };
-    let width = specula::gpu::render::CPU_TILE_SIZE + 104;
+    let width = specula::gpu::CPU_TILE_SIZE + 104;
     renders_small_scene_as_the_cpu_does(&mut renderer, (width, 12), "tiles");
     common::assert_no_validation_messages("an_image_wider_than_a_tile_equals_the_cpu_image");
 }

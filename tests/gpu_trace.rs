@@ -10,12 +10,11 @@ mod common;
 
 use std::path::Path;
 
-use specula::bench::{BenchScene, cpu_trace};
-use specula::gpu::render::TraceScheme;
+use specula::abi::{GpuRay, TRACE_PACKET};
+use specula::abi::{Query, TraceScheme, Walk};
+use specula::bench::BenchScene;
+use specula::cpu::trace as cpu_trace;
 use specula::gpu::{ContextOptions, Renderer};
-use specula::layout::{
-    GpuRay, TRACE_ANY, TRACE_CLOSEST, TRACE_PACKET, WALK_ALONE, WALK_PACKET, WALK_REFILLED,
-};
 use specula::{PreparedScene, RenderOptions, Scene, prepare};
 
 fn renderer() -> Option<Renderer> {
@@ -70,23 +69,23 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
     // shadow rays but those of packets that straddle an octant, three in four of the mixed
     // list; the random rays take refilled invocations.
     for (workload, list, mode, packet_share) in [
-        ("primary", &rays.primary[..], TRACE_CLOSEST, 0.9),
-        ("primary short", short, TRACE_CLOSEST, 0.9),
-        ("shadow", &rays.shadow[..], TRACE_ANY, 0.9),
+        ("primary", &rays.primary[..], Query::Closest, 0.9),
+        ("primary short", short, Query::Closest, 0.9),
+        ("shadow", &rays.shadow[..], Query::Any, 0.9),
         // Shadow rays end at their light: closest hits within a finite limit.
-        ("shadow closest", &rays.shadow[..], TRACE_CLOSEST, 0.9),
-        ("random limited", &limited[..], TRACE_CLOSEST, 0.0),
-        ("random", &rays.random[..], TRACE_CLOSEST, 0.0),
-        ("random any", &rays.random[..], TRACE_ANY, 0.0),
+        ("shadow closest", &rays.shadow[..], Query::Closest, 0.9),
+        ("random limited", &limited[..], Query::Closest, 0.0),
+        ("random", &rays.random[..], Query::Closest, 0.0),
+        ("random any", &rays.random[..], Query::Any, 0.0),
         // Fewer rays than one workgroup's invocations.
-        ("random few", &rays.random[..37], TRACE_CLOSEST, 0.0),
-        ("mixed closest", &mixed[..], TRACE_CLOSEST, 0.7),
-        ("mixed any", &mixed[..], TRACE_ANY, 0.7),
+        ("random few", &rays.random[..37], Query::Closest, 0.0),
+        ("mixed closest", &mixed[..], Query::Closest, 0.7),
+        ("mixed any", &mixed[..], Query::Any, 0.7),
     ] {
         let cpu = cpu_trace(&prepared, list, mode);
         let hits = cpu.iter().filter(|h| h.kind != 0).count();
         assert!(
-            hits > 0 || mode == TRACE_ANY,
+            hits > 0 || mode == Query::Any,
             "{name} {workload}: no ray hits anything"
         );
         // The scheme the device picks, then every scheme whatever the device.
@@ -96,7 +95,7 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             (true, true) => TraceScheme::Packets,
             (true, false) => TraceScheme::Refilled,
         };
-        assert_eq!(stats.scheme, expected, "{name} {workload}: scheme");
+        assert_eq!(stats.scheme, Some(expected), "{name} {workload}: scheme");
         let mut runs = vec![(gpu, expected)];
         for scheme in [
             TraceScheme::One,
@@ -104,17 +103,21 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             TraceScheme::Refilled,
         ] {
             let (gpu, stats) = renderer.trace_in(&prepared, list, mode, scheme).unwrap();
-            assert_eq!(stats.scheme, scheme);
+            assert_eq!(stats.scheme, Some(scheme));
             runs.push((gpu, scheme));
         }
         for (gpu, scheme) in runs {
             let what = format!("{name} {workload} ({scheme:?})");
             // Every slot written, by the scheme's walk.
             let walked = |walk: u32| gpu.iter().filter(|h| h.walk == walk).count();
-            let in_packets = walked(WALK_PACKET);
+            let in_packets = walked(Walk::Packet.code());
             match scheme {
                 TraceScheme::Packets => {
-                    assert_eq!(in_packets + walked(WALK_ALONE), list.len(), "{what}");
+                    assert_eq!(
+                        in_packets + walked(Walk::Alone.code()),
+                        list.len(),
+                        "{what}"
+                    );
                     assert!(
                         in_packets as f64 >= packet_share * list.len() as f64,
                         "{what}: {in_packets} of {} rays in packets",
@@ -124,11 +127,13 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
                     let last = short.len() - short.len() % size;
                     assert!(
                         workload != "primary short"
-                            || gpu[last..].iter().all(|h| h.walk == WALK_PACKET)
+                            || gpu[last..].iter().all(|h| h.walk == Walk::Packet.code())
                     );
                 }
-                TraceScheme::Refilled => assert_eq!(walked(WALK_REFILLED), list.len(), "{what}"),
-                TraceScheme::One => assert_eq!(walked(WALK_ALONE), list.len(), "{what}"),
+                TraceScheme::Refilled => {
+                    assert_eq!(walked(Walk::Refilled.code()), list.len(), "{what}")
+                }
+                TraceScheme::One => assert_eq!(walked(Walk::Alone.code()), list.len(), "{what}"),
             }
             assert_eq!(gpu.len(), cpu.len());
             let differing = gpu
@@ -190,14 +195,14 @@ fn lists_in_chunks_and_dispatches_are_traced_as_in_one() {
     let prepared = prepared_at(&helmet, (256, 160));
     let rays = bench_rays(&helmet, &prepared, 40_000);
     for (workload, list, mode) in [
-        ("primary", &rays.primary[..], TRACE_CLOSEST),
-        ("shadow", &rays.shadow[..], TRACE_ANY),
-        ("random", &rays.random[..], TRACE_CLOSEST),
-        ("random any", &rays.random[..], TRACE_ANY),
+        ("primary", &rays.primary[..], Query::Closest),
+        ("shadow", &rays.shadow[..], Query::Any),
+        ("random", &rays.random[..], Query::Closest),
+        ("random any", &rays.random[..], Query::Any),
     ] {
         // Shadow rays leave only from the camera rays' hits; the others fill two chunks
         // of 32768.
-        let least = if mode == TRACE_ANY && workload == "shadow" {
+        let least = if mode == Query::Any && workload == "shadow" {
             2 * 2048
         } else {
             32768
@@ -238,12 +243,12 @@ fn a_resident_scene_traces_batch_after_batch_as_one_shot_traces_do() {
     // Short and long batches in turn, so that each trace's buffers differ in size from
     // the last one's.
     let batches = [
-        (&rays.primary[..1000], TRACE_CLOSEST, TraceScheme::Packets),
-        (&rays.random[..37], TRACE_CLOSEST, TraceScheme::Refilled),
-        (&rays.shadow[..], TRACE_ANY, TraceScheme::Packets),
-        (&rays.primary[..], TRACE_CLOSEST, TraceScheme::One),
-        (&rays.random[..], TRACE_ANY, TraceScheme::Refilled),
-        (&rays.random[..], TRACE_CLOSEST, TraceScheme::One),
+        (&rays.primary[..1000], Query::Closest, TraceScheme::Packets),
+        (&rays.random[..37], Query::Closest, TraceScheme::Refilled),
+        (&rays.shadow[..], Query::Any, TraceScheme::Packets),
+        (&rays.primary[..], Query::Closest, TraceScheme::One),
+        (&rays.random[..], Query::Any, TraceScheme::Refilled),
+        (&rays.random[..], Query::Closest, TraceScheme::One),
     ];
     let expected: Vec<_> = batches
         .iter()
@@ -263,13 +268,13 @@ fn a_resident_scene_traces_batch_after_batch_as_one_shot_traces_do() {
         let mut resident = renderer.resident(&prepared).unwrap();
         for (i, &(list, mode, scheme)) in batches.iter().enumerate() {
             let (hits, stats) = resident.trace_in(list, mode, scheme).unwrap();
-            assert_eq!(stats.scheme, scheme);
+            assert_eq!(stats.scheme, Some(scheme));
             assert!(
                 hits == expected[i],
                 "{upload}: batch {i} differs from its one-shot trace"
             );
         }
-        let (hits, _) = resident.trace(&rays.primary, TRACE_CLOSEST).unwrap();
+        let (hits, _) = resident.trace(&rays.primary, Query::Closest).unwrap();
         assert!(
             hits.iter()
                 .zip(&expected[3])

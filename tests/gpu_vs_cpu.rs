@@ -25,12 +25,14 @@ use std::sync::Mutex;
 
 use common::{load_scene, toml_scene};
 use glam::Vec3;
+use specula::abi::HitKind;
+use specula::abi::NO_MATERIAL;
 use specula::compare::compare;
-use specula::cpu::traverse::{self, HIT_NONE, Ray};
+use specula::cpu::shading;
+use specula::cpu::traverse::{self, Ray};
 use specula::gpu::Renderer;
-use specula::layout::NO_MATERIAL;
 use specula::scene::{Scene, ShadingMode};
-use specula::{PreparedScene, RenderOptions, prepare, shading};
+use specula::{PreparedScene, RenderOptions, prepare};
 
 /// One renderer for the whole file: pipelines are reused, and the validation layer's
 /// start-up cost is paid once.
@@ -61,17 +63,17 @@ fn signature(
     vertex_colors: &[[Vec3; 2]],
     x: u32,
     y: u32,
-) -> Vec<(u32, u32, u64)> {
+) -> Vec<(HitKind, u32, u64)> {
     let mut out = Vec::new();
     let mut pending = vec![(specula::cpu::primary_ray(scene, x, y, 0.5, 0.5), 0u32)];
     let pixel = y * scene.width() + x;
     let mut node = 0;
     while let Some((ray, depth)) = pending.pop() {
-        let seed = specula::sampling::shading_seed(pixel, 0, node);
+        let seed = specula::cpu::sampling::shading_seed(pixel, 0, node);
         node += 1;
         let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
-        if hit.kind == HIT_NONE {
-            out.push((HIT_NONE, 0, 0));
+        if hit.kind == HitKind::None {
+            out.push((HitKind::None, 0, 0));
             continue;
         }
         let s = shading::surface_at(scene, &ray, &hit, vertex_colors);
@@ -131,7 +133,7 @@ fn is_edge(scene: &PreparedScene, vertex_colors: &[[Vec3; 2]], index: usize) -> 
     let (x, y) = (index as i64 % w, index as i64 / w);
     let centre = signature(scene, vertex_colors, x as u32, y as u32);
     // Gouraud colours come from vertices: a shadow edge there moves with the vertices.
-    if centre[0].0 == traverse::HIT_TRIANGLE {
+    if centre[0].0 == HitKind::Triangle {
         let tri = &scene.triangles[centre[0].1 as usize];
         let indices = scene.triangle_indices[tri.scene_index as usize].vertices;
         if indices
@@ -516,7 +518,7 @@ fn orthographic_and_empty() {
 /// row of small spheres behind it, then with walls and a ceiling around it.
 #[test]
 fn more_spheres_or_planes_than_the_uniform_block_holds() {
-    use specula::layout::{ANALYTIC_PLANES, ANALYTIC_SPHERES};
+    use specula::abi::{ANALYTIC_PLANES, ANALYTIC_SPHERES};
     use specula::scene::{Plane, Sphere};
     let mut spheres = specula::scene::builtin::default_scene().unwrap();
     let extra = ANALYTIC_SPHERES + 2 - spheres.spheres.len();

@@ -12,12 +12,13 @@
 use std::path::Path;
 
 use glam::Vec3;
+use specula::abi::HitKind;
+use specula::abi::{GpuRay, GpuRayHit};
 use specula::bench::{primary_rays, random_rays, shadow_rays};
 use specula::cpu::bvh8;
 use specula::cpu::packet::{self, LANES};
 use specula::cpu::simd::{levels, name};
-use specula::cpu::traverse::{self, HIT_NONE, HIT_TRIANGLE, Hit, Ray};
-use specula::layout::{GpuRay, GpuRayHit};
+use specula::cpu::traverse::{self, Hit, Ray};
 use specula::{PreparedScene, RenderOptions, Scene};
 
 fn prepared(scene: &Scene) -> PreparedScene {
@@ -44,8 +45,8 @@ fn same_hit(scene: &PreparedScene, ray: &Ray, packet: &Hit, single: &Hit) -> boo
         return true;
     }
     // A tie between two triangles at exactly the same distance.
-    packet.kind == HIT_TRIANGLE
-        && single.kind == HIT_TRIANGLE
+    packet.kind == HitKind::Triangle
+        && single.kind == HitKind::Triangle
         && packet.t == single.t
         && traverse::intersect_triangle(ray, &scene.triangles[packet.index as usize], f32::MAX)
             .is_some_and(|(t, _, _)| t == packet.t)
@@ -70,7 +71,7 @@ fn single_hits(scene: &PreparedScene, rays: &[GpuRay]) -> Vec<GpuRayHit> {
             let hit = binary_closest(scene, &ray_of(r), r.t_max);
             GpuRayHit {
                 t: hit.t,
-                kind: hit.kind,
+                kind: hit.kind.code(),
                 index: hit.index,
                 walk: 0,
             }
@@ -126,7 +127,7 @@ fn check(scene: &PreparedScene, rays: &[GpuRay], what: &str) -> (usize, usize) {
                 chunk.len(),
                 t_max[lane]
             );
-            hits += (single.kind != HIT_NONE) as usize;
+            hits += (single.kind != HitKind::None) as usize;
             blocked += single_any as usize;
         }
     }
@@ -284,18 +285,18 @@ fn shadow_rays_start_off_the_triangle_hit() {
     let scene = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
     let prepared = prepared(&scene);
     let primary = primary_rays(&prepared);
-    let hits = specula::bench::cpu_trace(&prepared, &primary, specula::layout::TRACE_CLOSEST);
+    let hits = specula::cpu::trace(&prepared, &primary, specula::abi::Query::Closest);
     let shadow = shadow_rays(&prepared, &primary, &hits);
     assert_eq!(prepared.lights.len(), 1, "one shadow ray a hit");
     let hit_rays: Vec<(&GpuRay, &GpuRayHit)> = primary
         .iter()
         .zip(&hits)
-        .filter(|(_, h)| h.kind != HIT_NONE)
+        .filter(|(_, h)| h.kind != HitKind::None.code())
         .collect();
     assert_eq!(hit_rays.len(), shadow.len());
     let mut triangles = 0;
     for ((ray, hit), s) in hit_rays.into_iter().zip(&shadow) {
-        if hit.kind != HIT_TRIANGLE {
+        if hit.kind != HitKind::Triangle.code() {
             continue;
         }
         triangles += 1;
@@ -308,7 +309,7 @@ fn shadow_rays_start_off_the_triangle_hit() {
         }
         let p = Vec3::from(ray.origin) + hit.t * Vec3::from(ray.direction);
         let height = (Vec3::from(s.origin) - a).dot(n);
-        let offset = specula::shading::shadow_offset(p);
+        let offset = specula::cpu::shading::shadow_offset(p);
         assert!(
             height > 0.0 && height < 2.0 * offset,
             "a shadow ray starts {height} off triangle {}, for an offset of {offset}",

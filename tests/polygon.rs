@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use glam::Vec3;
-use specula::cpu::traverse::{HIT_TRIANGLE, Ray, closest_hit};
+use specula::abi::HitKind;
+use specula::cpu::traverse::{Ray, closest_hit};
 use specula::{RenderOptions, prepare};
 
 /// The crossing-number test in the z = 0 plane: a ray from `p` toward +x crosses the
@@ -105,7 +106,7 @@ fn triangulation_covers_exactly_the_even_odd_inside() {
                 origin: Vec3::new(p[0], p[1], 1.0),
                 direction: -Vec3::Z,
             };
-            let hit = closest_hit(&prepared, &ray, f32::INFINITY).kind == HIT_TRIANGLE;
+            let hit = closest_hit(&prepared, &ray, f32::INFINITY).kind == HitKind::Triangle;
             let inside = even_odd_inside(shape, p);
             assert_eq!(hit, inside, "{shape:?} at {p:?}");
             inside_count += inside as usize;

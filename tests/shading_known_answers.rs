@@ -9,7 +9,7 @@
 //! Each scene is small enough that the hit point, normal, light and view vectors of a
 //! pixel follow in closed form. The tests trace their own rays (in f64, from the camera
 //! model documented on `GpuFrame`), intersect spheres, planes and triangles analytically
-//! and evaluate the formula term by term; nothing in `specula::shading` is called.
+//! and evaluate the formula term by term; nothing in `specula::cpu::shading` is called.
 //!
 //! Metric: a pixel matches when every channel is within 1/255 of the expected linear
 //! value. Pixels within a small margin of a discontinuity (a silhouette, a shadow or cone
@@ -20,7 +20,8 @@ mod common;
 use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};
-use specula::cpu::traverse::{HIT_TRIANGLE, closest_hit};
+use specula::abi::HitKind;
+use specula::cpu::traverse::closest_hit;
 use specula::image_io::Image;
 use specula::{PreparedScene, RenderOptions};
 
@@ -942,7 +943,7 @@ linear_attenuation = 0.5
         for x in 0..48 {
             let ray = specula::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
             let hit = closest_hit(&prepared, &ray, f32::INFINITY);
-            if hit.kind != HIT_TRIANGLE {
+            if hit.kind != HitKind::Triangle {
                 continue;
             }
             let colour = image.pixel(x, y);

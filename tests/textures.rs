@@ -6,8 +6,8 @@ mod common;
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
-use specula::layout::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT};
-use specula::texture::sample;
+use specula::abi::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT};
+use specula::cpu::texture::sample;
 use specula::{RenderOptions, prepare};
 
 /// A 2 × 2 texture: red, green on the top row; blue, white below.

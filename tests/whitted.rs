@@ -4,10 +4,11 @@
 use std::path::Path;
 
 use glam::Vec3;
+use specula::abi::GpuMaterial;
 use specula::compare::compare;
-use specula::layout::GpuMaterial;
+use specula::cpu::shading;
 use specula::scene::Scene;
-use specula::{Image, PreparedScene, RenderOptions, prepare, shading};
+use specula::{Image, PreparedScene, RenderOptions, prepare};
 
 fn parse(text: &str) -> Scene {
     specula::scene::toml::parse(text, Path::new("whitted.toml"), Path::new("."))
@@ -128,7 +129,7 @@ fn a_perfect_mirror_doubles_the_scene() {
         for x in 0..prepared.width() {
             let ray = specula::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
             let hit = specula::cpu::traverse::closest_hit(&prepared, &ray, f32::INFINITY);
-            if hit.kind != specula::cpu::traverse::HIT_PLANE {
+            if hit.kind != specula::abi::HitKind::Plane {
                 continue;
             }
             let (pa, pb) = (image_a.pixel(x, y), image_b.pixel(x, y));
@@ -218,7 +219,7 @@ fn max_depth_0_is_the_local_model_only() {
         for x in 0..80 {
             let ray = specula::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
             let hit = specula::cpu::traverse::closest_hit(&prepared, &ray, f32::INFINITY);
-            let expected = if hit.kind == specula::cpu::traverse::HIT_NONE {
+            let expected = if hit.kind == specula::abi::HitKind::None {
                 Vec3::from(prepared.frame.background)
             } else {
                 let s = shading::surface_at(&prepared, &ray, &hit, &[]);

@@ -16,8 +16,8 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ploc::PlocBuilder;
+use specula::abi::GpuWideNode;
 use specula::bvh::wide;
-use specula::layout::GpuWideNode;
 
 /// obvhs's binary tree of one triangle a leaf, as `specula::bvh::build` makes it.
 fn binary_tree(triangles: &[[Vec3; 3]]) -> Bvh2 {

@@ -1,8 +1,9 @@
 //! The one place obvhs builds: a binary BVH over every triangle of the scene, flattened
-//! into our own [`GpuBvhNode`] array with the triangles gathered in leaf order, for the
+//! into our own [`BvhNode`] array with the triangles gathered in leaf order, for the
 //! CPU; and from the same build, before its leaves are collapsed, the compressed
 //! eight-wide tree the GPU traverses ([`GpuWideNode`], collapsed in [`wide`]).
 
+pub mod eight;
 pub mod wide;
 
 use std::time::{Duration, Instant};
@@ -19,8 +20,25 @@ use obvhs::ploc::PlocBuilder;
 use obvhs::triangle::Triangle;
 use obvhs::{Boundable, BvhBuildParams};
 
+use crate::abi::GpuWideNode;
 use crate::error::Error;
-use crate::layout::{GpuBvhNode, GpuWideNode, MAX_BVH_DEPTH};
+
+/// Deepest binary BVH the CPU traversals accept: their stacks are fixed arrays of this
+/// size (the GPU's stack is sized from the wide tree's real depth).
+pub const MAX_BVH_DEPTH: usize = 256;
+
+/// One node of the binary BVH, 32 bytes.
+///
+/// An inner node has `count == 0` and its two children at `nodes[first]` and
+/// `nodes[first + 1]`; a leaf holds `count` triangles starting at `triangles[first]`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BvhNode {
+    pub aabb_min: [f32; 3],
+    pub first: u32,
+    pub aabb_max: [f32; 3],
+    pub count: u32,
+}
 
 /// Most triangles a leaf child of a wide node holds (its count is three bits of unary).
 const WIDE_LEAF_TRIANGLES: u32 = 3;
@@ -31,7 +49,7 @@ pub const AUTO_FAST_BELOW: usize = 1 << 19;
 
 /// obvhs's build presets, from fastest build to best traversal, and the default that
 /// picks one of them by the scene's size.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum BvhPreset {
     /// The default: `fast` below half a million triangles (2^19), where its tree costs at
     /// most a few hundredths of a second more to build than `very-fast`'s and traces
@@ -109,7 +127,7 @@ impl Boundable for TriangleBox {
 #[derive(Clone, Debug, Default)]
 pub struct FlatBvh {
     /// `nodes[0]` is the root; empty when there are no triangles.
-    pub nodes: Vec<GpuBvhNode>,
+    pub nodes: Vec<BvhNode>,
     /// For each triangle slot a leaf refers to, the index of the input triangle. With
     /// spatial splits (the slow presets) one triangle may fill several slots.
     pub primitive_order: Vec<u32>,
@@ -200,10 +218,10 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
     };
     let (wide, wide_time) = wide_tree.unwrap_or_default();
 
-    let nodes: Vec<GpuBvhNode> = bvh
+    let nodes: Vec<BvhNode> = bvh
         .nodes
         .iter()
-        .map(|n| GpuBvhNode {
+        .map(|n| BvhNode {
             aabb_min: n.aabb.min.into(),
             first: n.first_index,
             aabb_max: n.aabb.max.into(),
@@ -276,7 +294,7 @@ fn wide_depth(nodes: &[GpuWideNode]) -> u32 {
 }
 
 /// The largest number of inner nodes on a root-to-leaf path.
-fn inner_depth(nodes: &[GpuBvhNode]) -> u32 {
+fn inner_depth(nodes: &[BvhNode]) -> u32 {
     let mut deepest = 0;
     let mut stack = vec![(0u32, 0u32)];
     while let Some((index, depth)) = stack.pop() {

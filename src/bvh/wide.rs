@@ -15,7 +15,7 @@ use glam::{Vec3A, vec3a};
 use obvhs::bvh2::Bvh2;
 use rayon::prelude::*;
 
-use crate::layout::GpuWideNode;
+use crate::abi::GpuWideNode;
 
 use super::WideBvh;
 

@@ -1,14 +1,13 @@
-//! An eight-wide BVH on the CPU: the binary BVH's nodes collapsed so that each node holds
-//! up to eight children, whose boxes one ray tests together in the eight lanes of an
-//! `f32x8` (see [`super::simd`]). A ray then visits about a third of the levels, and the
-//! box tests of a level cost one SIMD sequence instead of four scalar ones. Incoherent
-//! single rays (reflections, refractions, the bench's random rays) gain most; camera
-//! packets walk it too, testing a node's boxes against bounds over the packet.
+//! The walk of the CPU's eight-wide tree ([`Bvh8`]): a node's eight child boxes tested
+//! against one ray in the eight lanes of an `f32x8` (see [`super::simd`]), or against
+//! bounds over a packet of camera rays. A ray then visits about a third of the binary
+//! tree's levels, and the box tests of a level cost one SIMD sequence instead of four
+//! scalar ones; incoherent single rays (reflections, refractions, the bench's random
+//! rays) gain most.
 //!
-//! The leaves are the binary BVH's leaves, so both trees hold the same triangles in the
-//! same slots, and the per-lane arithmetic is the scalar slab test's: a ray finds the same
-//! closest hit in either tree (where two triangles are hit within rounding of each other,
-//! either may be reported).
+//! The per-lane arithmetic is the scalar slab test's, and the leaves are the binary
+//! tree's: a ray finds the same closest hit in either tree (where two triangles are hit
+//! within rounding of each other, either may be reported).
 
 use std::cell::RefCell;
 
@@ -17,119 +16,9 @@ use glam::Vec3;
 
 use super::packet::{LANES, RayPacket, bits, intersect_triangles, slab_test};
 use super::simd::{self, Level, axes};
-use super::traverse::{HIT_TRIANGLE, Hit, Ray, intersect_aabb, safe_inverse};
-use crate::layout::{GpuBvhNode, GpuTriangle};
-
-/// Children per node.
-const WIDTH: usize = 8;
-
-/// Entries the traversal stack holds; a tree that could need more is not built.
-const STACK_SIZE: usize = 128;
-
-/// One node: the children's boxes component by component, and what each child is. Four
-/// cache lines, aligned to them: a ray that visits the node loads each line once.
-#[derive(Clone, Copy, Debug)]
-#[repr(C, align(64))]
-pub struct Node8 {
-    min: [[f32; WIDTH]; 3],
-    max: [[f32; WIDTH]; 3],
-    /// Inner child: its node index. Leaf child: its first triangle slot.
-    first: [u32; WIDTH],
-    /// 0 for an inner child, else the leaf's triangle count.
-    count: [u16; WIDTH],
-    /// Bit `i` is set when child slot `i` is used.
-    used: u32,
-}
-
-const _: () = assert!(size_of::<Node8>() == 256);
-
-/// The collapsed tree; `nodes[0]` is the root.
-#[derive(Clone, Debug)]
-pub struct Bvh8 {
-    nodes: Vec<Node8>,
-    /// The binary root: its box is tested first, so that a ray that misses the whole tree
-    /// costs one slab test.
-    root: GpuBvhNode,
-}
-
-impl Bvh8 {
-    /// Collapses the binary tree `nodes`: each node takes its binary node's two children
-    /// and keeps opening the inner child with the largest surface area until it has
-    /// eight. `None` when the tree is empty, a single leaf, so deep that the traversal
-    /// stack could overflow, or has a leaf of more than `u16::MAX` triangles (the binary
-    /// traversal serves then).
-    pub fn collapse(nodes: &[GpuBvhNode]) -> Option<Bvh8> {
-        if nodes.is_empty() || nodes[0].count > 0 {
-            return None;
-        }
-        let area = |c: u32| {
-            let n = &nodes[c as usize];
-            let d = Vec3::from(n.aabb_max) - Vec3::from(n.aabb_min);
-            d.x * d.y + d.y * d.z + d.z * d.x
-        };
-        let mut wide = vec![empty_node()];
-        let mut deepest = 0;
-        // (binary inner node, the wide node it becomes, that node's depth)
-        let mut queue = vec![(0u32, 0usize, 1usize)];
-        while let Some((binary, slot, depth)) = queue.pop() {
-            deepest = deepest.max(depth);
-            let root = &nodes[binary as usize];
-            let mut children = vec![root.first, root.first + 1];
-            while children.len() < WIDTH {
-                let widest = (0..children.len())
-                    .filter(|&i| nodes[children[i] as usize].count == 0)
-                    .max_by(|&a, &b| area(children[a]).total_cmp(&area(children[b])));
-                let Some(i) = widest else { break };
-                let first = nodes[children[i] as usize].first;
-                children[i] = first;
-                children.push(first + 1);
-            }
-            let mut node = empty_node();
-            for (i, &c) in children.iter().enumerate() {
-                let child = &nodes[c as usize];
-                for axis in 0..3 {
-                    node.min[axis][i] = child.aabb_min[axis];
-                    node.max[axis][i] = child.aabb_max[axis];
-                }
-                node.used |= 1 << i;
-                if child.count > 0 {
-                    node.first[i] = child.first;
-                    // A leaf too long for the count falls back to the binary traversal.
-                    node.count[i] = u16::try_from(child.count).ok()?;
-                } else {
-                    node.first[i] = wide.len() as u32;
-                    queue.push((c, wide.len(), depth + 1));
-                    wide.push(empty_node());
-                }
-            }
-            wide[slot] = node;
-        }
-        // Each level adds at most seven entries to the stack (eight pushed, one popped).
-        ((WIDTH - 1) * deepest < STACK_SIZE).then_some(Bvh8 {
-            nodes: wide,
-            root: nodes[0],
-        })
-    }
-
-    /// `(first slot, triangle count)` of every leaf, in node order.
-    pub fn leaves(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
-        self.nodes.iter().flat_map(|node| {
-            (0..WIDTH)
-                .filter(|&i| node.used >> i & 1 == 1 && node.count[i] > 0)
-                .map(|i| (node.first[i], u32::from(node.count[i])))
-        })
-    }
-}
-
-fn empty_node() -> Node8 {
-    Node8 {
-        min: [[0.0; WIDTH]; 3],
-        max: [[0.0; WIDTH]; 3],
-        first: [0; WIDTH],
-        count: [0; WIDTH],
-        used: 0,
-    }
-}
+use super::traverse::{Hit, Ray, intersect_aabb, safe_inverse};
+use crate::abi::{GpuTriangle, HitKind};
+use crate::bvh::eight::{Bvh8, Node8, STACK_SIZE, WIDTH};
 
 /// A ray broadcast to every lane.
 struct WideRay<S: Simd> {
@@ -212,6 +101,151 @@ fn batches(
     (first..).step_by(WIDTH).zip(leaf.chunks(WIDTH))
 }
 
+/// What one walk of the tree asks: of which rays (one, or a packet's bounds) a node's
+/// children are entered, what a leaf's triangles do to the query (closest hit or any
+/// hit), and how far a waiting entry may start and still matter. [`walk`] is the one walk
+/// of the eight-wide tree, for every query and kind of ray.
+trait Walker<S: Simd> {
+    /// Whether a node's entered children are visited nearest first (a closest hit, whose
+    /// reach shrinks as it finds nearer triangles), or in slot order (an any-hit query,
+    /// which ends at the first triangle).
+    const NEAREST_FIRST: bool;
+
+    fn simd(&self) -> S;
+
+    /// The entry distances of `node`'s children and the bits of those entered.
+    fn enter(&self, node: &Node8) -> (f32x8<S>, u32);
+
+    /// Tests the leaf's triangles `first..first + count`; whether the walk is over.
+    fn test_leaf(&mut self, triangles: &[GpuTriangle], first: u32, count: u32) -> bool;
+
+    /// The farthest entry distance a waiting entry may have and still hold a hit.
+    fn reach(&self) -> f32;
+}
+
+/// The walk of the eight-wide tree: nodes entered as `walker` says, leaves tested by it.
+/// Whether it ended in a leaf (an any-hit query's blocker).
+#[inline(always)]
+fn walk<S: Simd, W: Walker<S>>(
+    walker: &mut W,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    stack: &mut Stack,
+) -> bool {
+    stack.size = 0;
+    // The root is an inner node (collapse builds no other).
+    let mut current = (0u32, 0u32, 0.0f32);
+    loop {
+        let (first, count, _) = current;
+        if count > 0 {
+            if walker.test_leaf(triangles, first, count) {
+                return true;
+            }
+        } else {
+            let node = &bvh.nodes[first as usize];
+            let (t_near, entered) = walker.enter(node);
+            let next = if W::NEAREST_FIRST {
+                stack.push_children(walker.simd(), node, t_near, entered)
+            } else {
+                stack.push_in_slot_order(node, t_near, entered)
+            };
+            if let Some(next) = next {
+                current = next;
+                continue;
+            }
+        }
+        let next = if W::NEAREST_FIRST {
+            // The next entry that may still hold a nearer hit.
+            stack.pop_within(walker.reach())
+        } else {
+            stack.pop()
+        };
+        match next {
+            Some(entry) => current = entry,
+            None => return false,
+        }
+    }
+}
+
+/// One ray's closest hit so far, replaced by each nearer triangle.
+struct ClosestHit<'a, S: Simd> {
+    ray: &'a WideRay<S>,
+    hit: &'a mut Hit,
+}
+
+impl<S: Simd> Walker<S> for ClosestHit<'_, S> {
+    const NEAREST_FIRST: bool = true;
+
+    #[inline(always)]
+    fn simd(&self) -> S {
+        self.ray.simd
+    }
+
+    #[inline(always)]
+    fn enter(&self, node: &Node8) -> (f32x8<S>, u32) {
+        self.ray.intersect(node, self.hit.t)
+    }
+
+    #[inline(always)]
+    fn test_leaf(&mut self, triangles: &[GpuTriangle], first: u32, count: u32) -> bool {
+        // Eight triangles at a time; the nearest hit of a batch, the first of equals, is
+        // the one the scalar loop over the same triangles would keep.
+        for (start, batch) in batches(triangles, first, count) {
+            let (t, u, v, mut lanes) = self.ray.intersect_triangles(batch, self.hit.t);
+            while lanes != 0 {
+                let i = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                if t[i] < self.hit.t {
+                    *self.hit = Hit {
+                        t: t[i],
+                        kind: HitKind::Triangle,
+                        index: start + i as u32,
+                        u: u[i],
+                        v: v[i],
+                    };
+                }
+            }
+        }
+        false
+    }
+
+    #[inline(always)]
+    fn reach(&self) -> f32 {
+        self.hit.t
+    }
+}
+
+/// Whether a triangle blocks one ray before `t_max`.
+struct AnyHit<'a, S: Simd> {
+    ray: &'a WideRay<S>,
+    t_max: f32,
+}
+
+impl<S: Simd> Walker<S> for AnyHit<'_, S> {
+    const NEAREST_FIRST: bool = false;
+
+    #[inline(always)]
+    fn simd(&self) -> S {
+        self.ray.simd
+    }
+
+    #[inline(always)]
+    fn enter(&self, node: &Node8) -> (f32x8<S>, u32) {
+        self.ray.intersect(node, self.t_max)
+    }
+
+    #[inline(always)]
+    fn test_leaf(&mut self, triangles: &[GpuTriangle], first: u32, count: u32) -> bool {
+        batches(triangles, first, count)
+            .any(|(_, batch)| self.ray.intersect_triangles(batch, self.t_max).3 != 0)
+    }
+
+    #[inline(always)]
+    fn reach(&self) -> f32 {
+        self.t_max
+    }
+}
+
 /// Closest-hit traversal on the SIMD `level`: the entered children are visited nearest
 /// first.
 pub fn traverse_closest(
@@ -225,66 +259,38 @@ pub fn traverse_closest(
     if intersect_aabb(ray.origin, inv_dir, &bvh.root, hit.t) == f32::INFINITY {
         return;
     }
-    CLOSEST_STACK.with_borrow_mut(|stack| {
-        simd::dispatch!(level, s => closest_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, hit, stack))
+    STACK.with_borrow_mut(|stack| {
+        simd::dispatch!(level, s => {
+            let ray = WideRay::new(s, ray, inv_dir);
+            walk(&mut ClosestHit { ray: &ray, hit }, bvh, triangles, stack)
+        })
+    });
+}
+
+/// Any-hit traversal on the SIMD `level`: stops at the first triangle in `(0, t_max)`.
+pub fn traverse_any(
+    level: Level,
+    bvh: &Bvh8,
+    triangles: &[GpuTriangle],
+    ray: &Ray,
+    t_max: f32,
+) -> bool {
+    let inv_dir = safe_inverse(ray.direction);
+    if intersect_aabb(ray.origin, inv_dir, &bvh.root, t_max) == f32::INFINITY {
+        return false;
+    }
+    STACK.with_borrow_mut(|stack| {
+        simd::dispatch!(level, s => {
+            let ray = WideRay::new(s, ray, inv_dir);
+            walk(&mut AnyHit { ray: &ray, t_max }, bvh, triangles, stack)
+        })
     })
 }
 
 thread_local! {
-    /// Each thread's stack for [`traverse_closest`], kept from ray to ray: zeroing a
-    /// fresh one for each ray took a tenth of an incoherent ray's instructions.
-    static CLOSEST_STACK: RefCell<Stack> = const { RefCell::new(Stack::new()) };
-    /// The same for [`traverse_any`].
-    static ANY_STACK: RefCell<[(u32, u32); STACK_SIZE]> =
-        const { RefCell::new([(0, 0); STACK_SIZE]) };
-}
-
-#[inline(always)]
-fn closest_in<S: Simd>(
-    wide: &WideRay<S>,
-    bvh: &Bvh8,
-    triangles: &[GpuTriangle],
-    hit: &mut Hit,
-    stack: &mut Stack,
-) {
-    stack.size = 0;
-    // The root is an inner node (collapse builds no other).
-    let mut current = (0u32, 0u32, 0.0f32);
-    loop {
-        let (first, count, _) = current;
-        if count > 0 {
-            // Eight triangles at a time; the nearest hit of a batch, the first of equals,
-            // is the one the scalar loop over the same triangles would keep.
-            for (start, batch) in batches(triangles, first, count) {
-                let (t, u, v, mut lanes) = wide.intersect_triangles(batch, hit.t);
-                while lanes != 0 {
-                    let i = lanes.trailing_zeros() as usize;
-                    lanes &= lanes - 1;
-                    if t[i] < hit.t {
-                        *hit = Hit {
-                            t: t[i],
-                            kind: HIT_TRIANGLE,
-                            index: start + i as u32,
-                            u: u[i],
-                            v: v[i],
-                        };
-                    }
-                }
-            }
-        } else {
-            let node = &bvh.nodes[first as usize];
-            let (t_near, entered) = wide.intersect(node, hit.t);
-            if let Some(nearest) = stack.push_children(wide.simd, node, t_near, entered) {
-                current = nearest;
-                continue;
-            }
-        }
-        // The next entry that may still hold a nearer hit.
-        match stack.pop_within(hit.t) {
-            Some(entry) => current = entry,
-            None => return,
-        }
-    }
+    /// Each thread's stack for the single rays' walks, kept from ray to ray: zeroing a
+    /// fresh one for each ray costs an incoherent ray a noticeable share of its work.
+    static STACK: RefCell<Stack> = const { RefCell::new(Stack::new()) };
 }
 
 /// A stack entry: `(inner node, 0, entry distance)` or `(first triangle, count, entry
@@ -368,6 +374,41 @@ impl Stack {
         Some(self.entries[self.size])
     }
 
+    /// Pushes the `entered` children of `node` in slot order and returns the last, to be
+    /// visited next (the others then in falling slot order); `None` when none was entered.
+    #[inline(always)]
+    fn push_in_slot_order<S: Simd>(
+        &mut self,
+        node: &Node8,
+        t_near: f32x8<S>,
+        entered: u32,
+    ) -> Option<Entry> {
+        if entered == 0 {
+            return None;
+        }
+        let t = t_near.to_array();
+        let entry = |i: usize| (node.first[i], u32::from(node.count[i]), t[i]);
+        let last = 31 - entered.leading_zeros() as usize;
+        let mut rest = entered & !(1 << last);
+        while rest != 0 {
+            let i = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            self.entries[self.size] = entry(i);
+            self.size += 1;
+        }
+        Some(entry(last))
+    }
+
+    /// The entry on top; `None` when the stack is empty.
+    #[inline(always)]
+    fn pop(&mut self) -> Option<Entry> {
+        if self.size == 0 {
+            return None;
+        }
+        self.size -= 1;
+        Some(self.entries[self.size])
+    }
+
     /// Pops entries until one whose entry distance is within `reach`; `None` when the
     /// stack runs out.
     #[inline(always)]
@@ -380,56 +421,6 @@ impl Stack {
         }
         None
     }
-}
-
-/// Any-hit traversal on the SIMD `level`: stops at the first triangle in `(0, t_max)`.
-pub fn traverse_any(
-    level: Level,
-    bvh: &Bvh8,
-    triangles: &[GpuTriangle],
-    ray: &Ray,
-    t_max: f32,
-) -> bool {
-    let inv_dir = safe_inverse(ray.direction);
-    if intersect_aabb(ray.origin, inv_dir, &bvh.root, t_max) == f32::INFINITY {
-        return false;
-    }
-    ANY_STACK.with_borrow_mut(|stack| {
-        simd::dispatch!(level, s => any_in(&WideRay::new(s, ray, inv_dir), bvh, triangles, t_max, stack))
-    })
-}
-
-#[inline(always)]
-fn any_in<S: Simd>(
-    wide: &WideRay<S>,
-    bvh: &Bvh8,
-    triangles: &[GpuTriangle],
-    t_max: f32,
-    stack: &mut [(u32, u32); STACK_SIZE],
-) -> bool {
-    stack[0] = (0, 0);
-    let mut stack_size = 1;
-    while stack_size > 0 {
-        stack_size -= 1;
-        let (first, count) = stack[stack_size];
-        if count > 0 {
-            for (_, batch) in batches(triangles, first, count) {
-                if wide.intersect_triangles(batch, t_max).3 != 0 {
-                    return true;
-                }
-            }
-        } else {
-            let node = &bvh.nodes[first as usize];
-            let (_, mut entered) = wide.intersect(node, t_max);
-            while entered != 0 {
-                let i = entered.trailing_zeros() as usize;
-                entered &= entered - 1;
-                stack[stack_size] = (node.first[i], u32::from(node.count[i]));
-                stack_size += 1;
-            }
-        }
-    }
-    false
 }
 
 /// Bounds over a packet's rays, per axis, for testing a node's eight boxes against the
@@ -568,39 +559,62 @@ pub(super) fn packet_closest_in<S: Simd>(
     }
     // Lanes without a ray get a limit no hit is below, and no say in the packet's reach.
     let t = f32x8::simd_from(simd, t_lanes);
-    let mut t = simd.select_f32x8(packet.lanes, t, simd.splat_f32x8(f32::NEG_INFINITY));
+    let t = simd.select_f32x8(packet.lanes, t, simd.splat_f32x8(f32::NEG_INFINITY));
     let (_, root_lanes) = packet.intersect_aabb(&bvh.root, t, packet.lanes);
     if !root_lanes.any_true() {
         return;
     }
     // The farthest closest hit of the packet's rays: no box beyond it matters.
-    let mut t_packet = simd.reduce_max_f32x8(t);
+    let t_packet = simd.reduce_max_f32x8(t);
 
-    let bounds = PacketBounds::new(packet);
+    let mut walker = PacketClosest {
+        packet,
+        bounds: PacketBounds::new(packet),
+        t,
+        t_packet,
+        hits,
+    };
     // Entries carry entry bounds, not distances.
-    let mut stack = Stack::new();
-    let mut current = (0u32, 0u32, 0.0f32);
-    loop {
-        let (first, count, _) = current;
-        if count > 0 {
-            for i in first..first + count {
-                let triangle = &triangles[i as usize];
-                if packet.closest_triangle(triangle, i, packet.lanes, &mut t, hits) {
-                    t_packet = simd.reduce_max_f32x8(t);
-                }
-            }
-        } else {
-            let node = &bvh.nodes[first as usize];
-            let (t_near, entered) = bounds.intersect(simd, node, t_packet);
-            if let Some(nearest) = stack.push_children(simd, node, t_near, entered) {
-                current = nearest;
-                continue;
+    walk(&mut walker, bvh, triangles, &mut Stack::new());
+}
+
+/// A packet's closest hits so far: each lane's own, and the farthest of them, beyond
+/// which no box matters.
+struct PacketClosest<'a, S: Simd> {
+    packet: &'a RayPacket<S>,
+    bounds: PacketBounds<S>,
+    t: f32x8<S>,
+    t_packet: f32,
+    hits: &'a mut [Hit; LANES],
+}
+
+impl<S: Simd> Walker<S> for PacketClosest<'_, S> {
+    const NEAREST_FIRST: bool = true;
+
+    #[inline(always)]
+    fn simd(&self) -> S {
+        self.packet.simd
+    }
+
+    #[inline(always)]
+    fn enter(&self, node: &Node8) -> (f32x8<S>, u32) {
+        self.bounds.intersect(self.packet.simd, node, self.t_packet)
+    }
+
+    #[inline(always)]
+    fn test_leaf(&mut self, triangles: &[GpuTriangle], first: u32, count: u32) -> bool {
+        let packet = self.packet;
+        for i in first..first + count {
+            let triangle = &triangles[i as usize];
+            if packet.closest_triangle(triangle, i, packet.lanes, &mut self.t, self.hits) {
+                self.t_packet = packet.simd.reduce_max_f32x8(self.t);
             }
         }
-        // The next entry that one of the rays may still reach before its closest hit.
-        match stack.pop_within(t_packet) {
-            Some(entry) => current = entry,
-            None => return,
-        }
+        false
+    }
+
+    #[inline(always)]
+    fn reach(&self) -> f32 {
+        self.t_packet
     }
 }

@@ -3,7 +3,10 @@
 
 pub mod bvh8;
 pub mod packet;
+pub mod sampling;
+pub mod shading;
 pub mod simd;
+pub mod texture;
 pub mod traverse;
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -13,11 +16,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::RenderStats;
+use crate::abi::{Aov, GpuRay, GpuRayHit, HitKind, PROJECTION_ORTHOGRAPHIC, Query, Walk};
 use crate::image_io::Image;
-use crate::layout::PROJECTION_ORTHOGRAPHIC;
-use crate::prepared::PreparedScene;
-use crate::sampling::pixel_sample_offset;
-use crate::shading;
+use crate::prepare::PreparedScene;
+use sampling::pixel_sample_offset;
 use traverse::Ray;
 
 /// The primary ray through pixel `(x, y)` at sub-pixel offset `(sx, sy)` in `[0, 1)`,
@@ -125,9 +127,9 @@ fn render_crop(
     }
 }
 
-/// Renders one of the `AOV_*` outputs of the frame (or its crop) from the pixel-centre
-/// camera rays, as the GPU kernel does.
-pub fn render_aov(scene: &PreparedScene, aov: u32) -> Image {
+/// Renders an output beside the image ([`Aov`], not [`Aov::Color`]) of the frame (or its
+/// crop) from the pixel-centre camera rays, as the GPU kernel does.
+pub fn render_aov(scene: &PreparedScene, aov: Aov) -> Image {
     render_crop(scene, &|_| {}, |x0, y, row| {
         for (x, value) in (x0..).zip(row) {
             let ray = primary_ray(scene, x, y, 0.5, 0.5);
@@ -150,4 +152,61 @@ pub fn render(scene: &PreparedScene, progress: &(dyn Fn(u64) + Sync)) -> (Image,
         primary_rays: image.width as u64 * image.height as u64 * scene.frame.spp as u64,
     };
     (image, stats)
+}
+
+/// The CPU backend on a list of rays: closest hit or any hit, in packets of consecutive
+/// rays, in parallel.
+pub fn trace(scene: &PreparedScene, rays: &[GpuRay], query: Query) -> Vec<GpuRayHit> {
+    let mut hits = vec![GpuRayHit::default(); rays.len()];
+    trace_into(scene, rays, query, &mut hits);
+    hits
+}
+
+/// [`trace`] into `hits`, one for each ray: the timed runs reuse one buffer, as a
+/// caller tracing batch after batch would, so that they do not measure the kernel
+/// zeroing a fresh allocation's pages.
+pub fn trace_into(scene: &PreparedScene, rays: &[GpuRay], query: Query, hits: &mut [GpuRayHit]) {
+    assert_eq!(hits.len(), rays.len(), "one hit for each ray");
+    hits.par_chunks_mut(packet::LANES)
+        .zip(rays.par_chunks(packet::LANES))
+        .for_each(|(out, rays)| {
+            // Built whole, lanes past the last ray repeating it, rather than filled in
+            // over a default: the default's small stores then stall the wide loads
+            // that copy the rays.
+            let ray = |i: usize| &rays[i.min(rays.len() - 1)];
+            let t_max: [f32; packet::LANES] = std::array::from_fn(|i| ray(i).t_max);
+            let packet_rays: [Ray; packet::LANES] = std::array::from_fn(|i| Ray {
+                origin: Vec3::from(ray(i).origin),
+                direction: Vec3::from(ray(i).direction),
+            });
+            let (rays, t_max) = (&packet_rays[..rays.len()], &t_max[..rays.len()]);
+            if query == Query::Any {
+                let blocked = packet::any_hit(scene, rays, t_max);
+                for (i, out) in out.iter_mut().enumerate() {
+                    // The whole hit, as the GPU writes it: the buffer may hold another
+                    // run's closest hits.
+                    *out = GpuRayHit {
+                        t: 0.0,
+                        kind: (blocked >> i) & 1,
+                        index: 0,
+                        walk: Walk::Cpu.code(),
+                    };
+                }
+            } else {
+                let found = packet::closest_hit(scene, rays, t_max);
+                for (out, hit) in out.iter_mut().zip(found) {
+                    let index = if hit.kind == HitKind::Triangle {
+                        scene.triangles[hit.index as usize].scene_index
+                    } else {
+                        hit.index
+                    };
+                    *out = GpuRayHit {
+                        t: hit.t,
+                        kind: hit.kind.code(),
+                        index,
+                        walk: Walk::Cpu.code(),
+                    };
+                }
+            }
+        });
 }

@@ -23,9 +23,11 @@ use glam::Vec3;
 
 use super::bvh8;
 use super::simd::{self, Level, axes};
-use super::traverse::{self, HIT_PLANE, HIT_SPHERE, HIT_TRIANGLE, Hit, Ray};
-use crate::layout::{GpuBvhNode, GpuTriangle, MAX_BVH_DEPTH};
-use crate::prepared::PreparedScene;
+use super::traverse::{self, Hit, Ray};
+use crate::abi::GpuTriangle;
+use crate::abi::HitKind;
+use crate::bvh::{BvhNode, MAX_BVH_DEPTH};
+use crate::prepare::PreparedScene;
 
 /// Rays in a packet.
 pub const LANES: usize = 8;
@@ -76,7 +78,7 @@ impl<S: Simd> RayPacket<S> {
     #[inline(always)]
     pub(super) fn intersect_aabb(
         &self,
-        node: &GpuBvhNode,
+        node: &BvhNode,
         t_max: f32x8<S>,
         active: mask32x8<S>,
     ) -> (f32x8<S>, mask32x8<S>) {
@@ -109,7 +111,7 @@ impl<S: Simd> RayPacket<S> {
             return false;
         }
         *t = self.simd.select_f32x8(hit, tt, *t);
-        record_hits(hits, hit, tt, (u, v), HIT_TRIANGLE, index);
+        record_hits(hits, hit, tt, (u, v), HitKind::Triangle, index);
         true
     }
 
@@ -223,12 +225,238 @@ struct Pending {
     t_near: f32,
 }
 
+/// What one walk of the binary tree asks of its query: how far each lane reaches, which
+/// lanes still walk, what a leaf's triangles do, and which lanes of a waiting node may
+/// still matter. [`walk`] is the one walk of the binary tree, for every query and for
+/// packets of one ray to [`LANES`].
+trait BinaryQuery<S: Simd> {
+    /// Whether the nearer of two entered children is visited first (a closest hit), or
+    /// the left one (an any-hit query, which ends at the first triangle).
+    const NEAREST_FIRST: bool;
+
+    /// Each lane's limit: a box entered beyond it does not count.
+    fn limit(&self) -> f32x8<S>;
+
+    /// The lanes of `lanes` still walking.
+    fn open(&self, lanes: mask32x8<S>) -> mask32x8<S>;
+
+    /// Tests the leaf's triangles `first..first + count` against `lanes`; whether the
+    /// walk is over.
+    fn test_leaf(
+        &mut self,
+        packet: &RayPacket<S>,
+        triangles: &[GpuTriangle],
+        leaf: (u32, u32),
+        lanes: mask32x8<S>,
+    ) -> bool;
+
+    /// The lanes to walk a waiting node with, entered at `t_near` by `lanes`: none where
+    /// none of them may still matter.
+    fn reachable(&self, lanes: mask32x8<S>, t_near: f32) -> mask32x8<S>;
+
+    /// Told the lanes that enter the root, before the walk.
+    fn begin(&mut self, root_lanes: mask32x8<S>);
+}
+
+/// The walk of the binary tree for the lanes of `packet` that enter its root: each node
+/// visited once for the lanes that entered it.
+#[inline(always)]
+fn walk<S: Simd, Q: BinaryQuery<S>>(
+    packet: &RayPacket<S>,
+    nodes: &[BvhNode],
+    triangles: &[GpuTriangle],
+    query: &mut Q,
+) {
+    let simd = packet.simd;
+    let (_, root_lanes) = packet.intersect_aabb(&nodes[0], query.limit(), packet.lanes);
+    if !any(simd, root_lanes) {
+        return;
+    }
+    query.begin(root_lanes);
+    let mut stack = [Pending::default(); MAX_BVH_DEPTH];
+    let mut stack_size = 0;
+    let mut current = 0u32;
+    let mut current_lanes = root_lanes;
+    let infinity = simd.splat_f32x8(f32::INFINITY);
+    loop {
+        let node = &nodes[current as usize];
+        let mut descended = false;
+        if node.count > 0 {
+            let leaf = (node.first, node.count);
+            if query.test_leaf(packet, triangles, leaf, current_lanes) {
+                return;
+            }
+        } else {
+            let (left, right) = (node.first, node.first + 1);
+            let (limit, active) = (query.limit(), query.open(current_lanes));
+            let (near_left, lanes_left) =
+                packet.intersect_aabb(&nodes[left as usize], limit, active);
+            let (near_right, lanes_right) =
+                packet.intersect_aabb(&nodes[right as usize], limit, active);
+            let (bits_left, bits_right) = (bits(lanes_left), bits(lanes_right));
+            if bits_left != 0 || bits_right != 0 {
+                descended = true;
+                if bits_left == 0 {
+                    (current, current_lanes) = (right, lanes_right);
+                } else if bits_right == 0 {
+                    (current, current_lanes) = (left, lanes_left);
+                } else {
+                    // Both: the nearer (or the left) first, the other waits with its
+                    // entry distance.
+                    let nearest = |near, lanes| {
+                        simd.reduce_min_f32x8(simd.select_f32x8(lanes, near, infinity))
+                    };
+                    let (t_left, t_right) = if Q::NEAREST_FIRST {
+                        (
+                            nearest(near_left, lanes_left),
+                            nearest(near_right, lanes_right),
+                        )
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    let pending = |node, lanes, t_near| Pending {
+                        node,
+                        lanes,
+                        t_near,
+                    };
+                    if t_left <= t_right {
+                        stack[stack_size] = pending(right, bits_right, t_right);
+                        (current, current_lanes) = (left, lanes_left);
+                    } else {
+                        stack[stack_size] = pending(left, bits_left, t_left);
+                        (current, current_lanes) = (right, lanes_right);
+                    }
+                    stack_size += 1;
+                }
+            }
+        }
+        if !descended {
+            // The next node that one of its lanes may still reach.
+            loop {
+                if stack_size == 0 {
+                    return;
+                }
+                stack_size -= 1;
+                let pending = stack[stack_size];
+                let lanes = simd.from_bitmask_mask32x8(pending.lanes as u64);
+                let reachable = query.reachable(lanes, pending.t_near);
+                if any(simd, reachable) {
+                    (current, current_lanes) = (pending.node, reachable);
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// Each lane's closest hit so far, replaced by each nearer triangle of a node it entered.
+struct ClosestHits<'a, S: Simd> {
+    simd: S,
+    t: f32x8<S>,
+    hits: &'a mut [Hit; LANES],
+}
+
+impl<S: Simd> BinaryQuery<S> for ClosestHits<'_, S> {
+    const NEAREST_FIRST: bool = true;
+
+    #[inline(always)]
+    fn limit(&self) -> f32x8<S> {
+        self.t
+    }
+
+    #[inline(always)]
+    fn open(&self, lanes: mask32x8<S>) -> mask32x8<S> {
+        lanes
+    }
+
+    #[inline(always)]
+    fn test_leaf(
+        &mut self,
+        packet: &RayPacket<S>,
+        triangles: &[GpuTriangle],
+        (first, count): (u32, u32),
+        lanes: mask32x8<S>,
+    ) -> bool {
+        for i in first..first + count {
+            packet.closest_triangle(&triangles[i as usize], i, lanes, &mut self.t, self.hits);
+        }
+        false
+    }
+
+    /// All the node's lanes, where one of them may still find a nearer hit in it.
+    #[inline(always)]
+    fn reachable(&self, lanes: mask32x8<S>, t_near: f32) -> mask32x8<S> {
+        let simd = self.simd;
+        let reaching = lanes & simd.simd_ge_f32x8(self.t, simd.splat_f32x8(t_near));
+        if any(simd, reaching) { lanes } else { reaching }
+    }
+
+    #[inline(always)]
+    fn begin(&mut self, _root_lanes: mask32x8<S>) {}
+}
+
+/// Which lanes a triangle blocks before their `t_max`: each lane leaves the walk once
+/// blocked, and the walk ends when every lane has.
+struct Blocked<S: Simd> {
+    t_max: f32x8<S>,
+    /// Lanes that may still find a blocker.
+    open: mask32x8<S>,
+    blocked: mask32x8<S>,
+}
+
+impl<S: Simd> BinaryQuery<S> for Blocked<S> {
+    const NEAREST_FIRST: bool = false;
+
+    #[inline(always)]
+    fn limit(&self) -> f32x8<S> {
+        self.t_max
+    }
+
+    #[inline(always)]
+    fn open(&self, lanes: mask32x8<S>) -> mask32x8<S> {
+        lanes & self.open
+    }
+
+    #[inline(always)]
+    fn test_leaf(
+        &mut self,
+        packet: &RayPacket<S>,
+        triangles: &[GpuTriangle],
+        (first, count): (u32, u32),
+        lanes: mask32x8<S>,
+    ) -> bool {
+        let simd = packet.simd;
+        let mut lanes = lanes;
+        for i in first..first + count {
+            let (_, _, _, hit) = packet.intersect_triangle(&triangles[i as usize], self.t_max);
+            self.blocked |= hit & lanes;
+            self.open &= !self.blocked;
+            lanes &= self.open;
+            if !any(simd, lanes) {
+                break;
+            }
+        }
+        !any(simd, self.open)
+    }
+
+    #[inline(always)]
+    fn reachable(&self, lanes: mask32x8<S>, _t_near: f32) -> mask32x8<S> {
+        lanes & self.open
+    }
+
+    /// Only the lanes that enter the root may find a blocker.
+    #[inline(always)]
+    fn begin(&mut self, root_lanes: mask32x8<S>) {
+        self.open = root_lanes;
+    }
+}
+
 /// Closest-hit traversal of the binary BVH for up to [`LANES`] rays walking it as one
 /// packet, on the SIMD `level`; `hits[i]` holds ray `i`'s closest hit so far (planes and
 /// spheres, or `Hit::none(t_max)`) and is replaced by a nearer triangle.
 pub fn traverse_closest(
     level: Level,
-    nodes: &[GpuBvhNode],
+    nodes: &[BvhNode],
     triangles: &[GpuTriangle],
     rays: &[Ray],
     hits: &mut [Hit; LANES],
@@ -240,92 +468,20 @@ pub fn traverse_closest(
 #[inline(always)]
 fn closest_in<S: Simd>(
     packet: &RayPacket<S>,
-    nodes: &[GpuBvhNode],
+    nodes: &[BvhNode],
     triangles: &[GpuTriangle],
     hits: &mut [Hit; LANES],
 ) {
     if nodes.is_empty() {
         return;
     }
-    let simd = packet.simd;
     let mut t_lanes = [0.0; LANES];
     for (t, hit) in t_lanes.iter_mut().zip(hits.iter()) {
         *t = hit.t;
     }
-    let mut t = f32x8::simd_from(simd, t_lanes);
-    let (_, root_lanes) = packet.intersect_aabb(&nodes[0], t, packet.lanes);
-    if !any(simd, root_lanes) {
-        return;
-    }
-    let mut stack = [Pending::default(); MAX_BVH_DEPTH];
-    let mut stack_size = 0;
-    let mut current = Pending {
-        node: 0,
-        lanes: bits(root_lanes),
-        t_near: 0.0,
-    };
-    let mut current_lanes = root_lanes;
-    let infinity = simd.splat_f32x8(f32::INFINITY);
-    loop {
-        let node = &nodes[current.node as usize];
-        let mut descended = false;
-        if node.count > 0 {
-            for i in node.first..node.first + node.count {
-                packet.closest_triangle(&triangles[i as usize], i, current_lanes, &mut t, hits);
-            }
-        } else {
-            let (left, right) = (node.first, node.first + 1);
-            let (near_left, lanes_left) =
-                packet.intersect_aabb(&nodes[left as usize], t, current_lanes);
-            let (near_right, lanes_right) =
-                packet.intersect_aabb(&nodes[right as usize], t, current_lanes);
-            let (bits_left, bits_right) = (bits(lanes_left), bits(lanes_right));
-            if bits_left != 0 || bits_right != 0 {
-                descended = true;
-                let pending = |node, bits, t_near| Pending {
-                    node,
-                    lanes: bits,
-                    t_near,
-                };
-                if bits_left == 0 {
-                    (current, current_lanes) = (pending(right, bits_right, 0.0), lanes_right);
-                } else if bits_right == 0 {
-                    (current, current_lanes) = (pending(left, bits_left, 0.0), lanes_left);
-                } else {
-                    // Both: the nearer entry first, the other waits with its entry distance.
-                    let t_left =
-                        simd.reduce_min_f32x8(simd.select_f32x8(lanes_left, near_left, infinity));
-                    let t_right =
-                        simd.reduce_min_f32x8(simd.select_f32x8(lanes_right, near_right, infinity));
-                    if t_left <= t_right {
-                        stack[stack_size] = pending(right, bits_right, t_right);
-                        (current, current_lanes) = (pending(left, bits_left, t_left), lanes_left);
-                    } else {
-                        stack[stack_size] = pending(left, bits_left, t_left);
-                        (current, current_lanes) =
-                            (pending(right, bits_right, t_right), lanes_right);
-                    }
-                    stack_size += 1;
-                }
-            }
-        }
-        if !descended {
-            // The next node that one of its lanes may still reach before its closest hit.
-            loop {
-                if stack_size == 0 {
-                    return;
-                }
-                stack_size -= 1;
-                let pending = stack[stack_size];
-                let lanes = simd.from_bitmask_mask32x8(pending.lanes as u64);
-                let reachable = simd.simd_ge_f32x8(t, simd.splat_f32x8(pending.t_near));
-                if any(simd, lanes & reachable) {
-                    (current, current_lanes) = (pending, lanes);
-                    break;
-                }
-            }
-        }
-    }
+    let simd = packet.simd;
+    let t = f32x8::simd_from(simd, t_lanes);
+    walk(packet, nodes, triangles, &mut ClosestHits { simd, t, hits });
 }
 
 /// Any-hit traversal of the binary BVH for up to [`LANES`] rays walking it as one packet,
@@ -333,7 +489,7 @@ fn closest_in<S: Simd>(
 /// `rays.len()` are never traced and their bits stay clear, whatever their `t_max`.
 pub fn traverse_any(
     level: Level,
-    nodes: &[GpuBvhNode],
+    nodes: &[BvhNode],
     triangles: &[GpuTriangle],
     rays: &[Ray],
     t_max: [f32; LANES],
@@ -345,7 +501,7 @@ pub fn traverse_any(
 #[inline(always)]
 fn any_in<S: Simd>(
     packet: &RayPacket<S>,
-    nodes: &[GpuBvhNode],
+    nodes: &[BvhNode],
     triangles: &[GpuTriangle],
     t_max: [f32; LANES],
 ) -> u32 {
@@ -353,67 +509,13 @@ fn any_in<S: Simd>(
         return 0;
     }
     let simd = packet.simd;
-    let t = f32x8::simd_from(simd, t_max);
-    let (_, root_lanes) = packet.intersect_aabb(&nodes[0], t, packet.lanes);
-    if !any(simd, root_lanes) {
-        return 0;
-    }
-    // Lanes that may still find a blocker, and lanes that have found one.
-    let mut open = root_lanes;
-    let mut blocked = simd.splat_mask32x8(false);
-    let mut stack = [(0u32, 0u32); MAX_BVH_DEPTH];
-    let mut stack_size = 0;
-    let (mut current, mut lanes) = (0u32, root_lanes);
-    loop {
-        let node = &nodes[current as usize];
-        let mut descended = false;
-        if node.count > 0 {
-            for i in node.first..node.first + node.count {
-                let (_, _, _, hit) = packet.intersect_triangle(&triangles[i as usize], t);
-                blocked |= hit & lanes;
-                open &= !blocked;
-                lanes &= open;
-                if !any(simd, lanes) {
-                    break;
-                }
-            }
-            if !any(simd, open) {
-                break;
-            }
-        } else {
-            let active = lanes & open;
-            let (_, left) = packet.intersect_aabb(&nodes[node.first as usize], t, active);
-            let (_, right) = packet.intersect_aabb(&nodes[node.first as usize + 1], t, active);
-            let (enter_left, enter_right) = (any(simd, left), any(simd, right));
-            if enter_left || enter_right {
-                descended = true;
-                if !enter_left {
-                    (current, lanes) = (node.first + 1, right);
-                } else {
-                    if enter_right {
-                        stack[stack_size] = (node.first + 1, bits(right));
-                        stack_size += 1;
-                    }
-                    (current, lanes) = (node.first, left);
-                }
-            }
-        }
-        if !descended {
-            loop {
-                if stack_size == 0 {
-                    return bits(blocked);
-                }
-                stack_size -= 1;
-                let (node, node_lanes) = stack[stack_size];
-                let node_lanes = simd.from_bitmask_mask32x8(node_lanes as u64) & open;
-                if any(simd, node_lanes) {
-                    (current, lanes) = (node, node_lanes);
-                    break;
-                }
-            }
-        }
-    }
-    bits(blocked)
+    let mut query = Blocked {
+        t_max: f32x8::simd_from(simd, t_max),
+        open: packet.lanes,
+        blocked: simd.splat_mask32x8(false),
+    };
+    walk(packet, nodes, triangles, &mut query);
+    bits(query.blocked)
 }
 
 /// Whether the rays point into the same octant: then they tend to cross the same boxes in
@@ -473,7 +575,7 @@ pub fn closest_hit_at(
 fn closest_packet_in<S: Simd>(
     packet: &RayPacket<S>,
     scene: &PreparedScene,
-    wide: Option<&bvh8::Bvh8>,
+    wide: Option<&crate::bvh::eight::Bvh8>,
     hits: &mut [Hit; LANES],
 ) {
     if !scene.planes.is_empty() || !scene.spheres.is_empty() {
@@ -492,7 +594,7 @@ fn record_hits<S: Simd>(
     hit: mask32x8<S>,
     t: f32x8<S>,
     (u, v): (f32x8<S>, f32x8<S>),
-    kind: u32,
+    kind: HitKind,
     index: u32,
 ) {
     let (t, u, v) = (t.to_array(), u.to_array(), v.to_array());
@@ -538,7 +640,7 @@ fn closest_analytic_in<S: Simd>(
             & simd.simd_lt_f32x8(t_plane, t);
         if hit.any_true() {
             t = simd.select_f32x8(hit, t_plane, t);
-            record_hits(hits, hit, t_plane, (zero, zero), HIT_PLANE, i as u32);
+            record_hits(hits, hit, t_plane, (zero, zero), HitKind::Plane, i as u32);
         }
     }
     for (i, sphere) in scene.spheres.iter().enumerate() {
@@ -557,7 +659,7 @@ fn closest_analytic_in<S: Simd>(
         if hit.any_true() {
             let t_sphere = simd.select_f32x8(near, t_near, t_far);
             t = simd.select_f32x8(hit, t_sphere, t);
-            record_hits(hits, hit, t_sphere, (zero, zero), HIT_SPHERE, i as u32);
+            record_hits(hits, hit, t_sphere, (zero, zero), HitKind::Sphere, i as u32);
         }
     }
 }

@@ -1,24 +1,15 @@
 //! Ray queries over the prepared arrays: closest hit and any hit against planes, spheres
-//! and the BVH's triangles. `traverse_closest` and `traverse_any` mirror
-//! `shaders/traverse.glsl` function by function; `closest_hit` and `any_hit` take the
-//! triangles through the eight-wide tree (`bvh8`) where the scene has one, which finds
-//! the same hits faster.
+//! and the BVH's triangles, with the primitive tests of `shaders/traverse.glsl`.
+//! `closest_hit` and `any_hit` take the triangles through the eight-wide tree (`bvh8`)
+//! where the scene has one, else through the binary tree (`packet`, one lane).
 
 use glam::Vec3;
 
-use super::bvh8;
 use super::simd::{self, Level};
-use crate::layout::{GpuBvhNode, GpuPlane, GpuSphere, GpuTriangle, MAX_BVH_DEPTH};
-use crate::prepared::PreparedScene;
-
-/// `Hit::kind`: the ray hit nothing.
-pub const HIT_NONE: u32 = 0;
-/// `Hit::kind`: `index` is a triangle in BVH order.
-pub const HIT_TRIANGLE: u32 = 1;
-/// `Hit::kind`: `index` is a sphere.
-pub const HIT_SPHERE: u32 = 2;
-/// `Hit::kind`: `index` is a plane.
-pub const HIT_PLANE: u32 = 3;
+use super::{bvh8, packet};
+use crate::abi::{GpuPlane, GpuSphere, GpuTriangle, HitKind};
+use crate::bvh::BvhNode;
+use crate::prepare::PreparedScene;
 
 /// A ray with a unit direction. Points at `t` in `(0, t_max)` are on it.
 #[derive(Clone, Copy, Debug)]
@@ -31,7 +22,9 @@ pub struct Ray {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
     pub t: f32,
-    pub kind: u32,
+    pub kind: HitKind,
+    /// A triangle's slot in BVH leaf order (`PreparedScene::triangles`), a sphere's or a
+    /// plane's index.
     pub index: u32,
     /// Barycentric weights of `v1` and `v2` for triangles.
     pub u: f32,
@@ -42,7 +35,7 @@ impl Hit {
     pub fn none(t_max: f32) -> Hit {
         Hit {
             t: t_max,
-            kind: HIT_NONE,
+            kind: HitKind::None,
             index: 0,
             u: 0.0,
             v: 0.0,
@@ -65,7 +58,7 @@ pub(crate) fn safe_inverse(d: Vec3) -> Vec3 {
 
 /// Entry distance of the ray into the node's box, or `f32::INFINITY` on a miss or when the
 /// box starts at or beyond `t_max`.
-pub(crate) fn intersect_aabb(origin: Vec3, inv_dir: Vec3, node: &GpuBvhNode, t_max: f32) -> f32 {
+pub(crate) fn intersect_aabb(origin: Vec3, inv_dir: Vec3, node: &BvhNode, t_max: f32) -> f32 {
     let t0 = (Vec3::from(node.aabb_min) - origin) * inv_dir;
     let t1 = (Vec3::from(node.aabb_max) - origin) * inv_dir;
     let t_near = t0.min(t1).max_element().max(0.0);
@@ -160,7 +153,7 @@ pub fn closest_analytic(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
         if let Some(t) = intersect_plane(ray, plane, hit.t) {
             hit = Hit {
                 t,
-                kind: HIT_PLANE,
+                kind: HitKind::Plane,
                 index: i as u32,
                 u: 0.0,
                 v: 0.0,
@@ -171,7 +164,7 @@ pub fn closest_analytic(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
         if let Some(t) = intersect_sphere(ray, sphere, hit.t) {
             hit = Hit {
                 t,
-                kind: HIT_SPHERE,
+                kind: HitKind::Sphere,
                 index: i as u32,
                 u: 0.0,
                 v: 0.0,
@@ -212,113 +205,30 @@ pub fn any_analytic(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
             .any(|s| intersect_sphere(ray, s, t_max).is_some())
 }
 
-/// Closest-hit BVH traversal: visit the nearer child first, push the farther one.
-pub fn traverse_closest(nodes: &[GpuBvhNode], triangles: &[GpuTriangle], ray: &Ray, hit: &mut Hit) {
-    if nodes.is_empty() {
-        return;
-    }
-    let inv_dir = safe_inverse(ray.direction);
-    if intersect_aabb(ray.origin, inv_dir, &nodes[0], hit.t) == f32::INFINITY {
-        return;
-    }
-    let mut stack = [0u32; MAX_BVH_DEPTH];
-    let mut stack_size = 0;
-    let mut current = 0u32;
-    loop {
-        let node = &nodes[current as usize];
-        let mut descended = false;
-        if node.count > 0 {
-            for i in node.first..node.first + node.count {
-                if let Some((t, u, v)) = intersect_triangle(ray, &triangles[i as usize], hit.t) {
-                    *hit = Hit {
-                        t,
-                        kind: HIT_TRIANGLE,
-                        index: i,
-                        u,
-                        v,
-                    };
-                }
-            }
-        } else {
-            let left = node.first;
-            let right = node.first + 1;
-            let t_left = intersect_aabb(ray.origin, inv_dir, &nodes[left as usize], hit.t);
-            let t_right = intersect_aabb(ray.origin, inv_dir, &nodes[right as usize], hit.t);
-            if t_left != f32::INFINITY || t_right != f32::INFINITY {
-                descended = true;
-                if t_left == f32::INFINITY {
-                    current = right;
-                } else if t_right == f32::INFINITY {
-                    current = left;
-                } else if t_left <= t_right {
-                    stack[stack_size] = right;
-                    stack_size += 1;
-                    current = left;
-                } else {
-                    stack[stack_size] = left;
-                    stack_size += 1;
-                    current = right;
-                }
-            }
-        }
-        if !descended {
-            if stack_size == 0 {
-                return;
-            }
-            stack_size -= 1;
-            current = stack[stack_size];
-        }
-    }
+/// Closest-hit traversal of the binary tree for one ray: the packets' walk
+/// ([`packet::traverse_closest`]) with one lane, which visits the nearer child first.
+pub fn traverse_closest(nodes: &[BvhNode], triangles: &[GpuTriangle], ray: &Ray, hit: &mut Hit) {
+    let mut hits = [*hit; packet::LANES];
+    packet::traverse_closest(
+        simd::level(),
+        nodes,
+        triangles,
+        std::slice::from_ref(ray),
+        &mut hits,
+    );
+    *hit = hits[0];
 }
 
-/// Any-hit BVH traversal: stops at the first triangle in `(0, t_max)`.
-pub fn traverse_any(
-    nodes: &[GpuBvhNode],
-    triangles: &[GpuTriangle],
-    ray: &Ray,
-    t_max: f32,
-) -> bool {
-    if nodes.is_empty() {
-        return false;
-    }
-    let inv_dir = safe_inverse(ray.direction);
-    if intersect_aabb(ray.origin, inv_dir, &nodes[0], t_max) == f32::INFINITY {
-        return false;
-    }
-    let mut stack = [0u32; MAX_BVH_DEPTH];
-    let mut stack_size = 0;
-    let mut current = 0u32;
-    loop {
-        let node = &nodes[current as usize];
-        let mut descended = false;
-        if node.count > 0 {
-            for i in node.first..node.first + node.count {
-                if intersect_triangle(ray, &triangles[i as usize], t_max).is_some() {
-                    return true;
-                }
-            }
-        } else {
-            let left = node.first;
-            let right = node.first + 1;
-            let hit_left =
-                intersect_aabb(ray.origin, inv_dir, &nodes[left as usize], t_max) != f32::INFINITY;
-            let hit_right =
-                intersect_aabb(ray.origin, inv_dir, &nodes[right as usize], t_max) != f32::INFINITY;
-            if hit_left || hit_right {
-                descended = true;
-                current = if hit_left { left } else { right };
-                if hit_left && hit_right {
-                    stack[stack_size] = right;
-                    stack_size += 1;
-                }
-            }
-        }
-        if !descended {
-            if stack_size == 0 {
-                return false;
-            }
-            stack_size -= 1;
-            current = stack[stack_size];
-        }
-    }
+/// Any-hit traversal of the binary tree for one ray: whether a triangle blocks it in
+/// `(0, t_max)`, by the packets' walk with one lane.
+pub fn traverse_any(nodes: &[BvhNode], triangles: &[GpuTriangle], ray: &Ray, t_max: f32) -> bool {
+    let mut limits = [-1.0; packet::LANES];
+    limits[0] = t_max;
+    packet::traverse_any(
+        simd::level(),
+        nodes,
+        triangles,
+        std::slice::from_ref(ray),
+        limits,
+    ) != 0
 }

@@ -1,5 +1,6 @@
 //! The one Vulkan context: instance, physical device, device, compute queue and allocator,
-//! destroyed in reverse creation order after `device_wait_idle`.
+//! destroyed in reverse creation order after `device_wait_idle`; and the validation
+//! layer's messages.
 
 use std::ffi::{CStr, c_void};
 use std::mem::ManuallyDrop;
@@ -8,10 +9,10 @@ use std::sync::Mutex;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
-use super::pipeline::{TexelBuffers, texel_binding_count, texel_format};
+use super::device::{self, DeviceInfo, DeviceSelector};
+use super::texels::TexelBuffers;
 use super::vk_error;
 use crate::error::Error;
-use crate::layout::BINDING_COUNT;
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -25,24 +26,6 @@ pub fn take_validation_messages() -> Vec<String> {
             .lock()
             .unwrap_or_else(|e| e.into_inner()),
     )
-}
-
-/// Which device to use: an index into `specula devices`' list, or a (case-insensitive)
-/// substring of its name.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum DeviceSelector {
-    Index(usize),
-    Name(String),
-}
-
-impl std::str::FromStr for DeviceSelector {
-    type Err = std::convert::Infallible;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Ok(match s.parse() {
-            Ok(i) => DeviceSelector::Index(i),
-            Err(_) => DeviceSelector::Name(s.to_string()),
-        })
-    }
 }
 
 /// How to create the context.
@@ -71,58 +54,6 @@ pub struct ContextOptions {
     /// without lists of millions. Vulkan guarantees 65535; a render's tiles (at most 128
     /// workgroups a side) are dispatched whole whatever this says.
     pub dispatch_group_limit: Option<u32>,
-}
-
-/// What `specula devices` shows of a device.
-#[derive(Clone, Debug)]
-pub struct DeviceInfo {
-    pub index: usize,
-    pub name: String,
-    pub device_type: String,
-    pub driver: String,
-    pub api_version: String,
-    pub max_storage_buffer_range: u32,
-    pub max_texel_buffer_elements: u32,
-    pub max_compute_work_group_count: [u32; 3],
-    pub max_compute_work_group_invocations: u32,
-    pub max_push_constants_size: u32,
-    pub min_storage_buffer_offset_alignment: u64,
-    pub subgroup_size: u32,
-    pub timestamp_period_ns: f32,
-    pub device_local_bytes: u64,
-    /// Whether the device can bind the scene's arrays as storage texel buffers
-    /// ([`TexelBuffers::Storage`]): enough storage image descriptors a stage and a set,
-    /// and both texel formats usable so.
-    pub storage_texel_buffers: bool,
-    /// Lower is preferred: discrete, integrated, virtual, CPU, other.
-    rank: u32,
-}
-
-impl DeviceInfo {
-    /// Whether the device is a Vulkan implementation on the host's processor (lavapipe).
-    /// The CPU backend outruns it on the same cores, so `auto` does not pick it.
-    pub fn is_cpu(&self) -> bool {
-        self.device_type == "CPU"
-    }
-
-    /// Whether the device works in the host's own memory (lavapipe): the host then
-    /// writes the scene's buffers in place rather than through a staging copy, which
-    /// would hold the scene in memory twice more. Integrated GPUs may too, but where
-    /// their device-local heap is a small carve-out the allocator would fall back to
-    /// slower memory, so they keep the staging copy until measured.
-    pub fn shares_host_memory(&self) -> bool {
-        self.is_cpu()
-    }
-
-    /// How the kernels read the scene's arrays on this device, unless told otherwise
-    /// ([`ContextOptions::uniform_texel_buffers`]).
-    pub fn texel_buffers(&self) -> TexelBuffers {
-        if self.storage_texel_buffers {
-            TexelBuffers::Storage
-        } else {
-            TexelBuffers::Uniform
-        }
-    }
 }
 
 /// The instance and its debug messenger, destroyed when dropped: the last thing a
@@ -220,122 +151,6 @@ unsafe extern "system" fn debug_callback(
     vk::FALSE
 }
 
-fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> DeviceInfo {
-    // SAFETY: `pd` came from this instance's enumeration.
-    let props = unsafe { instance.get_physical_device_properties(pd) };
-    let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
-    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup);
-    // SAFETY: Vulkan 1.1 core query into structures we own.
-    unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
-    let driver = if props.api_version >= vk::API_VERSION_1_2 {
-        let mut driver = vk::PhysicalDeviceDriverProperties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
-        // SAFETY: the device reports Vulkan 1.2, where driver properties are core.
-        unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
-        let name = driver
-            .driver_name_as_c_str()
-            .map(|s| s.to_string_lossy().into_owned());
-        let info = driver
-            .driver_info_as_c_str()
-            .map(|s| s.to_string_lossy().into_owned());
-        match (name, info) {
-            (Ok(n), Ok(i)) if !i.is_empty() => format!("{n} {i}"),
-            (Ok(n), _) => n,
-            _ => String::from("unknown"),
-        }
-    } else {
-        format!("driver version {:#x}", props.driver_version)
-    };
-    // SAFETY: as above.
-    let memory = unsafe { instance.get_physical_device_memory_properties(pd) };
-    let device_local_bytes = memory.memory_heaps[..memory.memory_heap_count as usize]
-        .iter()
-        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
-        .map(|h| h.size)
-        .sum();
-    let (device_type, rank) = match props.device_type {
-        vk::PhysicalDeviceType::DISCRETE_GPU => ("discrete GPU", 0),
-        vk::PhysicalDeviceType::INTEGRATED_GPU => ("integrated GPU", 1),
-        vk::PhysicalDeviceType::VIRTUAL_GPU => ("virtual GPU", 2),
-        vk::PhysicalDeviceType::CPU => ("CPU", 3),
-        _ => ("other", 4),
-    };
-    let v = props.api_version;
-    DeviceInfo {
-        index,
-        name: props
-            .device_name_as_c_str()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        device_type: device_type.to_string(),
-        driver,
-        api_version: format!(
-            "{}.{}.{}",
-            vk::api_version_major(v),
-            vk::api_version_minor(v),
-            vk::api_version_patch(v)
-        ),
-        max_storage_buffer_range: props.limits.max_storage_buffer_range,
-        max_texel_buffer_elements: props.limits.max_texel_buffer_elements,
-        max_compute_work_group_count: props.limits.max_compute_work_group_count,
-        max_compute_work_group_invocations: props.limits.max_compute_work_group_invocations,
-        max_push_constants_size: props.limits.max_push_constants_size,
-        min_storage_buffer_offset_alignment: props.limits.min_storage_buffer_offset_alignment,
-        subgroup_size: subgroup.subgroup_size,
-        timestamp_period_ns: props.limits.timestamp_period,
-        device_local_bytes,
-        storage_texel_buffers: storage_texel_buffers(instance, pd, &props.limits),
-        rank,
-    }
-}
-
-/// Whether the device can bind every texel binding as a storage texel buffer.
-fn storage_texel_buffers(
-    instance: &ash::Instance,
-    pd: vk::PhysicalDevice,
-    limits: &vk::PhysicalDeviceLimits,
-) -> bool {
-    let needed = texel_binding_count();
-    let formats_usable = (0..BINDING_COUNT).filter_map(texel_format).all(|format| {
-        // SAFETY: `pd` came from this instance's enumeration.
-        let props = unsafe { instance.get_physical_device_format_properties(pd, format) };
-        props
-            .buffer_features
-            .contains(vk::FormatFeatureFlags::STORAGE_TEXEL_BUFFER)
-    });
-    limits.max_per_stage_descriptor_storage_images >= needed
-        && limits.max_descriptor_set_storage_images >= needed
-        && formats_usable
-}
-
-fn compute_queue_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<(u32, bool)> {
-    // SAFETY: `pd` came from this instance's enumeration.
-    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-    families
-        .iter()
-        .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
-        .map(|i| (i as u32, families[i].timestamp_valid_bits > 0))
-}
-
-/// Every Vulkan device with a compute queue, in enumeration order.
-pub fn list_devices() -> Result<Vec<DeviceInfo>, Error> {
-    let entry = load_entry()?;
-    let (instance, _) = create_instance(&entry, false)?;
-    // SAFETY: plain enumeration on a live instance.
-    let result = unsafe { instance.enumerate_physical_devices() }
-        .map_err(vk_error("listing devices"))
-        .map(|pds| {
-            pds.iter()
-                .enumerate()
-                .filter(|(_, pd)| compute_queue_family(&instance, **pd).is_some())
-                .map(|(i, pd)| describe(&instance, i, *pd))
-                .collect()
-        });
-    // SAFETY: nothing created from the instance is alive any more.
-    unsafe { instance.destroy_instance(None) };
-    result
-}
-
 impl Context {
     pub fn new(options: &ContextOptions) -> Result<Context, Error> {
         let validation_wanted =
@@ -374,50 +189,13 @@ impl Context {
         options: &ContextOptions,
     ) -> Result<Context, Error> {
         let instance = &owner.instance;
-        // SAFETY: plain enumeration on a live instance.
-        let pds = unsafe { instance.enumerate_physical_devices() }
-            .map_err(vk_error("listing devices"))?;
-        let mut candidates: Vec<(DeviceInfo, vk::PhysicalDevice, u32, bool)> = pds
-            .iter()
-            .enumerate()
-            .filter_map(|(i, &pd)| {
-                let (family, timestamps) = compute_queue_family(instance, pd)?;
-                Some((describe(instance, i, pd), pd, family, timestamps))
-            })
-            .collect();
-        if candidates.is_empty() {
-            return Err(Error::Gpu(
-                "no Vulkan device with a compute queue (install mesa-vulkan-drivers for lavapipe)"
-                    .into(),
-            ));
-        }
-        let chosen = match &options.device {
-            None => {
-                candidates.sort_by_key(|c| (c.0.rank, c.0.index));
-                0
-            }
-            Some(DeviceSelector::Index(i)) => candidates
-                .iter()
-                .position(|c| c.0.index == *i)
-                .ok_or_else(|| {
-                    Error::Gpu(format!(
-                        "--device {i}: no such device ({} found; see `specula devices`)",
-                        pds.len()
-                    ))
-                })?,
-            Some(DeviceSelector::Name(name)) => {
-                let lower = name.to_lowercase();
-                candidates
-                    .iter()
-                    .position(|c| c.0.name.to_lowercase().contains(&lower))
-                    .ok_or_else(|| {
-                        Error::Gpu(format!(
-                            "--device {name}: no device name contains it (see `specula devices`)"
-                        ))
-                    })?
-            }
-        };
-        let (mut info, physical_device, queue_family, timestamps) = candidates.swap_remove(chosen);
+        let chosen = device::choose(device::candidates(instance)?, options.device.as_ref())?;
+        let (mut info, physical_device, queue_family, timestamps) = (
+            chosen.info,
+            chosen.physical_device,
+            chosen.queue_family,
+            chosen.timestamps,
+        );
         if let Some(limit) = options.device_memory_limit {
             info.device_local_bytes = info.device_local_bytes.min(limit);
         }
@@ -479,6 +257,16 @@ impl Context {
             _owner: owner,
         })
     }
+}
+
+/// Every Vulkan device with a compute queue, in enumeration order.
+pub fn list_devices() -> Result<Vec<DeviceInfo>, Error> {
+    let entry = load_entry()?;
+    let (instance, _) = create_instance(&entry, false)?;
+    let result = device::candidates(&instance).map(|c| c.into_iter().map(|c| c.info).collect());
+    // SAFETY: nothing created from the instance is alive any more.
+    unsafe { instance.destroy_instance(None) };
+    result
 }
 
 impl Context {

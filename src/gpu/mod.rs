@@ -1,17 +1,33 @@
 //! The Vulkan compute backend: the same prepared arrays as the CPU reference, uploaded and
-//! read through texel buffers, and shaded by `shaders/render.comp`.
+//! read through texel buffers, and shaded by `shaders/render.comp`. One Vulkan concept a
+//! file: the device and its choice, the context, buffers, the descriptor bindings, the
+//! pipelines, uploads, command recording, submission, the device's limits, and the
+//! renderer that puts them together.
 //!
 //! All of the crate's `unsafe` lives in this module, in small blocks with a `SAFETY` line.
 
-pub mod buffers;
-pub mod context;
-pub mod pipeline;
-pub mod render;
+mod bindings;
+mod buffers;
+mod commands;
+mod context;
+mod device;
+mod limits;
+mod pipeline;
+mod renderer;
+mod sync;
+mod texels;
+mod upload;
 
-pub use context::{
-    Context, ContextOptions, DeviceInfo, DeviceSelector, list_devices, take_validation_messages,
-};
-pub use render::{Renderer, ResidentScene};
+#[cfg(test)]
+mod tests;
+
+pub use commands::{CPU_TILE_SIZE, TILE_SIZE, group_stride, packets_pay};
+pub use context::{Context, ContextOptions, list_devices, take_validation_messages};
+pub use device::{DeviceInfo, DeviceSelector};
+#[cfg(test)]
+pub(crate) use pipeline::spirv;
+pub use renderer::{Renderer, ResidentScene, TraceStats};
+pub use texels::TexelBuffers;
 
 use ash::vk;
 

@@ -14,8 +14,11 @@ use glam::{Vec2, Vec3};
 
 use crate::error::Error;
 
+/// Most samples an area light may ask for.
+pub const MAX_LIGHT_SAMPLES: u32 = 1024;
+
 /// How a mesh's triangles are shaded.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ShadingMode {
     /// One colour per triangle, from its centroid and face normal.
@@ -25,6 +28,19 @@ pub enum ShadingMode {
     /// Normals interpolated, the model evaluated per pixel.
     #[default]
     Phong,
+}
+
+impl ShadingMode {
+    pub const ALL: [ShadingMode; 3] = [ShadingMode::Flat, ShadingMode::Gouraud, ShadingMode::Phong];
+
+    /// The name scene files and the command line use.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadingMode::Flat => "flat",
+            ShadingMode::Gouraud => "gouraud",
+            ShadingMode::Phong => "phong",
+        }
+    }
 }
 
 /// Which specular term the model uses.
@@ -468,11 +484,11 @@ impl Scene {
         if !(r.global_ambient.is_finite() && r.background.is_finite()) {
             return fail("render: non-finite colour".into());
         }
-        if r.max_depth > crate::layout::MAX_RAY_DEPTH {
+        if r.max_depth > crate::abi::MAX_RAY_DEPTH {
             return fail(format!(
                 "render: max_depth {} is more than {}",
                 r.max_depth,
-                crate::layout::MAX_RAY_DEPTH
+                crate::abi::MAX_RAY_DEPTH
             ));
         }
         for (i, m) in self.materials.iter().enumerate() {
@@ -610,10 +626,10 @@ fn validate_light(l: &Light) -> Result<(), String> {
                 }
                 _ => {}
             }
-            if samples == 0 || samples > crate::layout::MAX_LIGHT_SAMPLES {
+            if samples == 0 || samples > MAX_LIGHT_SAMPLES {
                 return Err(format!(
                     "samples {samples} must be between 1 and {}",
-                    crate::layout::MAX_LIGHT_SAMPLES
+                    MAX_LIGHT_SAMPLES
                 ));
             }
         }

@@ -6,10 +6,10 @@
 
 use std::time::Duration;
 
-use crate::bvh::{self, BvhPreset};
-use crate::cpu::bvh8::Bvh8;
-use crate::error::Error;
-use crate::layout::*;
+use crate::abi::*;
+use crate::bvh::eight::Bvh8;
+use crate::bvh::{self, BvhNode, BvhPreset};
+use crate::error::{Error, Setting};
 use crate::scene::{AreaShape, LightKind, Projection, Scene, ShadingMode, SpecularModel, Wrap};
 
 /// A rectangle of the frame, in pixels: columns `x0..x1`, rows `y0..y1`.
@@ -34,9 +34,12 @@ impl Crop {
     /// `i` covering rows `floor(i·H/count)` to `floor((i+1)·H/count)`.
     pub fn tile(index: u32, count: u32, width: u32, height: u32) -> Result<Crop, Error> {
         if count == 0 || index >= count || count > height {
-            return Err(Error::Parameter(format!(
-                "--tile {index}/{count}: needs 0 <= I < N and N at most the {height} rows"
-            )));
+            return Err(Error::setting(
+                Setting::Tile,
+                format!(
+                    "{index}/{count}: needs {index} < {count} and {count} at most the {height} rows"
+                ),
+            ));
         }
         let row = |i: u32| (i as u64 * height as u64 / count as u64) as u32;
         Ok(Crop {
@@ -82,7 +85,7 @@ pub struct RenderOptions {
 #[derive(Clone, Debug, Default)]
 pub struct PreparedScene {
     pub frame: GpuFrame,
-    pub nodes: Vec<GpuBvhNode>,
+    pub nodes: Vec<BvhNode>,
     /// The GPU's tree over the same triangles ([`GpuWideNode`]).
     pub wide_nodes: Vec<GpuWideNode>,
     /// For each triangle slot of `wide_nodes`' leaves, the slot in `triangles` holding it.
@@ -183,20 +186,25 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
     };
     let crop = options.crop.unwrap_or(full);
     if crop.x0 >= crop.x1 || crop.y0 >= crop.y1 || crop.x1 > width || crop.y1 > height {
-        return Err(Error::Parameter(format!(
-            "--crop {},{},{},{} must be a non-empty rectangle inside the {width}x{height} frame",
-            crop.x0, crop.y0, crop.x1, crop.y1
-        )));
+        return Err(Error::setting(
+            Setting::Crop,
+            format!(
+                "{},{},{},{} must be a non-empty rectangle inside the {width}x{height} frame",
+                crop.x0, crop.y0, crop.x1, crop.y1
+            ),
+        ));
     }
     if max_depth > MAX_RAY_DEPTH {
-        return Err(Error::Parameter(format!(
-            "--max-depth {max_depth} is more than {MAX_RAY_DEPTH}"
-        )));
+        return Err(Error::setting(
+            Setting::MaxDepth,
+            format!("{max_depth} is more than {MAX_RAY_DEPTH}"),
+        ));
     }
     if spp == 0 || spp > MAX_SPP {
-        return Err(Error::Parameter(format!(
-            "--spp {spp} must be between 1 and {MAX_SPP}"
-        )));
+        return Err(Error::setting(
+            Setting::Spp,
+            format!("{spp} must be between 1 and {MAX_SPP}"),
+        ));
     }
 
     if let Some(limit) = options.max_memory {
@@ -204,14 +212,14 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         let frame_bytes = pixels * FRAME_BYTES_PER_PIXEL;
         let bvh_bytes = scene.triangle_count() as u64 * BVH_BYTES_PER_TRIANGLE;
         if frame_bytes + bvh_bytes > limit {
-            return Err(Error::Parameter(format!(
-                "the frame buffer ({} MiB for {pixels} pixels) and the BVH ({} MiB for {} triangles) need about {} MiB, more than --max-memory {} MiB",
-                frame_bytes >> 20,
-                bvh_bytes >> 20,
-                scene.triangle_count(),
-                (frame_bytes + bvh_bytes) >> 20,
-                limit >> 20
-            )));
+            return Err(Error::MemoryLimit {
+                frame_mib: frame_bytes >> 20,
+                pixels,
+                bvh_mib: bvh_bytes >> 20,
+                triangles: scene.triangle_count(),
+                total_mib: (frame_bytes + bvh_bytes) >> 20,
+                limit_mib: limit >> 20,
+            });
         }
     }
     let vertex_count: usize = scene.meshes.iter().map(|m| m.positions.len()).sum();

@@ -1,17 +1,16 @@
-//! The kernels read the scene's arrays through texel buffers, one `load_*` function per
-//! struct in shaders/common.glsl, and a scene's few spheres and planes from a uniform
-//! block. The layout kernel copies each array through its function; the copy must be
-//! the array's bytes, through storage texel buffers (where the device has them) and
-//! through uniform ones.
-
-mod common;
+//! The kernels read the scene's arrays through texel buffers, one decoder per array
+//! generated from `src/abi`, and a scene's few spheres and planes from a uniform block.
+//! The layout kernel copies each array through the function the kernels read it by; the
+//! copy must be the array's bytes, through storage texel buffers (where the device has
+//! them) and through uniform ones.
 
 use bytemuck::{Pod, Zeroable};
-use specula::gpu::ContextOptions;
-use specula::gpu::pipeline::{TexelBuffers, texel_format};
-use specula::gpu::render::scene_array;
-use specula::layout::*;
-use specula::{RenderOptions, prepare};
+
+use super::upload::scene_arrays;
+use super::{ContextOptions, Renderer, TexelBuffers};
+use crate::abi::{ANALYTIC_PLANES, ANALYTIC_SPHERES, Binding, GpuPlane, GpuSphere};
+use crate::test_support::{assert_no_validation_messages, gpu_renderer, validated_gpu_renderer};
+use crate::{PreparedScene, RenderOptions, prepare};
 
 /// Three elements at least, every 32-bit word distinct (and a finite float, which a
 /// float copy keeps bit for bit): a field read from another's place shows.
@@ -25,6 +24,14 @@ fn fill<T: Pod + Zeroable>(array: &mut Vec<T>, first_word: &mut u32) {
     }
 }
 
+/// The bytes of the scene's array at `binding` as they are uploaded.
+fn uploaded(scene: &PreparedScene, binding: Binding) -> Vec<u8> {
+    let array = scene_arrays(scene)
+        .into_iter()
+        .find(|a| a.binding == binding);
+    array.map_or_else(Vec::new, |a| a.bytes.to_vec())
+}
+
 #[test]
 fn every_load_function_reads_back_the_bytes_uploaded() {
     for uniform_texel_buffers in [false, true] {
@@ -33,7 +40,7 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
             uniform_texel_buffers,
             ..ContextOptions::default()
         };
-        let Some(mut renderer) = common::gpu_renderer(&options, "the load-function test") else {
+        let Some(mut renderer) = gpu_renderer(&options, "the load-function test") else {
             return;
         };
         assert_eq!(
@@ -42,11 +49,11 @@ fn every_load_function_reads_back_the_bytes_uploaded() {
         );
         load_functions_read_back(&mut renderer);
     }
-    common::assert_no_validation_messages("every_load_function_reads_back_the_bytes_uploaded");
+    assert_no_validation_messages("every_load_function_reads_back_the_bytes_uploaded");
 }
 
-fn load_functions_read_back(renderer: &mut specula::gpu::Renderer) {
-    let scene = specula::scene::builtin::default_scene().unwrap();
+fn load_functions_read_back(renderer: &mut Renderer) {
+    let scene = crate::scene::builtin::default_scene().unwrap();
     let mut prepared = prepare(&scene, &RenderOptions::default()).unwrap();
     let p = &mut prepared;
     let mut word = 0;
@@ -61,8 +68,10 @@ fn load_functions_read_back(renderer: &mut specula::gpu::Renderer) {
     fill(&mut p.planes, &mut word);
     fill(&mut p.textures, &mut word);
     fill(&mut p.texels, &mut word);
-    let bindings: Vec<u32> = (0..BINDING_COUNT)
-        .filter(|&b| texel_format(b).is_some())
+    let bindings: Vec<Binding> = Binding::ALL
+        .iter()
+        .copied()
+        .filter(|b| b.texel_format().is_some())
         .collect();
     assert_eq!(
         bindings.len(),
@@ -72,10 +81,10 @@ fn load_functions_read_back(renderer: &mut specula::gpu::Renderer) {
     let texels = renderer.context().texel_buffers;
     for binding in bindings {
         let copy = renderer.copy_through_loaders(&prepared, binding).unwrap();
-        let expected = scene_array(&prepared, binding).to_vec();
         assert_eq!(
-            copy, expected,
-            "binding {binding} reads differently from its bytes through {texels:?} texel buffers"
+            copy,
+            uploaded(&prepared, binding),
+            "{binding:?} reads differently from its bytes through {texels:?} texel buffers"
         );
     }
 }
@@ -86,11 +95,11 @@ fn load_functions_read_back(renderer: &mut specula::gpu::Renderer) {
 #[test]
 fn sphere_and_plane_loaders_read_past_the_uniform_block() {
     let Some(mut renderer) =
-        common::validated_gpu_renderer("the load-function test past the uniform block")
+        validated_gpu_renderer("the load-function test past the uniform block")
     else {
         return;
     };
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     let mut prepared = prepare(&scene, &RenderOptions::default()).unwrap();
     prepared
         .spheres
@@ -101,13 +110,13 @@ fn sphere_and_plane_loaders_read_past_the_uniform_block() {
     let mut word = 0;
     fill(&mut prepared.spheres, &mut word);
     fill(&mut prepared.planes, &mut word);
-    for binding in [BINDING_SPHERES, BINDING_PLANES] {
+    for binding in [Binding::Spheres, Binding::Planes] {
         let copy = renderer.copy_through_loaders(&prepared, binding).unwrap();
         assert_eq!(
             copy,
-            scene_array(&prepared, binding),
-            "binding {binding} reads differently from its bytes"
+            uploaded(&prepared, binding),
+            "{binding:?} reads differently from its bytes"
         );
     }
-    common::assert_no_validation_messages("sphere_and_plane_loaders_read_past_the_uniform_block");
+    assert_no_validation_messages("sphere_and_plane_loaders_read_past_the_uniform_block");
 }

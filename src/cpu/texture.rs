@@ -4,7 +4,7 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::layout::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT};
+use crate::abi::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT};
 
 /// Brings a coordinate into one period of its wrap mode: `[0, 1)` for repeat, `[0, 2)`
 /// for mirrored repeat, `[0, 1]` for clamp. Done before scaling, so that texel indices

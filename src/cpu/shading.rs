@@ -19,10 +19,11 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::cpu::traverse::{self, HIT_NONE, HIT_PLANE, HIT_SPHERE, Hit, Ray};
-use crate::layout::*;
-use crate::prepared::PreparedScene;
-use crate::sampling::{ceil_sqrt, light_random, shading_seed, triangle_seed, vertex_seed};
+use crate::abi::HitKind;
+use crate::abi::*;
+use crate::cpu::sampling::{ceil_sqrt, light_random, shading_seed, triangle_seed, vertex_seed};
+use crate::cpu::traverse::{self, Hit, Ray};
+use crate::prepare::PreparedScene;
 
 /// Shadow rays start this far from the surface, relative to the point's magnitude
 /// (`SHADOW_EPSILON · (1 + max |p_i|)`), along the geometric normal turned toward the side
@@ -227,7 +228,7 @@ pub fn shadow_transmittance(scene: &PreparedScene, ray: Ray, t_max: f32) -> Vec3
     let mut remaining = t_max;
     for _ in 0..MAX_SHADOW_LAYERS {
         let hit = traverse::closest_hit(scene, &ray, remaining);
-        if hit.kind == HIT_NONE {
+        if hit.kind == HitKind::None {
             return transmittance;
         }
         let material = &scene.materials[hit_material(scene, &hit) as usize];
@@ -246,8 +247,8 @@ pub fn shadow_transmittance(scene: &PreparedScene, ray: Ray, t_max: f32) -> Vec3
 /// The material index of whatever `hit` hit.
 pub fn hit_material(scene: &PreparedScene, hit: &Hit) -> u32 {
     match hit.kind {
-        HIT_SPHERE => scene.spheres[hit.index as usize].material,
-        HIT_PLANE => scene.planes[hit.index as usize].material,
+        HitKind::Sphere => scene.spheres[hit.index as usize].material,
+        HitKind::Plane => scene.planes[hit.index as usize].material,
         _ => scene.triangles[hit.index as usize].material,
     }
 }
@@ -282,7 +283,7 @@ pub fn vertex_colors(scene: &PreparedScene, index: usize) -> [Vec3; 2] {
 
 /// What the model needs at a hit: the point, its normal facing the viewer, the direction
 /// to the viewer, the normal shadow rays leave along, and the material; or, for Gouraud
-/// shading, the colour already interpolated from the vertices. [`trace`] evaluates the
+/// shading, the colour already interpolated from the vertices. [`trace()`] evaluates the
 /// model at one place for every kind of hit, as the shader does (one inlined copy of
 /// `illuminate` keeps the SIMD kernel small).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -318,14 +319,14 @@ pub fn surface_at(
     let p = ray.origin + hit.t * ray.direction;
     let v = -ray.direction;
     let (n, material) = match hit.kind {
-        HIT_SPHERE => {
+        HitKind::Sphere => {
             let sphere = &scene.spheres[hit.index as usize];
             (
                 (p - Vec3::from(sphere.center)) / sphere.radius,
                 sphere.material,
             )
         }
-        HIT_PLANE => {
+        HitKind::Plane => {
             let plane = &scene.planes[hit.index as usize];
             (Vec3::from(plane.normal), plane.material)
         }
@@ -386,7 +387,8 @@ fn triangle_surface(
     if texture != NO_TEXTURE {
         let uv =
             w * Vec2::new(a.u, a.v) + hit.u * Vec2::new(b.u, b.v) + hit.v * Vec2::new(c.u, c.v);
-        surface.tint = crate::texture::sample(&scene.textures[texture as usize], &scene.texels, uv);
+        surface.tint =
+            crate::cpu::texture::sample(&scene.textures[texture as usize], &scene.texels, uv);
     }
     if tri.shading == SHADING_FLAT {
         let centroid = (v0 + v1 + v2) / 3.0;
@@ -519,7 +521,7 @@ pub fn trace(
     trace_from(scene, camera_ray, first_hit, vertex_colors, pixel, sample)
 }
 
-/// [`trace`] with the camera ray's closest hit already found (by a packet of camera rays).
+/// [`trace()`] with the camera ray's closest hit already found (by a packet of camera rays).
 pub fn trace_from(
     scene: &PreparedScene,
     camera_ray: Ray,
@@ -528,7 +530,7 @@ pub fn trace_from(
     pixel: u32,
     sample: u32,
 ) -> Vec3 {
-    if first_hit.kind == HIT_NONE {
+    if first_hit.kind == HitKind::None {
         // What the walk below adds for a camera ray that hits nothing (its weight is
         // one), without setting up its stack.
         return Vec3::ZERO + Vec3::ONE * Vec3::from(scene.frame.background);
@@ -552,7 +554,7 @@ pub fn trace_from(
         } else {
             traverse::closest_hit(scene, &ray, f32::INFINITY)
         };
-        if hit.kind == HIT_NONE {
+        if hit.kind == HitKind::None {
             color += pending.weight * Vec3::from(scene.frame.background);
             continue;
         }
@@ -596,30 +598,30 @@ pub fn trace_from(
     color
 }
 
-/// An output beside the image (`AOV_*` in `layout`) for the pixel-centre camera `ray` of
-/// pixel `pixel`: depth, normal, albedo, primitive or shadow at the first hit.
-pub fn aov_value(scene: &PreparedScene, ray: &Ray, aov: u32, pixel: u32) -> Vec3 {
+/// An output beside the image for the pixel-centre camera `ray` of pixel `pixel`: depth,
+/// normal, albedo, primitive or shadow at the first hit ([`Aov::Color`] is not one).
+pub fn aov_value(scene: &PreparedScene, ray: &Ray, aov: Aov, pixel: u32) -> Vec3 {
     let hit = traverse::closest_hit(scene, ray, f32::INFINITY);
-    if hit.kind == HIT_NONE {
+    if hit.kind == HitKind::None {
         return Vec3::ZERO;
     }
-    if aov == AOV_DEPTH {
+    if aov == Aov::Depth {
         return Vec3::splat(hit.t);
     }
-    if aov == AOV_PRIMITIVE {
-        let index = if hit.kind == crate::cpu::traverse::HIT_TRIANGLE {
+    if aov == Aov::Primitive {
+        let index = if hit.kind == HitKind::Triangle {
             scene.triangles[hit.index as usize].scene_index
         } else {
             hit.index
         };
-        return Vec3::new(hit.kind as f32, index as f32, 0.0);
+        return Vec3::new(hit.kind.code() as f32, index as f32, 0.0);
     }
     // Gouraud colours are not needed for any of the others.
     let s = surface_at(scene, ray, &hit, &[]);
-    if aov == AOV_NORMAL {
+    if aov == Aov::Normal {
         return s.n;
     }
-    if aov == AOV_ALBEDO {
+    if aov == Aov::Albedo {
         return Vec3::from(scene.materials[s.material as usize].diffuse) * s.tint;
     }
     let seed = if s.seed_key == SEED_FROM_PIXEL {

@@ -1,0 +1,73 @@
+//! `specula diff` and `specula merge`: images compared, and pieces of a frame put
+//! together.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Result;
+
+use specula::{image_io, tiles};
+
+/// `specula diff`: its own exit codes, 2 for anything that stops the comparison.
+pub(super) fn diff(
+    a: &Path,
+    b: &Path,
+    heatmap: Option<&Path>,
+    threshold: f64,
+    allow: f64,
+) -> ExitCode {
+    let fail = |message: String| {
+        eprintln!("error: {message}");
+        ExitCode::from(2)
+    };
+    if !(threshold >= 0.0 && (0.0..=1.0).contains(&allow)) {
+        return fail(format!(
+            "--threshold {threshold} must be at least 0 and --allow {allow} between 0 and 1"
+        ));
+    }
+    let (wa, ha, pa) = match image_io::read_rgb_f32(a) {
+        Ok(i) => i,
+        Err(e) => return fail(e.to_string()),
+    };
+    let (wb, hb, pb) = match image_io::read_rgb_f32(b) {
+        Ok(i) => i,
+        Err(e) => return fail(e.to_string()),
+    };
+    if (wa, ha) != (wb, hb) {
+        return fail(format!(
+            "{} is {wa}x{ha} but {} is {wb}x{hb}",
+            a.display(),
+            b.display()
+        ));
+    }
+    let report = specula::compare::diff_rgb(&pa, &pb, wa, ha, threshold);
+    outln!("max difference: {:.3}/255", report.max_difference);
+    outln!(
+        "over {threshold}/255: {} pixels ({:.4}%)",
+        report.pixels_over,
+        100.0 * report.fraction_over
+    );
+    outln!("RMSE: {:.4}/255", report.rmse);
+    outln!("PSNR: {:.2} dB", report.psnr_db);
+    if let Some(path) = heatmap {
+        let rgb = specula::compare::heatmap(&report, threshold);
+        if let Err(e) = image_io::write_rgb8_png(path, wa, ha, &rgb) {
+            return fail(e.to_string());
+        }
+    }
+    if report.fraction_over <= allow {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
+pub(super) fn merge(paths: &[PathBuf], output: &Path) -> Result<()> {
+    let pieces = paths
+        .iter()
+        .map(|p| Ok((p.as_path(), tiles::read_piece(p)?)))
+        .collect::<Result<Vec<_>>>()?;
+    tiles::merge(&pieces, output)?;
+    eprintln!("{}: merged {} pieces", output.display(), pieces.len());
+    Ok(())
+}

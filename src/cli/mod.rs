@@ -1,0 +1,325 @@
+//! The command line: clap definitions and one module per group of subcommands, each on
+//! the library's public API.
+
+/// `println!` that ignores a closed stdout (`specula diff a b | head -1` must not panic).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+/// `print!` that ignores a closed stdout.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+mod bench;
+mod images;
+mod info;
+mod render;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use clap::{Parser, Subcommand, ValueEnum};
+
+use specula::Scene;
+use specula::bench::{BenchBackend, Workload};
+use specula::bvh::BvhPreset;
+use specula::scene::{self, ShadingMode};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "specula",
+    version,
+    about = "A ray tracer with the classic OpenGL lighting model"
+)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Render a scene (the built-in default when none is given) to a PNG.
+    Render(render::RenderArgs),
+    /// Print a scene's triangles, lights, materials, bounds and BVH statistics.
+    Info {
+        /// A .toml, .gltf or .glb scene, or `default` for the built-in one.
+        scene: PathBuf,
+        /// BVH build preset.
+        #[arg(long, value_parser = choice::<BvhPreset>(), default_value = "auto")]
+        bvh: BvhPreset,
+    },
+    /// List the Vulkan devices and their limits.
+    Devices,
+    /// Measure ray throughput of both backends on standard workloads.
+    Bench(bench::BenchArgs),
+    /// Compare two images: max difference, share of pixels over a threshold, RMSE, PSNR.
+    /// Exit 0 when the share over the threshold is at most --allow, 1 when it is more,
+    /// 2 when an image cannot be read or the sizes differ.
+    Diff {
+        a: PathBuf,
+        b: PathBuf,
+        /// Write a heat map of the differences as a PNG.
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
+        /// In levels of 255: pixels whose largest channel difference exceeds it count.
+        #[arg(long, default_value_t = 2.0)]
+        threshold: f64,
+        /// The share of pixels (0 to 1) allowed over the threshold.
+        #[arg(long, default_value_t = 0.0)]
+        allow: f64,
+    },
+    /// Put the pieces of a frame rendered with --crop or --tile together into one PNG,
+    /// checking that they belong to the same scene, size, settings and backend.
+    Merge {
+        /// PNGs written by `specula render --crop/--tile`.
+        #[arg(required = true)]
+        pieces: Vec<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Print a built-in scene as TOML.
+    Scene {
+        #[arg(value_enum)]
+        name: BuiltinScene,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum BuiltinScene {
+    /// The default scene `specula render` shows.
+    Default,
+}
+
+/// A library enum the command line takes by name: clap lists the names, suggests the
+/// nearest to a mistyped one, and shows each one's help.
+trait Choice: Copy + Send + Sync + 'static {
+    const ALL: &'static [Self];
+    fn name(self) -> &'static str;
+    fn help(self) -> &'static str;
+}
+
+/// The value parser of a [`Choice`].
+fn choice<T: Choice>() -> impl TypedValueParser<Value = T> {
+    let names = T::ALL
+        .iter()
+        .map(|&value| PossibleValue::new(value.name()).help(value.help()));
+    PossibleValuesParser::new(names).map(|name| {
+        T::ALL
+            .iter()
+            .copied()
+            .find(|value| value.name() == name)
+            .expect("PossibleValuesParser admits only these names")
+    })
+}
+
+impl Choice for BvhPreset {
+    const ALL: &'static [BvhPreset] = &[
+        BvhPreset::Auto,
+        BvhPreset::Fastest,
+        BvhPreset::VeryFast,
+        BvhPreset::Fast,
+        BvhPreset::Medium,
+        BvhPreset::Slow,
+        BvhPreset::VerySlow,
+    ];
+
+    fn name(self) -> &'static str {
+        BvhPreset::name(self)
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            BvhPreset::Auto => "fast below half a million triangles, very-fast from there",
+            BvhPreset::Fastest => "the quickest build",
+            BvhPreset::VerySlow => "the slowest build and, with spatial splits, the best tree",
+            _ => "",
+        }
+    }
+}
+
+impl Choice for ShadingMode {
+    const ALL: &'static [ShadingMode] = &ShadingMode::ALL;
+
+    fn name(self) -> &'static str {
+        ShadingMode::name(self)
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            ShadingMode::Flat => "one colour per triangle, from its centroid and face normal",
+            ShadingMode::Gouraud => "the model at the vertices, colours interpolated",
+            ShadingMode::Phong => "normals interpolated, the model evaluated per pixel",
+        }
+    }
+}
+
+impl Choice for specula::Backend {
+    const ALL: &'static [specula::Backend] = &[
+        specula::Backend::Auto,
+        specula::Backend::Gpu,
+        specula::Backend::Cpu,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            specula::Backend::Auto => "auto",
+            specula::Backend::Gpu => "gpu",
+            specula::Backend::Cpu => "cpu",
+        }
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            specula::Backend::Auto => {
+                "a hardware GPU when one is present, otherwise the CPU backend (with a warning when there is no Vulkan device at all); a Vulkan device that runs on the processor (lavapipe) only with --backend gpu or --device"
+            }
+            specula::Backend::Gpu => "the Vulkan compute backend; fails when no device is present",
+            specula::Backend::Cpu => "the CPU reference renderer",
+        }
+    }
+}
+
+impl Choice for Workload {
+    const ALL: &'static [Workload] = &Workload::ALL;
+
+    fn name(self) -> &'static str {
+        Workload::name(self)
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            Workload::Primary => "a closest-hit camera ray through each pixel centre",
+            Workload::Shadow => "an any-hit ray from each camera hit to each light",
+            Workload::Random => "closest-hit rays from random points in random directions",
+            Workload::Render => "the whole frame, shading included",
+        }
+    }
+}
+
+impl Choice for BenchBackend {
+    const ALL: &'static [BenchBackend] = &BenchBackend::ALL;
+
+    fn name(self) -> &'static str {
+        BenchBackend::name(self)
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            BenchBackend::Cpu => "the CPU reference renderer",
+            BenchBackend::Gpu => "the Vulkan compute backend on the preferred device",
+        }
+    }
+}
+
+/// The one line an error prints: each cause in the chain, outermost first, and the
+/// library's errors with the flags they are about named.
+pub fn error_message(error: &anyhow::Error) -> String {
+    error
+        .chain()
+        .map(|cause| match cause.downcast_ref::<specula::Error>() {
+            Some(e) => library_error(e),
+            None => cause.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(": ")
+}
+
+/// A library error as the command line words it.
+fn library_error(error: &specula::Error) -> String {
+    use specula::{Error, Setting};
+    match error {
+        Error::Setting { setting, message } => {
+            let flag = match setting {
+                Setting::Crop => "--crop",
+                Setting::Tile => "--tile",
+                Setting::Spp => "--spp",
+                Setting::MaxDepth => "--max-depth",
+            };
+            format!("{flag} {message}")
+        }
+        Error::MemoryLimit {
+            frame_mib,
+            pixels,
+            bvh_mib,
+            triangles,
+            total_mib,
+            limit_mib,
+        } => format!(
+            "the frame buffer ({frame_mib} MiB for {pixels} pixels) and the BVH ({bvh_mib} MiB for {triangles} triangles) need about {total_mib} MiB, more than --max-memory {limit_mib} MiB"
+        ),
+        Error::TooLargeForDevice(message) => format!("{message}; use --backend cpu"),
+        Error::NoSuchDevice { wanted, found } => {
+            format!("--device {wanted}: no such device ({found} found; see `specula devices`)")
+        }
+        other => other.to_string(),
+    }
+}
+
+pub fn run(args: Args) -> Result<ExitCode> {
+    match args.command {
+        Command::Render(r) => render::render(r),
+        Command::Info { scene, bvh } => info::info(&scene, bvh),
+        Command::Devices => info::devices(),
+        Command::Bench(b) => bench::bench(b),
+        Command::Diff {
+            a,
+            b,
+            heatmap,
+            threshold,
+            allow,
+        } => return Ok(images::diff(&a, &b, heatmap.as_deref(), threshold, allow)),
+        Command::Merge { pieces, output } => images::merge(&pieces, &output),
+        Command::Scene { name } => {
+            match name {
+                BuiltinScene::Default => out!("{}", scene::builtin::DEFAULT_SCENE_TOML),
+            }
+            Ok(())
+        }
+    }
+    .map(|()| ExitCode::SUCCESS)
+}
+
+/// Loads the scene at `path`: the built-in default scene when there is none or it is
+/// `default`, as `specula bench` names it.
+fn load_scene(path: Option<&Path>, camera: Option<usize>) -> Result<Scene> {
+    let scene = match path.filter(|p| p.as_os_str() != "default") {
+        None => {
+            if camera.is_some() {
+                bail!("--camera picks a glTF camera; the default scene has one camera");
+            }
+            scene::builtin::default_scene()?
+        }
+        Some(path) => {
+            let is_gltf = matches!(
+                path.extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_ascii_lowercase)
+                    .as_deref(),
+                Some("gltf" | "glb")
+            );
+            match camera {
+                Some(_) if !is_gltf => {
+                    bail!(
+                        "{}: --camera picks a glTF camera; this is not a glTF file",
+                        path.display()
+                    )
+                }
+                Some(_) => scene::gltf::load_with_camera(path, camera)?,
+                None => Scene::load(path)?,
+            }
+        }
+    };
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
+    Ok(scene)
+}

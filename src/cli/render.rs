@@ -1,0 +1,307 @@
+//! `specula render`: a scene to an image (and the outputs beside it), on the backend
+//! asked for.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use specula::abi::Aov;
+use specula::bvh::BvhPreset;
+use specula::gpu::{ContextOptions, DeviceSelector};
+use specula::scene::ShadingMode;
+use specula::tiles::{self, TileInfo};
+use specula::{Backend, Crop, Engine, RenderOptions, RenderStats, image_io};
+
+use super::{Choice, choice, load_scene};
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct RenderArgs {
+    /// A .toml, .gltf or .glb scene; the built-in default scene when omitted or `default`.
+    scene: Option<PathBuf>,
+    /// Output image: .png (8 or 16 bits, clamped), .exr or .hdr (linear, unclamped).
+    #[arg(short, long, default_value = "out.png")]
+    output: PathBuf,
+    /// Bits per channel of a PNG output: 8 or 16.
+    #[arg(long, default_value_t = 8)]
+    bit_depth: u8,
+    /// Print a JSON summary of the render on stdout (the only thing printed there).
+    #[arg(long)]
+    json: bool,
+    /// Render only pixels x0..x1, y0..y1 of the frame (x1, y1 exclusive) into the output.
+    #[arg(long, value_parser = parse_crop, conflicts_with = "tile")]
+    crop: Option<Crop>,
+    /// Render tile I of N (0 <= I < N): the frame's rows split into N bands.
+    #[arg(long, value_parser = parse_tile)]
+    tile: Option<(u32, u32)>,
+    /// Also write these outputs, each as `<stem>.<aov>.exr` beside the image.
+    #[arg(long, value_parser = choice::<Aov>(), value_delimiter = ',')]
+    aov: Vec<Aov>,
+    /// Refuse a frame buffer and BVH needing more host memory than this (bytes, or with
+    /// a K, M or G suffix).
+    #[arg(long, value_parser = parse_size)]
+    max_memory: Option<u64>,
+    /// Image width in pixels (overrides the scene's).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels (overrides the scene's).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Which renderer.
+    #[arg(long, value_parser = choice::<Backend>(), default_value = "auto")]
+    backend: Backend,
+    /// Vulkan device: an index from `specula devices` or part of its name.
+    #[arg(long)]
+    device: Option<DeviceSelector>,
+    /// Shade every mesh this way, whatever the scene says.
+    #[arg(long, value_parser = choice::<ShadingMode>())]
+    shading: Option<ShadingMode>,
+    /// Samples per pixel (jittered strata; 1 traces the pixel centre).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Deepest reflection/refraction ray tree (default: the scene's, 5); 0 for local
+    /// shading only.
+    #[arg(long)]
+    max_depth: Option<u32>,
+    /// glTF camera index (into the file's `cameras`).
+    #[arg(long)]
+    camera: Option<usize>,
+    /// Encode the PNG as sRGB (the default for glTF scenes).
+    #[arg(long, conflicts_with = "linear")]
+    srgb: bool,
+    /// Write the linear values as they are (the default for TOML scenes).
+    #[arg(long)]
+    linear: bool,
+    /// BVH build preset.
+    #[arg(long, value_parser = choice::<BvhPreset>(), default_value = "auto")]
+    bvh: BvhPreset,
+}
+
+/// The outputs beside the image, by the names `--aov` takes and their files carry.
+impl Choice for Aov {
+    const ALL: &'static [Aov] = &[
+        Aov::Depth,
+        Aov::Normal,
+        Aov::Albedo,
+        Aov::Primitive,
+        Aov::Shadow,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Aov::Color => "color",
+            Aov::Depth => "depth",
+            Aov::Normal => "normal",
+            Aov::Albedo => "albedo",
+            Aov::Primitive => "primitive",
+            Aov::Shadow => "shadow",
+        }
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            Aov::Color => "the image",
+            Aov::Depth => "distance along the camera ray (0 where it hits nothing)",
+            Aov::Normal => "shading normal, facing the camera",
+            Aov::Albedo => "diffuse colour times texture",
+            Aov::Primitive => "kind (1 triangle, 2 sphere, 3 plane) and index, as floats",
+            Aov::Shadow => "share of the light reaching the point past the shadow rays",
+        }
+    }
+}
+
+pub(super) fn render(args: RenderArgs) -> Result<()> {
+    let format = image_io::OutputFormat::for_path(&args.output, args.bit_depth)?;
+    let scene = load_scene(args.scene.as_deref(), args.camera)?;
+    let mut options = RenderOptions {
+        width: args.width,
+        height: args.height,
+        shading: args.shading,
+        spp: args.spp,
+        max_depth: args.max_depth,
+        crop: args.crop,
+        max_memory: args.max_memory,
+        bvh_preset: args.bvh,
+        ..RenderOptions::default()
+    };
+    if let Some((index, count)) = args.tile {
+        let width = args.width.unwrap_or(scene.width);
+        let height = args.height.unwrap_or(scene.height);
+        options.crop = Some(Crop::tile(index, count, width, height)?);
+    }
+    let device = ContextOptions {
+        device: args.device.clone(),
+        ..ContextOptions::default()
+    };
+    let mut engine = Engine::new(args.backend, &device)?;
+    if let Some(reason) = engine.fallback() {
+        eprintln!("warning: rendering on the CPU: {reason}");
+    }
+    let prepared = engine.prepare(&scene, &options)?;
+    let srgb = if args.srgb {
+        true
+    } else if args.linear {
+        false
+    } else {
+        scene.render.srgb
+    };
+    // The prepared arrays are all the render reads: the loaded meshes go before the
+    // upload, which holds the scene twice on a device in host memory.
+    drop(scene);
+
+    // The image and every output beside it, from one upload of the scene on a GPU.
+    let outputs: Vec<Aov> = std::iter::once(Aov::Color)
+        .chain(args.aov.iter().copied())
+        .collect();
+    // The CPU backend tells its progress, row by row.
+    let bar = (!engine.is_gpu()).then(|| progress_bar(prepared.height() as u64));
+    let progress = |done| {
+        if let Some(bar) = &bar {
+            bar.set_position(done);
+        }
+    };
+    let mut rendered = engine
+        .render_outputs(&prepared, &outputs, &progress)?
+        .into_iter();
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let (image, stats) = rendered.next().expect("the image is rendered first");
+    let mut written = vec![args.output.display().to_string()];
+    for (&aov, (values, _)) in args.aov.iter().zip(rendered) {
+        let stem = args
+            .output
+            .file_stem()
+            .map_or("out".into(), |s| s.to_string_lossy());
+        let path = args
+            .output
+            .with_file_name(format!("{stem}.{}.exr", aov.name()));
+        image_io::write_image(&path, &values, false, image_io::OutputFormat::Exr)?;
+        written.push(path.display().to_string());
+    }
+    match format {
+        image_io::OutputFormat::Png8 | image_io::OutputFormat::Png16 => {
+            let info = TileInfo {
+                scene_hash: tiles::scene_hash(&prepared),
+                frame_width: prepared.width(),
+                frame_height: prepared.height(),
+                crop: prepared.crop,
+                srgb,
+                bit_depth: args.bit_depth,
+                backend: if engine.is_gpu() { "gpu" } else { "cpu" }.to_string(),
+            };
+            tiles::write_png(&args.output, &image, &info)?;
+        }
+        _ => image_io::write_image(&args.output, &image, srgb, format)?,
+    }
+    let backend = engine.description();
+    print_summary(&args.output, &prepared, &backend, &stats);
+    if args.json {
+        let summary = serde_json::json!({
+            "width": prepared.width(),
+            "height": prepared.height(),
+            "spp": prepared.frame.spp,
+            "backend": backend,
+            "seconds": stats.seconds,
+            "gpu_seconds": stats.gpu_seconds,
+            "camera_rays": stats.primary_rays,
+            "mrays_per_second": stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6,
+            "bvh_preset": prepared.bvh_preset.name(),
+            "bvh_build_seconds": prepared.tree_build_time(engine.is_gpu()).as_secs_f64(),
+            "outputs": written,
+        });
+        outln!("{summary}");
+    }
+    Ok(())
+}
+
+fn parse_crop(text: &str) -> Result<Crop, String> {
+    let numbers: Vec<u32> = text
+        .split(',')
+        .map(|n| n.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{text}: expected x0,y0,x1,y1 in pixels"))?;
+    match numbers[..] {
+        [x0, y0, x1, y1] => Ok(Crop { x0, y0, x1, y1 }),
+        _ => Err(format!("{text}: expected x0,y0,x1,y1 in pixels")),
+    }
+}
+
+fn parse_size(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let (digits, unit) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
+        _ => (t, 'B'),
+    };
+    let shift = match unit {
+        'B' => 0,
+        'K' => 10,
+        'M' => 20,
+        'G' => 30,
+        _ => {
+            return Err(format!(
+                "{text}: expected bytes, or a number with K, M or G"
+            ));
+        }
+    };
+    digits
+        .trim()
+        .parse::<u64>()
+        .ok()
+        .and_then(|n| n.checked_mul(1 << shift))
+        .ok_or_else(|| format!("{text}: expected bytes, or a number with K, M or G"))
+}
+
+fn parse_tile(text: &str) -> Result<(u32, u32), String> {
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| format!("{text}: expected I/N"))?;
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{text}: expected I/N"))
+    };
+    Ok((parse(i)?, parse(n)?))
+}
+
+fn progress_bar(rows: u64) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} rendering {bar:40} {percent:>3}% {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    // Only renders that take longer than a moment show the bar.
+    bar.set_draw_target(ProgressDrawTarget::hidden());
+    let visible = bar.clone();
+    std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(750));
+        if !visible.is_finished() {
+            visible.set_draw_target(ProgressDrawTarget::stderr());
+        }
+    });
+    bar
+}
+
+fn print_summary(
+    output: &Path,
+    prepared: &specula::PreparedScene,
+    backend: &str,
+    stats: &RenderStats,
+) {
+    let mrays = stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6;
+    let gpu = stats
+        .gpu_seconds
+        .map(|s| format!(" (GPU {s:.3} s)"))
+        .unwrap_or_default();
+    eprintln!(
+        "{}: {}x{}, {} spp, {backend}, {:.3} s{gpu}, {mrays:.2} Mrays/s (camera rays)",
+        output.display(),
+        prepared.width(),
+        prepared.height(),
+        prepared.frame.spp,
+        stats.seconds,
+    );
+}
