@@ -147,7 +147,7 @@ fn walk<S: Simd, W: Walker<S>>(
             let next = if W::NEAREST_FIRST {
                 stack.push_children(walker.simd(), node, t_near, entered)
             } else {
-                stack.push_in_slot_order(node, t_near, entered)
+                stack.push_in_slot_order(node, entered)
             };
             if let Some(next) = next {
                 current = next;
@@ -236,8 +236,12 @@ impl<S: Simd> Walker<S> for AnyHit<'_, S> {
 
     #[inline(always)]
     fn test_leaf(&mut self, triangles: &[GpuTriangle], first: u32, count: u32) -> bool {
-        batches(triangles, first, count)
-            .any(|(_, batch)| self.ray.intersect_triangles(batch, self.t_max).3 != 0)
+        for (_, batch) in batches(triangles, first, count) {
+            if self.ray.intersect_triangles(batch, self.t_max).3 != 0 {
+                return true;
+            }
+        }
+        false
     }
 
     #[inline(always)]
@@ -248,6 +252,7 @@ impl<S: Simd> Walker<S> for AnyHit<'_, S> {
 
 /// Closest-hit traversal on the SIMD `level`: the entered children are visited nearest
 /// first.
+#[inline]
 pub fn traverse_closest(
     level: Level,
     bvh: &Bvh8,
@@ -268,6 +273,7 @@ pub fn traverse_closest(
 }
 
 /// Any-hit traversal on the SIMD `level`: stops at the first triangle in `(0, t_max)`.
+#[inline]
 pub fn traverse_any(
     level: Level,
     bvh: &Bvh8,
@@ -376,18 +382,13 @@ impl Stack {
 
     /// Pushes the `entered` children of `node` in slot order and returns the last, to be
     /// visited next (the others then in falling slot order); `None` when none was entered.
+    /// Their entry distances are left out: a walk in slot order never reads them.
     #[inline(always)]
-    fn push_in_slot_order<S: Simd>(
-        &mut self,
-        node: &Node8,
-        t_near: f32x8<S>,
-        entered: u32,
-    ) -> Option<Entry> {
+    fn push_in_slot_order(&mut self, node: &Node8, entered: u32) -> Option<Entry> {
         if entered == 0 {
             return None;
         }
-        let t = t_near.to_array();
-        let entry = |i: usize| (node.first[i], u32::from(node.count[i]), t[i]);
+        let entry = |i: usize| (node.first[i], u32::from(node.count[i]), 0.0);
         let last = 31 - entered.leading_zeros() as usize;
         let mut rest = entered & !(1 << last);
         while rest != 0 {

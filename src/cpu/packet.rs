@@ -18,6 +18,8 @@
 //! as with any BVH. The renderer forms a pixel's packet the same way whatever the crop,
 //! so the image does not depend on how the frame was cut into tiles.
 
+use std::cell::RefCell;
+
 use fearless_simd::{Simd, SimdBase, SimdFrom, SimdMask, f32x8, mask32x8};
 use glam::Vec3;
 
@@ -218,11 +220,22 @@ fn any<S: Simd>(simd: S, mask: mask32x8<S>) -> bool {
 
 /// A node waiting on the traversal stack: the lanes that entered it (one bit each) and
 /// the nearest of their entry distances.
-#[derive(Clone, Copy, Default)]
-struct Pending {
+#[derive(Clone, Copy)]
+pub(super) struct Pending {
     node: u32,
     lanes: u32,
     t_near: f32,
+}
+
+/// The nodes a walk of the binary tree has put aside.
+type Stack = [Pending; MAX_BVH_DEPTH];
+
+thread_local! {
+    /// Each thread's stack for [`walk`], kept from packet to packet rather than zeroed
+    /// for each. Borrowed outside the SIMD dispatch: a closure called through the
+    /// thread-local's accessor would not inherit the dispatched target features.
+    static STACK: RefCell<Stack> =
+        const { RefCell::new([Pending { node: 0, lanes: 0, t_near: 0.0 }; MAX_BVH_DEPTH]) };
 }
 
 /// What one walk of the binary tree asks of its query: how far each lane reaches, which
@@ -263,9 +276,9 @@ trait BinaryQuery<S: Simd> {
 #[inline(always)]
 fn walk<S: Simd, Q: BinaryQuery<S>>(
     packet: &RayPacket<S>,
-    nodes: &[BvhNode],
-    triangles: &[GpuTriangle],
+    (nodes, triangles): (&[BvhNode], &[GpuTriangle]),
     query: &mut Q,
+    stack: &mut Stack,
 ) {
     let simd = packet.simd;
     let (_, root_lanes) = packet.intersect_aabb(&nodes[0], query.limit(), packet.lanes);
@@ -273,7 +286,6 @@ fn walk<S: Simd, Q: BinaryQuery<S>>(
         return;
     }
     query.begin(root_lanes);
-    let mut stack = [Pending::default(); MAX_BVH_DEPTH];
     let mut stack_size = 0;
     let mut current = 0u32;
     let mut current_lanes = root_lanes;
@@ -461,7 +473,9 @@ pub fn traverse_closest(
     rays: &[Ray],
     hits: &mut [Hit; LANES],
 ) {
-    simd::dispatch!(level, s => closest_in(&RayPacket::new(s, rays), nodes, triangles, hits))
+    STACK.with_borrow_mut(|stack| {
+        simd::dispatch!(level, s => closest_in(&RayPacket::new(s, rays), nodes, triangles, hits, stack))
+    })
 }
 
 /// [`traverse_closest`] at the SIMD level of `packet`.
@@ -471,6 +485,7 @@ fn closest_in<S: Simd>(
     nodes: &[BvhNode],
     triangles: &[GpuTriangle],
     hits: &mut [Hit; LANES],
+    stack: &mut Stack,
 ) {
     if nodes.is_empty() {
         return;
@@ -481,7 +496,8 @@ fn closest_in<S: Simd>(
     }
     let simd = packet.simd;
     let t = f32x8::simd_from(simd, t_lanes);
-    walk(packet, nodes, triangles, &mut ClosestHits { simd, t, hits });
+    let mut query = ClosestHits { simd, t, hits };
+    walk(packet, (nodes, triangles), &mut query, stack);
 }
 
 /// Any-hit traversal of the binary BVH for up to [`LANES`] rays walking it as one packet,
@@ -494,7 +510,9 @@ pub fn traverse_any(
     rays: &[Ray],
     t_max: [f32; LANES],
 ) -> u32 {
-    simd::dispatch!(level, s => any_in(&RayPacket::new(s, rays), nodes, triangles, t_max))
+    STACK.with_borrow_mut(|stack| {
+        simd::dispatch!(level, s => any_in(&RayPacket::new(s, rays), nodes, triangles, t_max, stack))
+    })
 }
 
 /// [`traverse_any`] at the SIMD level of `packet`.
@@ -504,6 +522,7 @@ fn any_in<S: Simd>(
     nodes: &[BvhNode],
     triangles: &[GpuTriangle],
     t_max: [f32; LANES],
+    stack: &mut Stack,
 ) -> u32 {
     if nodes.is_empty() {
         return 0;
@@ -514,7 +533,7 @@ fn any_in<S: Simd>(
         open: packet.lanes,
         blocked: simd.splat_mask32x8(false),
     };
-    walk(packet, nodes, triangles, &mut query);
+    walk(packet, (nodes, triangles), &mut query, stack);
     bits(query.blocked)
 }
 
@@ -530,6 +549,7 @@ fn coherent(rays: &[Ray]) -> bool {
 /// the closest hit of `rays[i]` before `t_max[i]` is `hits[i]`. Coherent rays walk the BVH
 /// as a packet (the eight-wide tree when their origins are close, as camera rays' are,
 /// else the binary one), others one by one.
+#[inline]
 pub fn closest_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> [Hit; LANES] {
     closest_hit_at(simd::level(), scene, rays, t_max)
 }
@@ -565,7 +585,9 @@ pub fn closest_hit_at(
         .bvh8
         .as_ref()
         .filter(|wide| bvh8::packet_is_narrow(wide, rays));
-    simd::dispatch!(level, s => closest_packet_in(&RayPacket::new(s, rays), scene, wide, &mut hits));
+    STACK.with_borrow_mut(|stack| {
+        simd::dispatch!(level, s => closest_packet_in(&RayPacket::new(s, rays), scene, wide, &mut hits, stack))
+    });
     hits
 }
 
@@ -577,13 +599,14 @@ fn closest_packet_in<S: Simd>(
     scene: &PreparedScene,
     wide: Option<&crate::bvh::eight::Bvh8>,
     hits: &mut [Hit; LANES],
+    stack: &mut Stack,
 ) {
     if !scene.planes.is_empty() || !scene.spheres.is_empty() {
         closest_analytic_in(packet, scene, hits);
     }
     match wide {
         Some(wide) => bvh8::packet_closest_in(packet, wide, &scene.triangles, hits),
-        None => closest_in(packet, &scene.nodes, &scene.triangles, hits),
+        None => closest_in(packet, &scene.nodes, &scene.triangles, hits, stack),
     }
 }
 
@@ -667,6 +690,7 @@ fn closest_analytic_in<S: Simd>(
 /// [`traverse::any_hit`] for up to [`LANES`] rays at once: bit
 /// `i` is set when something blocks `rays[i]` before `t_max[i]`. Coherent rays walk the
 /// BVH as a packet, others one by one.
+#[inline]
 pub fn any_hit(scene: &PreparedScene, rays: &[Ray], t_max: &[f32]) -> u32 {
     any_hit_at(simd::level(), scene, rays, t_max)
 }

@@ -126,6 +126,7 @@ pub fn intersect_plane(ray: &Ray, plane: &GpuPlane, t_max: f32) -> Option<f32> {
 }
 
 /// The closest hit along `ray` before `t_max`: planes, then spheres, then the BVH.
+#[inline]
 pub fn closest_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
     let mut hit = closest_analytic(scene, ray, t_max);
     closest_triangle(scene, ray, &mut hit);
@@ -134,11 +135,13 @@ pub fn closest_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
 
 /// Replaces `hit` by the nearest triangle hit before `hit.t`, if any: through the wide
 /// BVH where the scene has one.
+#[inline]
 pub fn closest_triangle(scene: &PreparedScene, ray: &Ray, hit: &mut Hit) {
     closest_triangle_at(simd::level(), scene, ray, hit);
 }
 
 /// [`closest_triangle`] with the wide BVH's lanes on the SIMD `level`.
+#[inline]
 pub fn closest_triangle_at(level: Level, scene: &PreparedScene, ray: &Ray, hit: &mut Hit) {
     match &scene.bvh8 {
         Some(wide) => bvh8::traverse_closest(level, wide, &scene.triangles, ray, hit),
@@ -175,17 +178,20 @@ pub fn closest_analytic(scene: &PreparedScene, ray: &Ray, t_max: f32) -> Hit {
 }
 
 /// Whether anything blocks `ray` before `t_max`.
+#[inline]
 pub fn any_hit(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
     any_analytic(scene, ray, t_max) || any_triangle(scene, ray, t_max)
 }
 
 /// Whether a triangle blocks `ray` before `t_max`: through the wide BVH where the scene
 /// has one.
+#[inline]
 pub fn any_triangle(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
     any_triangle_at(simd::level(), scene, ray, t_max)
 }
 
 /// [`any_triangle`] with the wide BVH's lanes on the SIMD `level`.
+#[inline]
 pub fn any_triangle_at(level: Level, scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
     match &scene.bvh8 {
         Some(wide) => bvh8::traverse_any(level, wide, &scene.triangles, ray, t_max),
