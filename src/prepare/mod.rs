@@ -4,82 +4,22 @@
 //! with the CPU's binary one ([`PreparedScene::wide_nodes`]), and reads the triangles in
 //! its leaf order ([`PreparedScene::gpu_triangles`]).
 
+mod convert;
+mod options;
+
 use std::time::Duration;
 
 use crate::abi::*;
 use crate::bvh::eight::Bvh8;
 use crate::bvh::{self, BvhNode, BvhPreset};
-use crate::error::{Error, Setting};
-use crate::scene::{AreaShape, LightKind, Projection, Scene, ShadingMode, SpecularModel, Wrap};
+use crate::error::Error;
+use crate::scene::{Scene, ShadingMode};
+use convert::{frame, gpu_light, gpu_textures, shading_constant, wide_slots};
 
-/// A rectangle of the frame, in pixels: columns `x0..x1`, rows `y0..y1`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Crop {
-    pub x0: u32,
-    pub y0: u32,
-    pub x1: u32,
-    pub y1: u32,
-}
-
-impl Crop {
-    pub fn width(&self) -> u32 {
-        self.x1 - self.x0
-    }
-
-    pub fn height(&self) -> u32 {
-        self.y1 - self.y0
-    }
-
-    /// Tile `index` of `count`: the frame split into `count` bands of whole rows, band
-    /// `i` covering rows `floor(i·H/count)` to `floor((i+1)·H/count)`.
-    pub fn tile(index: u32, count: u32, width: u32, height: u32) -> Result<Crop, Error> {
-        if count == 0 || index >= count || count > height {
-            return Err(Error::setting(
-                Setting::Tile,
-                format!(
-                    "{index}/{count}: needs {index} < {count} and {count} at most the {height} rows"
-                ),
-            ));
-        }
-        let row = |i: u32| (i as u64 * height as u64 / count as u64) as u32;
-        Ok(Crop {
-            x0: 0,
-            y0: row(index),
-            x1: width,
-            y1: row(index + 1),
-        })
-    }
-}
-
-/// Settings of one render that are not part of the scene.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RenderOptions {
-    /// Overrides the scene's image width.
-    pub width: Option<u32>,
-    /// Overrides the scene's image height.
-    pub height: Option<u32>,
-    /// Shades every mesh this way, whatever the scene says.
-    pub shading: Option<ShadingMode>,
-    /// Samples per pixel; `None` or 1 traces one ray through each pixel centre.
-    pub spp: Option<u32>,
-    /// Overrides the scene's `max_depth` of reflected and refracted rays.
-    pub max_depth: Option<u32>,
-    /// Renders only this part of the frame (pixels keep their place in the whole frame,
-    /// so tiles put together equal the whole render).
-    pub crop: Option<Crop>,
-    /// Refuse, before allocating, a frame buffer and BVH estimated to need more host
-    /// memory than this many bytes.
-    pub max_memory: Option<u64>,
-    pub bvh_preset: BvhPreset,
-    /// Only the GPU traces this scene: the CPU's eight-wide tree is not built, which
-    /// saves its memory (about 34 bytes a triangle) and its build. CPU traversals still
-    /// work, through the binary tree.
-    pub gpu_only: bool,
-    /// Only the CPU traces this scene: the GPU's wide tree is not built, which saves its
-    /// collapse (about an eighth of a second a million triangles on two cores) and 12 bytes a
-    /// triangle. The GPU backend refuses such a scene.
-    pub cpu_only: bool,
-}
+pub use options::{
+    BVH_BYTES_PER_TRIANGLE, Crop, FRAME_BYTES_PER_PIXEL, MAX_PIXELS, MAX_SPP, RenderOptions,
+    check_frame_size,
+};
 
 /// The scene as flat, GPU-ready arrays.
 #[derive(Clone, Debug, Default)]
@@ -124,20 +64,6 @@ pub struct PreparedScene {
     pub crop: Crop,
 }
 
-/// Host bytes a pixel of the frame takes: the linear buffer (12), the GPU read-back
-/// (16) and the encoded image (up to 8).
-pub const FRAME_BYTES_PER_PIXEL: u64 = 36;
-/// Host bytes a triangle takes while the BVH is built and flattened (the loaded mesh,
-/// obvhs's boxes, sort keys and nodes, then our triangle, index and node arrays),
-/// measured as the peak RSS growth of `specula info` on the million-triangle sample
-/// (272 bytes), rounded up.
-pub const BVH_BYTES_PER_TRIANGLE: u64 = 300;
-
-/// Largest frame buffer, in pixels, any backend accepts (a 32k × 32k image).
-pub const MAX_PIXELS: u64 = 1 << 30;
-/// Largest sample count per pixel.
-pub const MAX_SPP: u32 = 1 << 16;
-
 impl PreparedScene {
     /// Wall time of the trees the GPU backend (`gpu`) or the CPU backend traverses.
     pub fn tree_build_time(&self, gpu: bool) -> Duration {
@@ -171,57 +97,19 @@ impl PreparedScene {
     }
 }
 
-/// Flattens `scene` for rendering with `options`.
+/// Flattens `scene` for rendering with `options`, after checking every invariant the
+/// backends rely on ([`Scene::validate`]): a scene built or changed in code is either
+/// prepared or refused with an error that names what is wrong.
 pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, Error> {
-    let width = options.width.unwrap_or(scene.width);
-    let height = options.height.unwrap_or(scene.height);
-    check_frame_size(width, height)?;
-    let spp = options.spp.unwrap_or(1);
-    let max_depth = options.max_depth.unwrap_or(scene.render.max_depth);
-    let full = Crop {
-        x0: 0,
-        y0: 0,
-        x1: width,
-        y1: height,
-    };
-    let crop = options.crop.unwrap_or(full);
-    if crop.x0 >= crop.x1 || crop.y0 >= crop.y1 || crop.x1 > width || crop.y1 > height {
-        return Err(Error::setting(
-            Setting::Crop,
-            format!(
-                "{},{},{},{} must be a non-empty rectangle inside the {width}x{height} frame",
-                crop.x0, crop.y0, crop.x1, crop.y1
-            ),
-        ));
-    }
-    if max_depth > MAX_RAY_DEPTH {
-        return Err(Error::setting(
-            Setting::MaxDepth,
-            format!("{max_depth} is more than {MAX_RAY_DEPTH}"),
-        ));
-    }
-    if spp == 0 || spp > MAX_SPP {
-        return Err(Error::setting(
-            Setting::Spp,
-            format!("{spp} must be between 1 and {MAX_SPP}"),
-        ));
-    }
-
-    if let Some(limit) = options.max_memory {
-        let pixels = crop.width() as u64 * crop.height() as u64;
-        let frame_bytes = pixels * FRAME_BYTES_PER_PIXEL;
-        let bvh_bytes = scene.triangle_count() as u64 * BVH_BYTES_PER_TRIANGLE;
-        if frame_bytes + bvh_bytes > limit {
-            return Err(Error::MemoryLimit {
-                frame_mib: frame_bytes >> 20,
-                pixels,
-                bvh_mib: bvh_bytes >> 20,
-                triangles: scene.triangle_count(),
-                total_mib: (frame_bytes + bvh_bytes) >> 20,
-                limit_mib: limit >> 20,
-            });
-        }
-    }
+    scene.validate(std::path::Path::new("the scene"))?;
+    let settings = options::Settings::of(scene, options)?;
+    let (width, height, spp, max_depth, crop) = (
+        settings.width,
+        settings.height,
+        settings.spp,
+        settings.max_depth,
+        settings.crop,
+    );
     let vertex_count: usize = scene.meshes.iter().map(|m| m.positions.len()).sum();
     let triangle_count = scene.triangle_count();
     if vertex_count as u64 >= u32::MAX as u64 || triangle_count as u64 >= u32::MAX as u64 {
@@ -371,231 +259,4 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         crop,
     };
     Ok(prepared)
-}
-
-fn gpu_textures(scene: &Scene) -> Vec<GpuTexture> {
-    let wrap = |w: Wrap| match w {
-        Wrap::Repeat => WRAP_REPEAT,
-        Wrap::ClampToEdge => WRAP_CLAMP_TO_EDGE,
-        Wrap::MirroredRepeat => WRAP_MIRRORED_REPEAT,
-    };
-    let mut first_texel = 0;
-    scene
-        .textures
-        .iter()
-        .map(|t| {
-            let g = GpuTexture {
-                first_texel,
-                width: t.width,
-                height: t.height,
-                wrap_s: wrap(t.wrap_s),
-                wrap_t: wrap(t.wrap_t),
-                _pad: [0; 3],
-            };
-            first_texel += t.width * t.height;
-            g
-        })
-        .collect()
-}
-
-/// Refuses sizes that are zero or whose frame buffer cannot be allocated.
-pub fn check_frame_size(width: u32, height: u32) -> Result<(), Error> {
-    if width == 0 || height == 0 {
-        return Err(Error::Parameter(format!(
-            "image size {width}x{height}: width and height must be at least 1"
-        )));
-    }
-    let pixels = width as u64 * height as u64;
-    if pixels > MAX_PIXELS {
-        return Err(Error::Parameter(format!(
-            "image size {width}x{height} is {pixels} pixels, more than the {MAX_PIXELS} supported"
-        )));
-    }
-    // The linear frame buffer (12 bytes a pixel) and the encoded image (up to 8).
-    let bytes = pixels * 20;
-    if let Some(available) = available_memory().filter(|&a| bytes > a) {
-        return Err(Error::Parameter(format!(
-            "image size {width}x{height} needs {} MiB of frame buffer, more than the {} MiB of memory available",
-            bytes >> 20,
-            available >> 20
-        )));
-    }
-    Ok(())
-}
-
-/// `MemAvailable` from `/proc/meminfo`, where there is one.
-fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
-}
-
-fn shading_constant(mode: ShadingMode) -> u32 {
-    match mode {
-        ShadingMode::Flat => SHADING_FLAT,
-        ShadingMode::Gouraud => SHADING_GOURAUD,
-        ShadingMode::Phong => SHADING_PHONG,
-    }
-}
-
-fn frame(
-    scene: &Scene,
-    width: u32,
-    height: u32,
-    spp: u32,
-    bvh: &bvh::FlatBvh,
-    vertex_count: usize,
-) -> GpuFrame {
-    let c = &scene.camera;
-    let forward = (c.target - c.eye).normalize();
-    let right = forward.cross(c.up).normalize();
-    let up = right.cross(forward);
-    let aspect = width as f32 / height as f32;
-    let (projection, half_height) = match c.projection {
-        Projection::Perspective { fov_y_deg } => {
-            (PROJECTION_PERSPECTIVE, (0.5 * fov_y_deg.to_radians()).tan())
-        }
-        Projection::Orthographic { half_height } => (PROJECTION_ORTHOGRAPHIC, half_height),
-    };
-    let r = &scene.render;
-    let root = bvh.nodes.first().copied().unwrap_or_default();
-    GpuFrame {
-        eye: c.eye.into(),
-        projection,
-        forward: forward.into(),
-        width,
-        right: (right * half_height * aspect).into(),
-        height,
-        up: (up * half_height).into(),
-        spp,
-        global_ambient: r.global_ambient.into(),
-        shadows: r.shadows as u32,
-        background: r.background.into(),
-        specular_model: match r.specular_model {
-            SpecularModel::Phong => SPECULAR_PHONG,
-            SpecularModel::Blinn => SPECULAR_BLINN,
-        },
-        light_count: scene.lights.len() as u32,
-        sphere_count: scene.spheres.len() as u32,
-        plane_count: scene.planes.len() as u32,
-        node_count: bvh.nodes.len() as u32,
-        vertex_count: vertex_count as u32,
-        max_depth: 0,
-        transparent_shadows: 0,
-        _pad: 0,
-        bvh_min: root.aabb_min,
-        _pad_min: 0,
-        bvh_max: root.aabb_max,
-        _pad_max: 0,
-    }
-}
-
-/// For each triangle slot of the wide tree, a slot of the binary tree's leaves holding the
-/// same input triangle (with spatial splits a triangle fills several of each).
-fn wide_slots(bvh: &bvh::FlatBvh) -> Vec<u32> {
-    let inputs = bvh
-        .primitive_order
-        .iter()
-        .copied()
-        .max()
-        .map_or(0, |m| m as usize + 1);
-    let mut slot_of_input = vec![u32::MAX; inputs];
-    for (slot, &input) in bvh.primitive_order.iter().enumerate() {
-        slot_of_input[input as usize] = slot as u32;
-    }
-    bvh.wide
-        .primitive_order
-        .iter()
-        .map(|&input| slot_of_input[input as usize])
-        .collect()
-}
-
-fn gpu_light(light: &crate::scene::Light) -> GpuLight {
-    let mut g = GpuLight {
-        ambient: light.ambient.into(),
-        diffuse: light.diffuse.into(),
-        specular: light.specular.into(),
-        constant_attenuation: 1.0,
-        spot_cutoff_is_180: 1,
-        spot_direction: [0.0, 0.0, -1.0],
-        spot_cos_cutoff: -1.0,
-        samples: 1,
-        ..GpuLight::default()
-    };
-    match light.kind {
-        LightKind::Directional { direction } => {
-            g.kind = LIGHT_GL_DIRECTIONAL;
-            g.position = direction.normalize().into();
-        }
-        LightKind::Positional {
-            position,
-            spot,
-            constant_attenuation,
-            linear_attenuation,
-            quadratic_attenuation,
-        } => {
-            g.kind = LIGHT_GL_POSITIONAL;
-            g.position = position.into();
-            g.constant_attenuation = constant_attenuation;
-            g.linear_attenuation = linear_attenuation;
-            g.quadratic_attenuation = quadratic_attenuation;
-            g.spot_cutoff_is_180 = (spot.cutoff_deg == 180.0) as u32;
-            g.spot_direction = spot.direction.normalize_or_zero().into();
-            g.spot_cos_cutoff = spot.cutoff_deg.to_radians().cos();
-            g.spot_exponent = spot.exponent;
-        }
-        LightKind::Area {
-            shape,
-            samples,
-            constant_attenuation,
-            linear_attenuation,
-            quadratic_attenuation,
-        } => {
-            g.samples = samples;
-            g.constant_attenuation = constant_attenuation;
-            g.linear_attenuation = linear_attenuation;
-            g.quadratic_attenuation = quadratic_attenuation;
-            match shape {
-                AreaShape::Rect {
-                    corner,
-                    edge_u,
-                    edge_v,
-                } => {
-                    g.kind = LIGHT_AREA_RECT;
-                    g.position = corner.into();
-                    g.area_u = edge_u.into();
-                    g.area_v = edge_v.into();
-                }
-                AreaShape::Sphere { center, radius } => {
-                    g.kind = LIGHT_AREA_SPHERE;
-                    g.position = center.into();
-                    g.radius = radius;
-                }
-            }
-        }
-        LightKind::GltfPoint { position, range } => {
-            g.kind = LIGHT_GLTF_POINT;
-            g.position = position.into();
-            g.range = range.unwrap_or(0.0);
-        }
-        LightKind::GltfSpot {
-            position,
-            direction,
-            inner_cone_angle,
-            outer_cone_angle,
-            range,
-        } => {
-            g.kind = LIGHT_GLTF_SPOT;
-            g.position = position.into();
-            g.range = range.unwrap_or(0.0);
-            g.spot_direction = direction.normalize_or_zero().into();
-            // KHR_lights_punctual's reference: lightAngleScale and lightAngleOffset.
-            let cos_outer = outer_cone_angle.cos();
-            let scale = 1.0 / (inner_cone_angle.cos() - cos_outer).max(0.001);
-            g.cone_scale = scale;
-            g.cone_offset = -cos_outer * scale;
-        }
-    }
-    g
 }

@@ -491,6 +491,21 @@ impl Scene {
                 crate::abi::MAX_RAY_DEPTH
             ));
         }
+        for (i, t) in self.textures.iter().enumerate() {
+            let texels = t.width as u64 * t.height as u64;
+            if t.width == 0 || t.height == 0 || texels != t.texels.len() as u64 {
+                return fail(format!(
+                    "texture {i} ({}): {} texels for {}x{}",
+                    t.name,
+                    t.texels.len(),
+                    t.width,
+                    t.height
+                ));
+            }
+            if let Some(k) = t.texels.iter().position(|c| !c.is_finite()) {
+                return fail(format!("texture {i} ({}): texel {k} is not finite", t.name));
+            }
+        }
         for (i, m) in self.materials.iter().enumerate() {
             let what = format!("material {i} ({})", m.name);
             if !(m.ambient.is_finite()
