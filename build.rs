@@ -6,7 +6,6 @@
 use std::path::{Path, PathBuf};
 
 #[path = "src/abi/mod.rs"]
-#[allow(dead_code)]
 mod abi;
 #[path = "src/abi/glsl.rs"]
 mod glsl;

@@ -1,10 +1,10 @@
 //! Specula: a ray tracer with the classic OpenGL lighting model, a Vulkan compute backend
 //! and a CPU reference renderer that agree within a stated tolerance.
 //!
-//! A [`scene::Scene`] (loaded from TOML or glTF, or built in code) is flattened by
-//! [`prepare()`] into the arrays both backends read; [`cpu::render`] and
-//! [`gpu::Renderer`] turn those into an [`image_io::Image`]. [`render`] does all of it
-//! in one call:
+//! A [`Scene`] (loaded from TOML or glTF with [`Scene::load`], or built in code) is
+//! flattened by [`prepare()`] into the arrays both backends read, and an [`Engine`] (the
+//! CPU reference or a Vulkan device, chosen by [`Backend`]) renders it into an
+//! [`Image`] or traces rays through it. [`render()`] does all of it in one call:
 //!
 //! ```no_run
 //! let scene = specula::Scene::load(std::path::Path::new("scene.toml"))?;
@@ -12,17 +12,21 @@
 //! specula::image_io::write_png(std::path::Path::new("out.png"), &image, scene.render.srgb)?;
 //! # Ok::<(), specula::Error>(())
 //! ```
+//!
+//! The layers point one way: [`scene`] → `bvh` (every tree built) → `prepare` (the flat
+//! arrays, `abi` their layout) → the backends `cpu` and [`gpu`] → [`Engine`] and
+//! [`render()`] → the command line and [`bench`](mod@bench).
 
-pub mod abi;
+mod abi;
 pub mod bench;
-pub mod bvh;
+mod bvh;
 pub mod compare;
-pub mod cpu;
-pub mod engine;
-pub mod error;
+mod cpu;
+mod engine;
+mod error;
 pub mod gpu;
 pub mod image_io;
-pub mod prepare;
+mod prepare;
 pub mod scene;
 pub mod tiles;
 pub mod units;
@@ -30,10 +34,12 @@ pub mod units;
 #[cfg(test)]
 mod test_support;
 
+pub use abi::{Aov, GpuRay, GpuRayHit, HitKind, Query, TraceScheme, Walk};
+pub use bvh::BvhPreset;
 pub use engine::{Backend, Engine};
 pub use error::{Error, Result, Setting};
 pub use image_io::Image;
-pub use prepare::{Crop, PreparedScene, RenderOptions, prepare};
+pub use prepare::{Crop, PreparedScene, RenderOptions, TreeStats, prepare};
 pub use scene::Scene;
 
 /// Renders `scene` with `options` on `backend`: the image (of the crop, when the options

@@ -26,6 +26,6 @@ fuzz_target!(|data: &[u8]| {
         ..RenderOptions::default()
     };
     if let Ok(prepared) = prepare(&scene, &options) {
-        let _ = specula::cpu::render(&prepared, &|_| {});
+        let _ = specula::Engine::Cpu { fallback: None }.render(&prepared, &|_| {});
     }
 });

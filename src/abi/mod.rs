@@ -12,6 +12,11 @@
 //! Every struct follows std430 with its padding spelt out as named fields: each `vec3` is
 //! followed by a scalar, so that it fills one 16-byte slot.
 
+// The descriptions below (field lists, binding kinds, constant lists) are read by the
+// GLSL generator that build.rs compiles, which the library does not: the library itself
+// reads only part of them.
+#![allow(dead_code)]
+
 // The macros come first: the modules below use them.
 
 /// Declares a struct that crosses to the GPU: `#[repr(C)]`, `Pod` and `Zeroable`, its

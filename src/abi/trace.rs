@@ -41,7 +41,7 @@ gpu_enum! {
         Refilled = 0,
         /// One ray an invocation.
         One = 1,
-        /// [`TRACE_PACKET`] consecutive rays an invocation, walking the tree together where
+        /// `TRACE_PACKET` (4) consecutive rays an invocation, walking the tree together where
         /// they point into one octant, else one by one.
         Packets = 2,
     }
@@ -54,7 +54,7 @@ gpu_enum! {
         Cpu = 0,
         /// Alone, by the trace kernel.
         Alone = 1,
-        /// In a packet of [`TRACE_PACKET`] rays.
+        /// In a packet of `TRACE_PACKET` (4) rays.
         Packet = 2,
         /// By a refilled invocation.
         Refilled = 3,

@@ -17,6 +17,9 @@
 mod rays;
 mod report;
 
+#[cfg(test)]
+mod tests;
+
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};

@@ -99,6 +99,7 @@ impl Bvh8 {
     }
 
     /// `(first slot, triangle count)` of every leaf, in node order.
+    #[cfg(test)]
     pub fn leaves(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
         self.nodes.iter().flat_map(|node| {
             (0..WIDTH)

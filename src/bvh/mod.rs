@@ -6,6 +6,9 @@
 pub mod eight;
 pub mod wide;
 
+#[cfg(test)]
+mod tests;
+
 use std::time::{Duration, Instant};
 
 use bytemuck::TransparentWrapper;

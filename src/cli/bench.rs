@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
+use specula::BvhPreset;
 use specula::bench::{self, BenchBackend, BenchOptions, BenchReport, Workload};
-use specula::bvh::BvhPreset;
 use specula::gpu::ContextOptions;
 use specula::{Backend, Engine, RenderOptions, image_io, prepare};
 

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 
-use specula::bvh::BvhPreset;
+use specula::BvhPreset;
 use specula::{RenderOptions, gpu, prepare};
 
 use super::load_scene;
@@ -59,7 +59,7 @@ pub(super) fn info(path: &Path, preset: BvhPreset) -> Result<()> {
         "geometry:   {} triangles in {} meshes, {} vertices, {} spheres, {} planes",
         scene.triangle_count(),
         scene.meshes.len(),
-        prepared.vertices.len(),
+        prepared.vertex_count(),
         scene.spheres.len(),
         scene.planes.len()
     );
@@ -78,22 +78,21 @@ pub(super) fn info(path: &Path, preset: BvhPreset) -> Result<()> {
             bounds.max.z
         );
     }
+    let trees = prepared.trees();
     outln!(
         "bvh:        {} nodes, depth {}; GPU {} eight-wide nodes, depth {}; preset {}, built in {:.3} s for the CPU, {:.3} s for the GPU (prepare {:.3} s)",
-        prepared.nodes.len(),
-        prepared.bvh_depth,
-        prepared.wide_nodes.len(),
-        prepared.wide_depth,
-        prepared.bvh_preset.name(),
-        prepared.bvh_build_time.as_secs_f64(),
-        prepared.wide_build_time.as_secs_f64(),
+        trees.binary_nodes,
+        trees.binary_depth,
+        trees.wide_nodes,
+        trees.wide_depth,
+        trees.preset.name(),
+        trees.cpu_build.as_secs_f64(),
+        trees.gpu_build.as_secs_f64(),
         prepare_time.as_secs_f64()
     );
-    let bvh_bytes = size_of_val(prepared.wide_nodes.as_slice()) as u64;
-    let triangle_bytes =
-        (prepared.wide_slots.len() * size_of::<specula::abi::GpuTriangle>()) as u64;
+    let (bvh_bytes, triangle_bytes) = (trees.wide_bytes, trees.wide_triangle_bytes);
     let buffer_bytes = gpu::Renderer::scene_buffer_bytes(&prepared);
-    let per_triangle = |bytes: u64| bytes as f64 / prepared.triangles.len().max(1) as f64;
+    let per_triangle = |bytes: u64| bytes as f64 / prepared.triangle_count().max(1) as f64;
     outln!(
         "device:     BVH {} + triangles {} ({:.0} B a triangle); all scene buffers {} ({:.0} B a triangle)",
         specula::units::human_bytes(bvh_bytes),

@@ -29,9 +29,9 @@ use anyhow::{Result, bail};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand, ValueEnum};
 
+use specula::BvhPreset;
 use specula::Scene;
 use specula::bench::{BenchBackend, Workload};
-use specula::bvh::BvhPreset;
 use specula::scene::{self, ShadingMode};
 
 #[derive(Debug, Parser)]

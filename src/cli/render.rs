@@ -7,8 +7,8 @@ use std::time::Duration;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use specula::abi::Aov;
-use specula::bvh::BvhPreset;
+use specula::Aov;
+use specula::BvhPreset;
 use specula::gpu::{ContextOptions, DeviceSelector};
 use specula::scene::ShadingMode;
 use specula::tiles::{self, TileInfo};
@@ -186,7 +186,7 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
                 scene_hash: tiles::scene_hash(&prepared),
                 frame_width: prepared.width(),
                 frame_height: prepared.height(),
-                crop: prepared.crop,
+                crop: prepared.crop(),
                 srgb,
                 bit_depth: args.bit_depth,
                 backend: if engine.is_gpu() { "gpu" } else { "cpu" }.to_string(),
@@ -201,13 +201,13 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
         let summary = serde_json::json!({
             "width": prepared.width(),
             "height": prepared.height(),
-            "spp": prepared.frame.spp,
+            "spp": prepared.spp(),
             "backend": backend,
             "seconds": stats.seconds,
             "gpu_seconds": stats.gpu_seconds,
             "camera_rays": stats.primary_rays,
             "mrays_per_second": stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6,
-            "bvh_preset": prepared.bvh_preset.name(),
+            "bvh_preset": prepared.trees().preset.name(),
             "bvh_build_seconds": prepared.tree_build_time(engine.is_gpu()).as_secs_f64(),
             "outputs": written,
         });
@@ -301,7 +301,7 @@ fn print_summary(
         output.display(),
         prepared.width(),
         prepared.height(),
-        prepared.frame.spp,
+        prepared.spp(),
         stats.seconds,
     );
 }

@@ -531,6 +531,7 @@ pub fn packet_is_narrow(bvh: &Bvh8, rays: &[Ray]) -> bool {
 /// the face of its leaf's box, where the scalar slab test may round the ray out of the
 /// box. The packet then reports that hit, as a loop over every triangle would, and the
 /// scalar traversal a farther one.
+#[cfg(test)]
 pub fn traverse_packet_closest(
     level: Level,
     bvh: &Bvh8,

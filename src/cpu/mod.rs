@@ -9,6 +9,9 @@ pub mod simd;
 pub mod texture;
 pub mod traverse;
 
+#[cfg(test)]
+mod tests;
+
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 

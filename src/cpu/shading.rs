@@ -283,7 +283,7 @@ pub fn vertex_colors(scene: &PreparedScene, index: usize) -> [Vec3; 2] {
 
 /// What the model needs at a hit: the point, its normal facing the viewer, the direction
 /// to the viewer, the normal shadow rays leave along, and the material; or, for Gouraud
-/// shading, the colour already interpolated from the vertices. [`trace()`] evaluates the
+/// shading, the colour already interpolated from the vertices. [`trace_from`] evaluates the
 /// model at one place for every kind of hit, as the shader does (one inlined copy of
 /// `illuminate` keeps the SIMD kernel small).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -503,25 +503,15 @@ pub fn local_color(
     )
 }
 
-/// The colour seen along a camera ray: the local model at every hit, plus the reflected
-/// and refracted rays' colours with their weights, to `max_depth` bounces. The tree is
-/// walked with an explicit stack in the order the shader walks it (reflected ray first),
-/// so both backends add the same terms in the same order.
+/// The colour seen along a camera ray whose closest hit is `first_hit` (the renderer
+/// finds it for a packet of camera rays at once): the local model at every hit, plus the
+/// reflected and refracted rays' colours with their weights, to `max_depth` bounces.
+/// Mirrors `trace` in `shaders/shading.glsl`: the tree is walked with an explicit stack
+/// in the order the shader walks it (reflected ray first), so both backends add the same
+/// terms in the same order.
 ///
 /// `pixel` and `sample` seed the area lights' random numbers, with the ray's place in the
 /// walk.
-pub fn trace(
-    scene: &PreparedScene,
-    camera_ray: Ray,
-    vertex_colors: &[[Vec3; 2]],
-    pixel: u32,
-    sample: u32,
-) -> Vec3 {
-    let first_hit = traverse::closest_hit(scene, &camera_ray, f32::INFINITY);
-    trace_from(scene, camera_ray, first_hit, vertex_colors, pixel, sample)
-}
-
-/// [`trace()`] with the camera ray's closest hit already found (by a packet of camera rays).
 pub fn trace_from(
     scene: &PreparedScene,
     camera_ray: Ray,

@@ -26,6 +26,7 @@ pub fn level() -> Level {
 }
 
 /// Every level the traversals are compiled for that this processor runs, best first.
+#[cfg(test)]
 pub fn levels() -> Vec<Level> {
     let mut levels = vec![Level::new()];
     if name(Level::baseline()) != name(levels[0]) {

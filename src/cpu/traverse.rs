@@ -72,6 +72,7 @@ pub(crate) fn intersect_aabb(origin: Vec3, inv_dir: Vec3, node: &BvhNode, t_max:
 
 /// Möller–Trumbore ("Fast, Minimum Storage Ray/Triangle Intersection", 1997), both faces.
 /// Returns `(t, u, v)` when the ray hits the triangle at `0 < t < t_max`.
+#[cfg(test)]
 pub fn intersect_triangle(ray: &Ray, tri: &GpuTriangle, t_max: f32) -> Option<(f32, f32, f32)> {
     let v0 = Vec3::from(tri.v0);
     let e1 = Vec3::from(tri.v1) - v0;

@@ -45,8 +45,8 @@ pub(super) const RAY_CHUNK_ALIGN: u64 = 256;
 impl TraceScheme {
     /// The scheme for `rays` on `device`. On lavapipe, which runs invocations as SIMD rows
     /// on a host core (eight lanes with AVX2) and an invocation's vector arithmetic
-    /// component by component: packets where most groups of [`TRACE_PACKET`] consecutive
-    /// rays point into one octant ([`packets_pay`]), since a packet pays once for each
+    /// component by component: packets where most groups of `TRACE_PACKET` consecutive
+    /// rays point into one octant (`packets_pay`), since a packet pays once for each
     /// node's texel fetches and for the loop's control; otherwise refilled invocations,
     /// since a row of scattered rays would idle until its slowest lane is done. A GPU
     /// hides its fetches behind other threads, which packets would cost it, and schedules

@@ -21,7 +21,8 @@ mod upload;
 #[cfg(test)]
 mod tests;
 
-pub use commands::{CPU_TILE_SIZE, TILE_SIZE, group_stride, packets_pay};
+#[cfg(test)]
+pub(crate) use commands::{CPU_TILE_SIZE, group_stride};
 pub use context::{Context, ContextOptions, list_devices, take_validation_messages};
 pub use device::{DeviceInfo, DeviceSelector};
 #[cfg(test)]

@@ -6,7 +6,7 @@ use ash::vk;
 use crate::abi::{Binding, TexelFormat};
 
 /// How the kernels read the scene's arrays (the bindings of
-/// [`BindingKind::Texels`](crate::abi::BindingKind::Texels)).
+/// `abi::BindingKind::Texels`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TexelBuffers {
     /// Storage texel buffers, read by `imageLoad`: on lavapipe every GPU workload runs

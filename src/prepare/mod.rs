@@ -16,52 +16,71 @@ use crate::error::Error;
 use crate::scene::{Scene, ShadingMode};
 use convert::{frame, gpu_light, gpu_textures, shading_constant, wide_slots};
 
-pub use options::{
-    BVH_BYTES_PER_TRIANGLE, Crop, FRAME_BYTES_PER_PIXEL, MAX_PIXELS, MAX_SPP, RenderOptions,
-    check_frame_size,
-};
+pub use options::{Crop, RenderOptions};
 
 /// The scene as flat, GPU-ready arrays.
 #[derive(Clone, Debug, Default)]
 pub struct PreparedScene {
-    pub frame: GpuFrame,
-    pub nodes: Vec<BvhNode>,
+    pub(crate) frame: GpuFrame,
+    pub(crate) nodes: Vec<BvhNode>,
     /// The GPU's tree over the same triangles ([`GpuWideNode`]).
-    pub wide_nodes: Vec<GpuWideNode>,
+    pub(crate) wide_nodes: Vec<GpuWideNode>,
     /// For each triangle slot of `wide_nodes`' leaves, the slot in `triangles` holding it.
-    pub wide_slots: Vec<u32>,
+    pub(crate) wide_slots: Vec<u32>,
     /// Node groups the GPU's traversal stack holds: the wide tree's depth.
-    pub wide_depth: u32,
+    pub(crate) wide_depth: u32,
     /// `nodes` collapsed to eight children a node, for single rays on the CPU; `None`
     /// where the tree does not collapse or was not wanted (`RenderOptions::gpu_only`).
-    pub bvh8: Option<Bvh8>,
+    pub(crate) bvh8: Option<Bvh8>,
     /// In BVH leaf order: a leaf's `first` indexes this array.
-    pub triangles: Vec<GpuTriangle>,
+    pub(crate) triangles: Vec<GpuTriangle>,
     /// In scene order (`GpuTriangle::scene_index`).
-    pub triangle_indices: Vec<GpuTriangleIndices>,
-    pub vertices: Vec<GpuVertex>,
+    pub(crate) triangle_indices: Vec<GpuTriangleIndices>,
+    pub(crate) vertices: Vec<GpuVertex>,
     /// Per vertex: the material of its Gouraud-shaded mesh, or `NO_MATERIAL`.
-    pub vertex_materials: Vec<u32>,
-    pub materials: Vec<GpuMaterial>,
-    pub lights: Vec<GpuLight>,
-    pub spheres: Vec<GpuSphere>,
-    pub planes: Vec<GpuPlane>,
-    pub textures: Vec<GpuTexture>,
+    pub(crate) vertex_materials: Vec<u32>,
+    pub(crate) materials: Vec<GpuMaterial>,
+    pub(crate) lights: Vec<GpuLight>,
+    pub(crate) spheres: Vec<GpuSphere>,
+    pub(crate) planes: Vec<GpuPlane>,
+    pub(crate) textures: Vec<GpuTexture>,
     /// Every texture's texels, linear RGBA (alpha unused).
-    pub texels: Vec<[f32; 4]>,
+    pub(crate) texels: Vec<[f32; 4]>,
     /// Traversal stack entries the BVH needs.
-    pub bvh_depth: u32,
+    pub(crate) bvh_depth: u32,
     /// Wall time of the CPU's trees: the binary BVH's build and flattening, and its
     /// eight-wide collapse (where made).
-    pub bvh_build_time: Duration,
+    pub(crate) bvh_build_time: Duration,
     /// Wall time of the GPU's trees: the binary BVH's build and flattening (which the GPU
     /// backend prepares too, and whose build the fast presets convert the wide tree from),
     /// and the wide tree's; zero for a scene prepared for the CPU only.
-    pub wide_build_time: Duration,
+    pub(crate) wide_build_time: Duration,
     /// The preset the tree was built with (`Auto` resolved by the triangle count).
-    pub bvh_preset: BvhPreset,
+    pub(crate) bvh_preset: BvhPreset,
     /// The part of the frame to render; the whole frame unless a crop was asked for.
-    pub crop: Crop,
+    pub(crate) crop: Crop,
+}
+
+/// The trees of a prepared scene, for reports (`specula info`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TreeStats {
+    /// Nodes of the binary tree and its depth in inner nodes.
+    pub binary_nodes: usize,
+    pub binary_depth: u32,
+    /// Nodes of the GPU's eight-wide tree (none for a scene prepared for the CPU only)
+    /// and its depth.
+    pub wide_nodes: usize,
+    pub wide_depth: u32,
+    /// Bytes of the GPU's tree and of its triangles as uploaded.
+    pub wide_bytes: u64,
+    pub wide_triangle_bytes: u64,
+    /// Whether the CPU's eight-wide tree was built.
+    pub cpu_wide: bool,
+    /// The preset the trees were built with (`Auto` resolved).
+    pub preset: BvhPreset,
+    /// Wall time of the CPU's trees and of the GPU's.
+    pub cpu_build: Duration,
+    pub gpu_build: Duration,
 }
 
 impl PreparedScene {
@@ -74,12 +93,48 @@ impl PreparedScene {
         }
     }
 
+    /// The image's size in pixels.
     pub fn width(&self) -> u32 {
         self.frame.width
     }
 
     pub fn height(&self) -> u32 {
         self.frame.height
+    }
+
+    /// The part of the frame a render makes.
+    pub fn crop(&self) -> Crop {
+        self.crop
+    }
+
+    /// Samples per pixel.
+    pub fn spp(&self) -> u32 {
+        self.frame.spp
+    }
+
+    /// Triangles and vertices of every mesh.
+    pub fn triangle_count(&self) -> usize {
+        self.triangle_indices.len()
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.vertices.len()
+    }
+
+    /// What the trees hold, and how long they took.
+    pub fn trees(&self) -> TreeStats {
+        TreeStats {
+            binary_nodes: self.nodes.len(),
+            binary_depth: self.bvh_depth,
+            wide_nodes: self.wide_nodes.len(),
+            wide_depth: self.wide_depth,
+            wide_bytes: size_of_val(self.wide_nodes.as_slice()) as u64,
+            wide_triangle_bytes: (self.wide_slots.len() * size_of::<GpuTriangle>()) as u64,
+            cpu_wide: self.bvh8.is_some(),
+            preset: self.bvh_preset,
+            cpu_build: self.bvh_build_time,
+            gpu_build: self.wide_build_time,
+        }
     }
 
     /// The triangles in the wide tree's leaf order, as the GPU reads them. The GPU

@@ -2,7 +2,7 @@
 //!
 //! The node hierarchy is flattened into world-space meshes (one per primitive instance).
 //! Materials map from metallic/roughness to the OpenGL model with the formula in
-//! [`material_from_gltf`]; KHR_lights_punctual lights keep their own falloff.
+//! `material_from_gltf`; KHR_lights_punctual lights keep their own falloff.
 
 use std::path::Path;
 
@@ -71,7 +71,7 @@ pub fn load_with_camera(path: &Path, camera: Option<usize>) -> Result<Scene, Err
 
 /// Loads only the meshes of a glTF file (for a TOML `[[mesh]] file = ...`), appending its
 /// materials to `scene.materials` and its warnings to `scene.warnings`.
-pub fn load_meshes_into(path: &Path, scene: &mut Scene) -> Result<Vec<Mesh>, Error> {
+pub(crate) fn load_meshes_into(path: &Path, scene: &mut Scene) -> Result<Vec<Mesh>, Error> {
     let gltf = Document::open(path)?;
     let instances = gltf.instances();
     gltf.meshes(&instances, scene)
@@ -79,7 +79,7 @@ pub fn load_meshes_into(path: &Path, scene: &mut Scene) -> Result<Vec<Mesh>, Err
 
 /// A camera that frames `bounds` from the front and a little above, with the given
 /// vertical field of view: what a glTF without a camera gets.
-pub fn framing_camera(bounds: &Bounds, fov_y_deg: f32) -> Camera {
+pub(crate) fn framing_camera(bounds: &Bounds, fov_y_deg: f32) -> Camera {
     // Non-finite bounds come from invalid geometry, which validation reports by name; a
     // camera computed from them would be reported first, as a camera error.
     if bounds.is_empty() || !(bounds.min.is_finite() && bounds.max.is_finite()) {
@@ -98,7 +98,7 @@ pub fn framing_camera(bounds: &Bounds, fov_y_deg: f32) -> Camera {
 
 /// The light a glTF without lights gets: a white directional light shining along the
 /// view direction, as if mounted on the camera.
-pub fn headlight(camera: &Camera) -> Light {
+pub(crate) fn headlight(camera: &Camera) -> Light {
     Light {
         kind: LightKind::Directional {
             direction: (camera.eye - camera.target).normalize(),
@@ -122,7 +122,10 @@ pub fn headlight(camera: &Camera) -> Light {
 /// - `transparency = base · transmission_factor` (KHR_materials_transmission), with
 ///   `ior` from KHR_materials_ior (1.5 without it) and Fresnel's split on whenever the
 ///   material transmits.
-pub fn material_from_gltf(material: &gltf::Material, base_color_texture: Option<u32>) -> Material {
+pub(crate) fn material_from_gltf(
+    material: &gltf::Material,
+    base_color_texture: Option<u32>,
+) -> Material {
     let pbr = material.pbr_metallic_roughness();
     let [r, g, b, _] = pbr.base_color_factor();
     let base = Vec3::new(r, g, b);

@@ -5,7 +5,7 @@
 
 pub mod builtin;
 pub mod gltf;
-pub mod polygon;
+mod polygon;
 pub mod toml;
 
 use std::path::Path;

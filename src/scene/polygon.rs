@@ -9,7 +9,7 @@ use super::Mesh;
 /// Triangulates the simple planar polygon `vertices` (in order, either winding) into a
 /// mesh whose vertex normals are all the polygon's normal (Newell's method, following the
 /// winding by the right-hand rule).
-pub fn triangulate(vertices: &[Vec3]) -> Result<Mesh, String> {
+pub(crate) fn triangulate(vertices: &[Vec3]) -> Result<Mesh, String> {
     let n = vertices.len();
     if n < 3 {
         return Err(format!("a polygon needs at least 3 vertices, not {n}"));

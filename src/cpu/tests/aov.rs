@@ -2,18 +2,16 @@
 //! depth and primitive exactly (to float rounding for depth) except where a neighbouring
 //! pixel sees another primitive, the others within 1/255 on the same pixels.
 
-mod common;
-
 use std::path::Path;
 
+use crate::abi::Aov;
+use crate::abi::HitKind;
+use crate::cpu::traverse::closest_hit;
+use crate::{RenderOptions, prepare};
 use glam::Vec3;
-use specula::abi::Aov;
-use specula::abi::HitKind;
-use specula::cpu::traverse::closest_hit;
-use specula::{RenderOptions, prepare};
 
-fn scene() -> specula::Scene {
-    specula::scene::toml::parse(
+fn scene() -> crate::Scene {
+    crate::scene::toml::parse(
         r#"
         [camera]
         projection = "orthographic"
@@ -52,7 +50,7 @@ fn known_answers_from_above() {
         Aov::Albedo,
         Aov::Shadow,
     ]
-    .map(|aov| (aov, specula::cpu::render_aov(&prepared, aov)))
+    .map(|aov| (aov, crate::cpu::render_aov(&prepared, aov)))
     .into();
     let at = |aov: Aov, x: u32, y: u32| {
         let (_, image) = images.iter().find(|(a, _)| *a == aov).expect("rendered");
@@ -82,34 +80,34 @@ fn known_answers_from_above() {
     assert_eq!(at(Aov::Shadow, 1, 1), Vec3::ONE);
     // With the light low in the +x direction, the plane beside the sphere on -x is dark.
     let mut low = scene();
-    low.lights[0].kind = specula::scene::LightKind::Directional {
+    low.lights[0].kind = crate::scene::LightKind::Directional {
         direction: Vec3::new(1.0, 0.3, 0.0).normalize(),
     };
     let prepared = prepare(&low, &RenderOptions::default()).unwrap();
-    let ray = specula::cpu::primary_ray(&prepared, 12, 32, 0.5, 0.5);
+    let ray = crate::cpu::primary_ray(&prepared, 12, 32, 0.5, 0.5);
     assert_eq!(
         closest_hit(&prepared, &ray, f32::INFINITY).kind,
         HitKind::Plane
     );
     assert_eq!(
-        specula::cpu::render_aov(&prepared, Aov::Shadow).pixel(12, 32),
+        crate::cpu::render_aov(&prepared, Aov::Shadow).pixel(12, 32),
         Vec3::ZERO
     );
 }
 
 #[test]
 fn gpu_aovs_match_the_cpu() {
-    let Some(mut gpu) = common::validated_gpu_renderer("the GPU AOV test") else {
+    let Some(mut gpu) = crate::test_support::validated_gpu_renderer("the GPU AOV test") else {
         return;
     };
-    let default = specula::scene::builtin::default_scene().unwrap();
+    let default = crate::scene::builtin::default_scene().unwrap();
     let options = RenderOptions {
         width: Some(160),
         height: Some(90),
         ..RenderOptions::default()
     };
     let prepared = prepare(&default, &options).unwrap();
-    let primitive = specula::cpu::render_aov(&prepared, Aov::Primitive);
+    let primitive = crate::cpu::render_aov(&prepared, Aov::Primitive);
     let (w, h) = (prepared.width() as i64, prepared.height() as i64);
     let interior = |i: usize| {
         let (x, y) = (i as i64 % w, i as i64 / w);
@@ -150,7 +148,7 @@ fn gpu_aovs_match_the_cpu() {
         let cpu = if aov == Aov::Primitive {
             &primitive
         } else {
-            rendered = specula::cpu::render_aov(&prepared, aov);
+            rendered = crate::cpu::render_aov(&prepared, aov);
             &rendered
         };
         let mut edge_differences = 0;
@@ -167,43 +165,12 @@ fn gpu_aovs_match_the_cpu() {
         );
     }
     // Shadow visibility may flip along shadow edges: the same bar as the image.
-    let cpu = specula::cpu::render_aov(&prepared, Aov::Shadow);
+    let cpu = crate::cpu::render_aov(&prepared, Aov::Shadow);
     let on_gpu = on_gpu.pop().unwrap();
-    let c = specula::compare::compare(&on_gpu, &cpu, false, &[2, 8]);
+    let c = crate::compare::compare(&on_gpu, &cpu, false, &[2, 8]);
     assert!(
         c.fraction_over(2) <= 0.001 && c.fraction_over(8) <= 0.0001,
         "{c:?}"
     );
-    common::assert_no_validation_messages("gpu_aovs_match_the_cpu");
-}
-
-#[test]
-fn the_cli_writes_each_aov_beside_the_image() {
-    let dir = common::scratch_dir("aov");
-    let out = common::specula_in(
-        &dir,
-        &[
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "32",
-            "--height",
-            "18",
-            "--aov",
-            "depth,normal,albedo,primitive,shadow",
-            "-o",
-            "frame.png",
-        ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    for aov in ["depth", "normal", "albedo", "primitive", "shadow"] {
-        let (w, h, _) =
-            specula::image_io::read_rgb_f32(&dir.join(format!("frame.{aov}.exr"))).unwrap();
-        assert_eq!((w, h), (32, 18), "{aov:?}");
-    }
+    crate::test_support::assert_no_validation_messages("gpu_aovs_match_the_cpu");
 }

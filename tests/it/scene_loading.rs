@@ -8,12 +8,10 @@
 //! the Cameras square (one flat face under a headlight, and the background), 3 for the
 //! Box (two faces in view), 16 for the curved or lit-by-several-lights models.
 
-mod common;
-
 use std::collections::HashSet;
 use std::path::Path;
 
-use common::{load_scene, toml_scene};
+use crate::common::{load_scene, toml_scene};
 use glam::Vec3;
 use specula::RenderOptions;
 use specula::scene::{
@@ -40,7 +38,7 @@ fn assert_renders_something(name: &str, scene: &Scene, min_colours: usize) {
         },
     )
     .unwrap_or_else(|e| panic!("{name}: {e}"));
-    let (image, _) = specula::cpu::render(&prepared, &|_| {});
+    let (image, _) = crate::common::cpu_render(&prepared, &|_| {});
     assert_eq!((image.width, image.height), (64, 48));
     let rgb = image.to_rgb8(scene.render.srgb);
     let background = image_background(scene);
@@ -524,7 +522,7 @@ shading = "flat"
 #[test]
 fn info_reports_the_bytes_a_triangle_takes() {
     let path = "tests/data/FlightHelmet/FlightHelmet.gltf";
-    let out = common::specula_command()
+    let out = crate::common::specula_command()
         .args(["info", path])
         .output()
         .unwrap();
@@ -535,8 +533,9 @@ fn info_reports_the_bytes_a_triangle_takes() {
         .find(|l| l.starts_with("device:"))
         .unwrap_or_else(|| panic!("no device line in {stdout}"));
     let prepared = specula::prepare(&load_scene(path), &RenderOptions::default()).unwrap();
-    let expected = (80 * prepared.wide_nodes.len() + 48 * prepared.gpu_triangles().len()) as f64
-        / prepared.triangles.len() as f64;
+    let trees = prepared.trees();
+    let expected = (80 * trees.wide_nodes as u64 + trees.wide_triangle_bytes) as f64
+        / prepared.triangle_count() as f64;
     assert!(
         line.contains(&format!("({expected:.0} B a triangle)")),
         "expected {expected:.0} B a triangle: {line}"
@@ -565,15 +564,15 @@ fn a_scene_prepared_for_the_gpu_alone_renders_the_same_on_the_cpu() {
         },
     )
     .expect("prepare");
-    assert!(full.bvh8.is_some() && gpu_only.bvh8.is_none());
+    assert!(full.trees().cpu_wide && !gpu_only.trees().cpu_wide);
     assert_eq!(
         specula::tiles::scene_hash(&full),
         specula::tiles::scene_hash(&gpu_only),
         "what the device gets differs"
     );
     // The CPU falls back to the binary tree; both trees find the same hits here.
-    let (a, _) = specula::cpu::render(&full, &|_| {});
-    let (b, _) = specula::cpu::render(&gpu_only, &|_| {});
+    let (a, _) = crate::common::cpu_render(&full, &|_| {});
+    let (b, _) = crate::common::cpu_render(&gpu_only, &|_| {});
     assert_eq!(a.pixels, b.pixels);
     assert!(
         a.pixels.iter().any(|p| p.max_element() > 0.0),
@@ -595,18 +594,18 @@ fn a_scene_prepared_for_the_cpu_alone_has_no_gpu_tree_and_hashes_the_same() {
     };
     let full = specula::prepare(&scene, &options(false)).expect("prepare");
     let cpu_only = specula::prepare(&scene, &options(true)).expect("prepare");
-    assert!(!full.wide_nodes.is_empty() && cpu_only.wide_nodes.is_empty());
+    assert!(full.trees().wide_nodes > 0 && cpu_only.trees().wide_nodes == 0);
     // The GPU's build time counts its conversion on top of the binary tree; without a
     // wide tree there is none.
-    assert!(full.wide_build_time > std::time::Duration::ZERO);
-    assert_eq!(cpu_only.wide_build_time, std::time::Duration::ZERO);
-    assert!(cpu_only.bvh_build_time > std::time::Duration::ZERO);
+    assert!(full.trees().gpu_build > std::time::Duration::ZERO);
+    assert_eq!(cpu_only.trees().gpu_build, std::time::Duration::ZERO);
+    assert!(cpu_only.trees().cpu_build > std::time::Duration::ZERO);
     assert_eq!(
         specula::tiles::scene_hash(&full),
         specula::tiles::scene_hash(&cpu_only)
     );
-    let (a, _) = specula::cpu::render(&full, &|_| {});
-    let (b, _) = specula::cpu::render(&cpu_only, &|_| {});
+    let (a, _) = crate::common::cpu_render(&full, &|_| {});
+    let (b, _) = crate::common::cpu_render(&cpu_only, &|_| {});
     assert_eq!(a.pixels, b.pixels);
     if let Ok(mut renderer) = specula::gpu::Renderer::new(&Default::default()) {
         let message = renderer.render(&cpu_only).unwrap_err().to_string();

@@ -3,8 +3,6 @@
 //! accept prepares and renders. No fuzzing run has found a crash yet; inputs that once
 //! were dangerous are listed below, and any crash the fuzzers find joins them.
 
-mod common;
-
 use std::path::Path;
 
 use specula::{RenderOptions, Scene, prepare};
@@ -17,7 +15,7 @@ fn render_if_accepted(scene: Result<Scene, specula::Error>) -> Result<(), String
         ..RenderOptions::default()
     };
     let prepared = prepare(&scene, &options).map_err(|e| e.to_string())?;
-    let _ = specula::cpu::render(&prepared, &|_| {});
+    let _ = crate::common::cpu_render(&prepared, &|_| {});
     Ok(())
 }
 
@@ -82,7 +80,7 @@ fn toml_inputs() {
 
 #[test]
 fn gltf_inputs() {
-    let dir = common::scratch_dir("fuzz-regressions");
+    let dir = crate::common::scratch_dir("fuzz-regressions");
     let cases: &[(&str, &[u8])] = &[
         ("empty.gltf", b""),
         ("truncated.glb", b"glTF\x02\x00\x00\x00\xff\xff\xff\xff"),

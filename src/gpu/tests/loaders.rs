@@ -6,9 +6,9 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::upload::scene_arrays;
-use super::{ContextOptions, Renderer, TexelBuffers};
 use crate::abi::{ANALYTIC_PLANES, ANALYTIC_SPHERES, Binding, GpuPlane, GpuSphere};
+use crate::gpu::upload::scene_arrays;
+use crate::gpu::{ContextOptions, Renderer, TexelBuffers};
 use crate::test_support::{assert_no_validation_messages, gpu_renderer, validated_gpu_renderer};
 use crate::{PreparedScene, RenderOptions, prepare};
 

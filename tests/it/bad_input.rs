@@ -5,11 +5,9 @@
 //! `specula render` there. Every accepted case renders at most 16×12 pixels and every
 //! rejected one fails before rendering, so each run is short by construction.
 
-mod common;
-
 use std::path::Path;
 
-use common::TempDir;
+use crate::common::TempDir;
 
 const OUTPUT: &str = "out.png";
 
@@ -20,7 +18,7 @@ fn assert_fails(dir: &TempDir, args: &[&str], expected: &[&str]) {
     let mut full = vec!["render"];
     full.extend_from_slice(args);
     full.extend_from_slice(&["-o", OUTPUT]);
-    let output = common::specula_in(dir.path(), &full);
+    let output = crate::common::specula_in(dir.path(), &full);
     let stderr = String::from_utf8_lossy(&output.stderr);
     let what = format!("specula {}", full.join(" "));
     assert!(
@@ -60,7 +58,7 @@ fn assert_renders(dir: &TempDir, args: &[&str]) -> (u32, u32, Vec<u8>) {
     let mut full = vec!["render"];
     full.extend_from_slice(args);
     full.extend_from_slice(&["-o", OUTPUT]);
-    let output = common::specula_in(dir.path(), &full);
+    let output = crate::common::specula_in(dir.path(), &full);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
         output.status.success(),
@@ -228,7 +226,7 @@ fn negative_size_on_the_command_line() {
     let dir = TempDir::new("size-cli");
     dir.write("scene.toml", scene_with(""));
     for (flag, value) in [("--width", "-1"), ("--height", "abc")] {
-        let output = common::specula_in(
+        let output = crate::common::specula_in(
             dir.path(),
             &["render", "scene.toml", flag, value, "-o", OUTPUT],
         );

@@ -1,12 +1,10 @@
 //! `specula diff`: its figures on images whose differences are known, and its exit codes.
 
-mod common;
-
 use std::path::PathBuf;
 
 /// The folder the test images go in.
 fn dir() -> PathBuf {
-    common::scratch_dir("diff")
+    crate::common::scratch_dir("diff")
 }
 
 fn png(name: &str, width: u32, height: u32, f: impl Fn(u32, u32) -> [u8; 3]) -> PathBuf {
@@ -18,7 +16,7 @@ fn png(name: &str, width: u32, height: u32, f: impl Fn(u32, u32) -> [u8; 3]) -> 
 }
 
 fn diff(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
-    let out = common::specula_command()
+    let out = crate::common::specula_command()
         .arg("diff")
         .args(args)
         .output()

@@ -1,14 +1,14 @@
 //! The GPU's wide tree against obvhs's own conversion.
 //!
 //! Oracle: obvhs's `bvh2_to_cwbvh`, the reference implementation of the same cost-optimal
-//! collapse (Ylitie et al. 2017) that `specula::bvh::wide::collapse` reimplements for
+//! collapse (Ylitie et al. 2017) that `crate::bvh::wide::collapse` reimplements for
 //! speed. Given the same binary tree, the two must make the same wide tree: every node
 //! field and the triangle order, bit for bit, ties between equal costs included (a
 //! regular grid of equal triangles makes many).
 
-mod common;
-
-use common::{Lcg, random_triangles};
+use crate::abi::GpuWideNode;
+use crate::bvh::wide;
+use crate::test_support::{Lcg, random_triangles};
 use glam::Vec3;
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
@@ -16,10 +16,8 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ploc::PlocBuilder;
-use specula::abi::GpuWideNode;
-use specula::bvh::wide;
 
-/// obvhs's binary tree of one triangle a leaf, as `specula::bvh::build` makes it.
+/// obvhs's binary tree of one triangle a leaf, as `crate::bvh::build` makes it.
 fn binary_tree(triangles: &[[Vec3; 3]]) -> Bvh2 {
     let params = BvhBuildParams::fast_build();
     let boxes: Vec<Aabb> = triangles
@@ -55,7 +53,7 @@ fn assert_same_as_obvhs(triangles: &[[Vec3; 3]], max_leaf: u32, what: &str) {
     assert_same_tree(&ours, &reference, what);
 }
 
-fn assert_same_tree(ours: &specula::bvh::WideBvh, reference: &obvhs::cwbvh::CwBvh, what: &str) {
+fn assert_same_tree(ours: &crate::bvh::WideBvh, reference: &obvhs::cwbvh::CwBvh, what: &str) {
     assert_eq!(
         ours.nodes.len(),
         reference.nodes.len(),
@@ -149,4 +147,94 @@ fn the_wide_collapse_of_a_tree_of_one_triangle_is_one_leaf() {
     assert_eq!(tree.primitive_order, [0]);
     assert_eq!(tree.nodes[0].meta.iter().filter(|&&m| m != 0).count(), 1);
     assert_eq!(tree.depth, 1);
+}
+
+/// The GPU's wide tree keeps every triangle in the boxes above it: each child box, decoded
+/// as the kernels decode it, holds every vertex of every triangle below it (brute force
+/// over the subtree), and the leaves refer to every triangle slot exactly once.
+#[test]
+fn wide_nodes_hold_their_triangles() {
+    for path in [
+        "tests/data/Duck/Duck.gltf",
+        "tests/data/FlightHelmet/FlightHelmet.gltf",
+    ] {
+        let scene = crate::scene::Scene::load(std::path::Path::new(path)).unwrap();
+        let prepared = crate::prepare(&scene, &crate::RenderOptions::default()).unwrap();
+        let nodes = &prepared.wide_nodes;
+        let triangles = prepared.gpu_triangles();
+        let mut seen = vec![0u32; triangles.len()];
+        // The triangle slots below node `index`, each counted in `seen` once.
+        fn slots_below(nodes: &[GpuWideNode], index: u32, seen: &mut [u32]) -> Vec<u32> {
+            let n = &nodes[index as usize];
+            let mut out = Vec::new();
+            for c in 0..8 {
+                out.extend(child_slots(nodes, n, c, seen));
+            }
+            out
+        }
+        fn child_slots(
+            nodes: &[GpuWideNode],
+            n: &GpuWideNode,
+            c: usize,
+            seen: &mut [u32],
+        ) -> Vec<u32> {
+            let meta = n.meta[c] as u32;
+            if meta == 0 {
+                return Vec::new();
+            }
+            if meta & 0b1_1000 == 0b1_1000 {
+                let slot = meta & 0b111;
+                let below = (n.e_imask[3] as u32 & ((1 << slot) - 1)).count_ones();
+                return slots_below(nodes, n.child_base + below, seen);
+            }
+            let first = n.primitive_base + (meta & 0b1_1111);
+            let count = (meta >> 5).count_ones();
+            (first..first + count)
+                .inspect(|&s| seen[s as usize] += 1)
+                .collect()
+        }
+        for (index, n) in nodes.iter().enumerate() {
+            let cell: [f32; 3] =
+                std::array::from_fn(|a| f32::from_bits((n.e_imask[a] as u32) << 23));
+            for c in 0..8 {
+                if n.meta[c] == 0 {
+                    continue;
+                }
+                let lo = [n.min_x[c], n.min_y[c], n.min_z[c]];
+                let hi = [n.max_x[c], n.max_y[c], n.max_z[c]];
+                let mut scratch = vec![0u32; triangles.len()];
+                for slot in child_slots(nodes, n, c, &mut scratch) {
+                    let t = &triangles[slot as usize];
+                    for v in [t.v0, t.v1, t.v2] {
+                        for a in 0..3 {
+                            let (min, max) = (
+                                lo[a] as f32 * cell[a] + n.p[a],
+                                hi[a] as f32 * cell[a] + n.p[a],
+                            );
+                            assert!(
+                                min <= v[a] && v[a] <= max,
+                                "{path} node {index} child {c} axis {a}: {} outside [{min}, {max}]",
+                                v[a]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        slots_below(nodes, 0, &mut seen);
+        assert!(
+            seen.iter().all(|&k| k == 1),
+            "{path}: a triangle slot is reached {} times",
+            seen.iter().find(|&&k| k != 1).unwrap()
+        );
+        let mut scene_order: Vec<u32> = triangles.iter().map(|t| t.scene_index).collect();
+        scene_order.sort_unstable();
+        assert!(
+            scene_order
+                .iter()
+                .copied()
+                .eq(0..prepared.triangle_indices.len() as u32),
+            "{path}: the wide tree's triangles are not the scene's, once each"
+        );
+    }
 }

@@ -1,14 +1,15 @@
-//! `specula bench --export-rays`: the files another ray tracer reads, checked against a
+//! The rays `specula bench --export-rays` writes for another ray tracer, checked against a
 //! brute-force trace of the exported triangles.
 
-mod common;
-
 use std::path::Path;
-use std::process::Output;
 
 use glam::Vec3;
-use specula::abi::{GpuRay, GpuRayHit, GpuTriangle};
-use specula::cpu::traverse::{Ray, intersect_triangle};
+
+use super::{BenchScene, export_rays};
+use crate::abi::{GpuRay, GpuRayHit, GpuTriangle};
+use crate::cpu::traverse::{Ray, intersect_triangle};
+use crate::test_support::{TempDir, load_scene};
+use crate::{RenderOptions, prepare};
 
 const DUCK: &str = "tests/data/Duck/Duck.gltf";
 
@@ -31,34 +32,28 @@ fn read<T: bytemuck::Pod>(path: &Path, size: usize) -> Vec<T> {
     bytemuck::pod_collect_to_vec(&bytes)
 }
 
-/// `specula bench --export-rays DIR <args>`, run from the checkout's root.
-fn export(dir: &Path, args: &[&str]) -> Output {
-    let root = std::env::current_dir().unwrap();
-    let mut all = vec!["bench", "--export-rays", dir.to_str().unwrap()];
-    all.extend_from_slice(args);
-    common::specula_in(&root, &all)
-}
-
 #[test]
 fn exported_rays_and_hits_match_a_brute_force_trace() {
-    let dir = common::TempDir::new("bench-export");
-    let out = export(
-        dir.path(),
-        &["--width", "48", "--height", "32", "--rays", "3000", DUCK],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let dir = TempDir::new("bench-export");
+    // As `specula bench --export-rays DIR --width 48 --height 32 --rays 3000` does.
+    let scene = load_scene(DUCK);
+    let options = RenderOptions {
+        width: Some(48),
+        height: Some(32),
+        cpu_only: true,
+        ..RenderOptions::default()
+    };
+    let prepared = prepare(&scene, &options).unwrap();
+    let bounds = scene.bounds();
+    let bench = BenchScene::new(DUCK.into(), &prepared, (bounds.min, bounds.max), 3000);
     let scene_dir = dir.path().join("Duck");
+    export_rays(&bench, &scene_dir).unwrap();
     let manifest: serde_json::Value =
         serde_json::from_slice(&std::fs::read(scene_dir.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["schema"], "specula-rays");
     assert_eq!(manifest["version"], 1);
 
     // The triangles, in scene order, as the loader gives them.
-    let scene = common::load_scene(DUCK);
     let expected: Vec<[[f32; 3]; 3]> = scene
         .meshes
         .iter()
@@ -128,34 +123,4 @@ fn exported_rays_and_hits_match_a_brute_force_trace() {
             "{name}: {hit_count} hits"
         );
     }
-}
-
-#[test]
-fn two_scenes_bound_for_one_folder_are_refused() {
-    let dir = common::TempDir::new("bench-export-twice");
-    let out = export(dir.path(), &[DUCK, "tests/data/Duck/../Duck/Duck.gltf"]);
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("folder Duck"), "{stderr}");
-    assert!(!dir.path().join("Duck").exists(), "nothing is written");
-}
-
-#[test]
-fn a_scene_with_spheres_or_planes_is_refused() {
-    let dir = common::TempDir::new("bench-export-refused");
-    let out = common::specula_in(dir.path(), &["bench", "--export-rays", "out", "default"]);
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
-    assert!(
-        stderr.contains("triangles only") && stderr.contains("3 spheres and 1 plane"),
-        "{stderr}"
-    );
-    assert!(
-        !dir.path()
-            .join("out")
-            .join("default")
-            .join("triangles.f32")
-            .exists()
-    );
 }

@@ -10,29 +10,27 @@
 //! instruction set the processor has; on the others (the SSE2 baseline where AVX2 is
 //! there) they must find the same hits bit for bit.
 
-mod common;
-
 use std::path::Path;
 
-use common::{Lcg, random_triangles};
+use crate::abi::GpuTriangle;
+use crate::abi::HitKind;
+use crate::bvh::BvhPreset;
+use crate::bvh::MAX_BVH_DEPTH;
+use crate::cpu::bvh8;
+use crate::cpu::packet::{self, LANES};
+use crate::cpu::simd::{Level, levels};
+use crate::cpu::traverse::{Hit, Ray, intersect_triangle, traverse_any, traverse_closest};
+use crate::scene::{Mesh, Scene};
+use crate::test_support::{Lcg, random_triangles};
+use crate::{PreparedScene, RenderOptions};
 use glam::Vec3;
-use specula::abi::GpuTriangle;
-use specula::abi::HitKind;
-use specula::bvh::BvhPreset;
-use specula::bvh::MAX_BVH_DEPTH;
-use specula::cpu::bvh8;
-use specula::cpu::packet::{self, LANES};
-use specula::cpu::simd::{Level, levels};
-use specula::cpu::traverse::{Hit, Ray, intersect_triangle, traverse_any, traverse_closest};
-use specula::scene::{Mesh, Scene};
-use specula::{PreparedScene, RenderOptions};
 
 fn scene_of(triangles: &[[Vec3; 3]]) -> Scene {
     let positions: Vec<Vec3> = triangles.iter().flatten().copied().collect();
     let indices: Vec<[u32; 3]> = (0..triangles.len() as u32)
         .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
         .collect();
-    let normals = specula::scene::vertex_normals(&positions, &indices);
+    let normals = crate::scene::vertex_normals(&positions, &indices);
     Scene {
         meshes: vec![Mesh {
             positions,
@@ -45,7 +43,7 @@ fn scene_of(triangles: &[[Vec3; 3]]) -> Scene {
 }
 
 fn prepare(scene: &Scene, preset: BvhPreset) -> PreparedScene {
-    specula::prepare(
+    crate::prepare(
         scene,
         &RenderOptions {
             width: Some(1),
@@ -531,7 +529,7 @@ fn every_preset_matches_brute_force_on_random_triangles() {
 
 #[test]
 fn the_default_preset_is_fast_below_half_a_million_triangles() {
-    use specula::bvh::AUTO_FAST_BELOW;
+    use crate::bvh::AUTO_FAST_BELOW;
     assert_eq!(AUTO_FAST_BELOW, 524_288);
     assert_eq!(BvhPreset::default(), BvhPreset::Auto);
     assert_eq!(BvhPreset::Auto.resolve(0), BvhPreset::Fast);
@@ -634,7 +632,7 @@ fn a_leaf_longer_than_a_batch_keeps_the_scalar_loops_hit() {
         let (lo, hi) = corners.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
             (lo.min(p), hi.max(p))
         });
-        specula::bvh::BvhNode {
+        crate::bvh::BvhNode {
             aabb_min: lo.to_array(),
             first,
             aabb_max: hi.to_array(),
@@ -658,7 +656,7 @@ fn a_leaf_longer_than_a_batch_keeps_the_scalar_loops_hit() {
         let all: Vec<GpuTriangle> = long.iter().chain(&short).copied().collect();
         let (n, m) = (long.len() as u32, short.len() as u32);
         let nodes = [node(1, 0, &all), node(0, n, &long), node(n, m, &short)];
-        let wide = specula::bvh::eight::Bvh8::collapse(&nodes).expect("a wide tree");
+        let wide = crate::bvh::eight::Bvh8::collapse(&nodes).expect("a wide tree");
         let mut expected = Hit::none(f32::INFINITY);
         for (i, tri) in all.iter().enumerate() {
             if let Some((t, u, v)) = intersect_triangle(&ray, tri, expected.t) {

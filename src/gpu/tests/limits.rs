@@ -2,12 +2,10 @@
 //! `maxTexelBufferElements`, an image bound in bands, uploads written in place or staged,
 //! the scene read through storage or uniform texel buffers, and no device at all.
 
-mod common;
-
-use specula::compare::compare;
-use specula::gpu::TexelBuffers;
-use specula::gpu::{ContextOptions, Renderer};
-use specula::{PreparedScene, RenderOptions, prepare};
+use crate::compare::compare;
+use crate::gpu::TexelBuffers;
+use crate::gpu::{ContextOptions, Renderer};
+use crate::{PreparedScene, RenderOptions, prepare};
 
 fn renderer(limit: Option<u64>) -> Option<Renderer> {
     renderer_with(ContextOptions {
@@ -18,7 +16,7 @@ fn renderer(limit: Option<u64>) -> Option<Renderer> {
 }
 
 fn renderer_with(options: ContextOptions) -> Option<Renderer> {
-    common::gpu_renderer(&options, "the GPU limit tests")
+    crate::test_support::gpu_renderer(&options, "the GPU limit tests")
 }
 
 /// The default renderer and one with `change` made to its options, both validated.
@@ -38,7 +36,7 @@ fn a_storage_buffer_over_the_limit_is_refused_with_the_numbers() {
     let Some(mut renderer) = renderer(Some(4096)) else {
         return;
     };
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
     let message = renderer.render(&prepared).unwrap_err().to_string();
     assert!(message.contains("too large"), "{message}");
@@ -58,7 +56,7 @@ fn a_texel_buffer_over_the_limit_is_refused_with_the_numbers() {
     }) else {
         return;
     };
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
     // Five texels a node (GpuWideNode).
     let texels = 5 * prepared.wide_nodes.len();
@@ -83,7 +81,7 @@ fn a_scene_over_the_device_memory_is_refused_before_upload() {
     }) else {
         return;
     };
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
     let message = renderer.render(&prepared).unwrap_err().to_string();
     assert!(message.contains("of device-local memory"), "{message}");
@@ -92,14 +90,14 @@ fn a_scene_over_the_device_memory_is_refused_before_upload() {
 
 /// The default scene at 1024 × 1024, whole and as tile `tile` of eight.
 fn whole_and_tile(tile: u32) -> (PreparedScene, PreparedScene) {
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     let options = |crop| RenderOptions {
         width: Some(1024),
         height: Some(1024),
         crop,
         ..RenderOptions::default()
     };
-    let crop = specula::prepare::Crop::tile(tile, 8, 1024, 1024).unwrap();
+    let crop = crate::prepare::Crop::tile(tile, 8, 1024, 1024).unwrap();
     (
         prepare(&scene, &options(None)).unwrap(),
         prepare(&scene, &options(Some(crop))).unwrap(),
@@ -133,8 +131,8 @@ fn a_tile_renders_where_its_whole_frame_would_not_fit() {
 }
 
 /// A sphere over a plane: every scene buffer fits a 64 KiB storage-buffer limit.
-fn small_scene() -> specula::Scene {
-    specula::scene::toml::parse(
+fn small_scene() -> crate::Scene {
+    crate::scene::toml::parse(
         r#"
         [camera]
         eye = [0.0, 2.0, 5.0]
@@ -188,7 +186,9 @@ fn an_image_bound_in_bands_equals_the_cpu_image() {
         return;
     };
     renders_small_scene_as_the_cpu_does(&mut renderer, (160, 120), "bands");
-    common::assert_no_validation_messages("an_image_bound_in_bands_equals_the_cpu_image");
+    crate::test_support::assert_no_validation_messages(
+        "an_image_bound_in_bands_equals_the_cpu_image",
+    );
 }
 
 /// [`small_scene`] at `width` × `height` on `renderer` and on the CPU: within 2/255.
@@ -204,7 +204,7 @@ fn renders_small_scene_as_the_cpu_does(
     };
     let prepared = prepare(&small_scene(), &options).unwrap();
     let (gpu, _) = renderer.render(&prepared).unwrap();
-    let (cpu, _) = specula::cpu::render(&prepared, &|_| {});
+    let (cpu, _) = crate::cpu::render(&prepared, &|_| {});
     let c = compare(&gpu, &cpu, false, &[2]);
     assert!(
         c.max_difference <= 2,
@@ -226,7 +226,7 @@ fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
         "a device in the host's memory is written in place"
     );
     renders_and_traces_alike(&mut in_place, &mut staged, "the two uploads");
-    common::assert_no_validation_messages(
+    crate::test_support::assert_no_validation_messages(
         "a_staged_upload_renders_and_traces_what_an_upload_in_place_does",
     );
 }
@@ -236,16 +236,16 @@ fn a_staged_upload_renders_and_traces_what_an_upload_in_place_does() {
 /// triangles, vertices, texels) shaded Gouraud (vertex materials and the vertex pass),
 /// and an output beside the image from the second render kernel.
 fn renders_and_traces_alike(a: &mut Renderer, b: &mut Renderer, what: &str) {
-    let scene = specula::Scene::load(std::path::Path::new("tests/data/Duck/Duck.gltf")).unwrap();
+    let scene = crate::Scene::load(std::path::Path::new("tests/data/Duck/Duck.gltf")).unwrap();
     let options = RenderOptions {
         width: Some(64),
         height: Some(48),
-        shading: Some(specula::scene::ShadingMode::Gouraud),
+        shading: Some(crate::scene::ShadingMode::Gouraud),
         ..RenderOptions::default()
     };
     let prepared = prepare(&scene, &options).unwrap();
     assert!(!prepared.textures.is_empty() && prepared.has_gouraud());
-    for aov in [specula::abi::Aov::Color, specula::abi::Aov::Normal] {
+    for aov in [crate::abi::Aov::Color, crate::abi::Aov::Normal] {
         let (image_a, _) = a.render_aov(&prepared, aov).unwrap();
         let (image_b, _) = b.render_aov(&prepared, aov).unwrap();
         assert_eq!(
@@ -259,8 +259,8 @@ fn renders_and_traces_alike(a: &mut Renderer, b: &mut Renderer, what: &str) {
     }
     let bounds = scene.bounds();
     let rays =
-        specula::bench::BenchScene::new("Duck".into(), &prepared, (bounds.min, bounds.max), 5000);
-    let mode = specula::abi::Query::Closest;
+        crate::bench::BenchScene::new("Duck".into(), &prepared, (bounds.min, bounds.max), 5000);
+    let mode = crate::abi::Query::Closest;
     let (hits_a, _) = a.trace(&prepared, &rays.random, mode).unwrap();
     let (hits_b, _) = b.trace(&prepared, &rays.random, mode).unwrap();
     assert_eq!(hits_a, hits_b, "{what} trace different hits");
@@ -277,7 +277,7 @@ fn uniform_texel_buffers_render_and_trace_what_storage_ones_do() {
     };
     assert_eq!(uniform.context().texel_buffers, TexelBuffers::Uniform);
     renders_and_traces_alike(&mut storage, &mut uniform, "the two bindings");
-    common::assert_no_validation_messages(
+    crate::test_support::assert_no_validation_messages(
         "uniform_texel_buffers_render_and_trace_what_storage_ones_do",
     );
 }
@@ -287,7 +287,7 @@ fn an_image_too_wide_for_one_band_row_is_refused() {
     let Some(mut renderer) = renderer(Some(64 * 1024)) else {
         return;
     };
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     let options = RenderOptions {
         width: Some(4096),
         height: Some(64),
@@ -301,78 +301,6 @@ fn an_image_too_wide_for_one_band_row_is_refused() {
     );
 }
 
-/// The binary with no Vulkan driver to find.
-fn specula_without_driver(args: &[&str]) -> std::process::Output {
-    common::specula_command()
-        .args(args)
-        .current_dir(common::scratch_dir("nodevice"))
-        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
-        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
-        .output()
-        .unwrap()
-}
-
-#[test]
-fn without_a_device_gpu_fails_in_one_line_and_auto_falls_back() {
-    let out = specula_without_driver(&["render", "--backend", "gpu", "-o", "gpu.png"]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    assert!(stderr.starts_with("error: Vulkan:"), "{stderr}");
-
-    let out = specula_without_driver(&[
-        "render", "--width", "32", "--height", "24", "-o", "auto.png",
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    assert!(stderr.contains("warning: rendering on the CPU"), "{stderr}");
-    assert!(stderr.contains("cpu"), "{stderr}");
-}
-
-/// `auto` renders on a hardware GPU when there is one and on the CPU backend when the
-/// only Vulkan devices run on the processor; `--backend gpu` still uses such a device.
-#[test]
-fn auto_prefers_a_hardware_gpu_and_otherwise_the_cpu_backend() {
-    let Some(renderer) = renderer(None) else {
-        return;
-    };
-    let preferred_is_cpu = renderer.context().info.is_cpu();
-    drop(renderer);
-    let dir = common::scratch_dir("auto");
-    let run = |backend: &str| {
-        let output = format!("{backend}.png");
-        let out = common::specula_in(
-            &dir,
-            &[
-                "render",
-                "--width",
-                "32",
-                "--height",
-                "24",
-                "--backend",
-                backend,
-                "-o",
-                &output,
-            ],
-        );
-        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-        assert!(out.status.success(), "{backend}: {stderr}");
-        assert!(!stderr.contains("warning"), "{backend}: {stderr}");
-        stderr
-    };
-    let auto = run("auto");
-    let expected = if preferred_is_cpu {
-        ", cpu ("
-    } else {
-        ", gpu ("
-    };
-    assert!(
-        auto.contains(expected),
-        "auto, expected {expected:?}: {auto}"
-    );
-    assert!(run("gpu").contains(", gpu ("), "--backend gpu");
-}
-
 #[test]
 fn one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does() {
     // The Gouraud pass covers the Duck's vertices in dispatches of one workgroup each,
@@ -383,7 +311,7 @@ fn one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does() {
     };
     assert_eq!(sliced.context().info.max_compute_work_group_count[0], 1);
     renders_and_traces_alike(&mut whole, &mut sliced, "the two dispatch limits");
-    common::assert_no_validation_messages(
+    crate::test_support::assert_no_validation_messages(
         "one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does",
     );
 }
@@ -392,7 +320,7 @@ fn one_workgroup_a_dispatch_renders_and_traces_what_the_device_limit_does() {
 fn the_order_of_a_dispatchs_rows_is_a_permutation() {
     // The oracle: marking each row's work, every row's work exactly once.
     for rows in (1..=4096).chain([65534, 65535]) {
-        let stride = specula::gpu::group_stride(rows);
+        let stride = crate::gpu::group_stride(rows);
         let mut done = vec![false; rows as usize];
         for y in 0..rows {
             // As the kernels compute it, in 32 bits.
@@ -409,7 +337,7 @@ fn each_threads_rows_spread_over_the_whole_tile_or_list() {
     // workgroups: a whole tile's 32, or a trace's hundreds. Each range's works should
     // fall in every quarter of the tile or list about equally, not in its top or bottom.
     for rows in [32u32, 57, 506, 4096] {
-        let stride = specula::gpu::group_stride(rows);
+        let stride = crate::gpu::group_stride(rows);
         for threads in 2..=4u32 {
             let share = rows / threads;
             for t in 0..threads {
@@ -436,7 +364,9 @@ fn an_image_wider_than_a_tile_equals_the_cpu_image() {
     let Some(mut renderer) = renderer(None) else {
         return;
     };
-    let width = specula::gpu::CPU_TILE_SIZE + 104;
+    let width = crate::gpu::CPU_TILE_SIZE + 104;
     renders_small_scene_as_the_cpu_does(&mut renderer, (width, 12), "tiles");
-    common::assert_no_validation_messages("an_image_wider_than_a_tile_equals_the_cpu_image");
+    crate::test_support::assert_no_validation_messages(
+        "an_image_wider_than_a_tile_equals_the_cpu_image",
+    );
 }

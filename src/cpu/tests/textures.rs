@@ -1,14 +1,12 @@
 //! Texture sampling: bilinear filtering and wrap modes against values worked out by
 //! hand, a textured TOML scene, and the textured Duck.
 
-mod common;
-
 use std::path::Path;
 
+use crate::abi::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT};
+use crate::cpu::texture::sample;
+use crate::{RenderOptions, prepare};
 use glam::{Vec2, Vec3};
-use specula::abi::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT};
-use specula::cpu::texture::sample;
-use specula::{RenderOptions, prepare};
 
 /// A 2 × 2 texture: red, green on the top row; blue, white below.
 fn checker(wrap: u32) -> (GpuTexture, Vec<[f32; 4]>) {
@@ -81,7 +79,7 @@ fn wrap_modes() {
 
 #[test]
 fn a_textured_toml_quad_shows_its_texels() {
-    let dir = common::scratch_dir("texture");
+    let dir = crate::test_support::scratch_dir("texture");
     // sRGB 255 and 0 decode to exactly 1 and 0.
     let png = image::RgbImage::from_fn(2, 2, |x, y| match (x, y) {
         (0, 0) => image::Rgb([255, 0, 0]),
@@ -111,9 +109,9 @@ fn a_textured_toml_quad_shows_its_texels() {
         uvs = [[0, 1], [1, 1], [1, 0], [0, 0]]
         material = "textured"
     "#;
-    let scene = specula::scene::toml::parse(text, Path::new("t.toml"), &dir).unwrap();
+    let scene = crate::scene::toml::parse(text, Path::new("t.toml"), &dir).unwrap();
     let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
-    let (image, _) = specula::cpu::render(&prepared, &|_| {});
+    let (image, _) = crate::cpu::render(&prepared, &|_| {});
     // Pixels 16 and 47 sit 1/64 of a texel from the texel centres (u, v = 0.25, 0.75):
     // the image's top-left texel (red) at the top left, and so on: 1.6% of the next
     // texel blends in along each axis, 3% at most in all.
@@ -123,7 +121,7 @@ fn a_textured_toml_quad_shows_its_texels() {
     assert!(near(at(47, 16), Vec3::Y), "{}", at(47, 16));
     assert!(near(at(16, 47), Vec3::Z), "{}", at(16, 47));
     assert!(near(at(47, 47), Vec3::ONE), "{}", at(47, 47));
-    let missing = specula::scene::toml::parse(
+    let missing = crate::scene::toml::parse(
         &text.replace("checker.png", "nowhere.png"),
         Path::new("t.toml"),
         &dir,
@@ -135,7 +133,7 @@ fn a_textured_toml_quad_shows_its_texels() {
 
 #[test]
 fn the_duck_is_textured() {
-    let scene = specula::Scene::load(Path::new("tests/data/Duck/Duck.gltf")).unwrap();
+    let scene = crate::Scene::load(Path::new("tests/data/Duck/Duck.gltf")).unwrap();
     assert_eq!(scene.textures.len(), 1);
     assert_eq!(
         (scene.textures[0].width, scene.textures[0].height),

@@ -4,11 +4,11 @@
 
 use std::path::Path;
 
+use crate::{RenderOptions, prepare};
 use glam::Vec3;
-use specula::{RenderOptions, prepare};
 
-fn parse(text: &str) -> Result<specula::Scene, String> {
-    specula::scene::toml::parse(text, Path::new("area.toml"), Path::new("."))
+fn parse(text: &str) -> Result<crate::Scene, String> {
+    crate::scene::toml::parse(text, Path::new("area.toml"), Path::new("."))
         .map_err(|e| e.to_string())
 }
 
@@ -39,7 +39,7 @@ fn floor_colour(lights: &str, extra: &str, x: f32) -> Vec3 {
     ))
     .unwrap();
     let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
-    specula::cpu::render(&prepared, &|_| {}).0.pixel(0, 0)
+    crate::cpu::render(&prepared, &|_| {}).0.pixel(0, 0)
 }
 
 #[test]

@@ -1,8 +1,6 @@
 //! `specula bench --compare` on reports with known figures: each side's best run per
 //! row, the ratio of the two, and the ratio of the fastest passes.
 
-mod common;
-
 use std::path::Path;
 
 use specula::bench::{BenchBackend, BenchReport, BenchRow, SCHEMA, SCHEMA_VERSION, Workload};
@@ -48,7 +46,7 @@ fn write_report(dir: &Path, name: &str, rows: Vec<BenchRow>) {
 
 /// `specula bench --compare OLD NEW` in `dir`: its table, once it has succeeded.
 fn compare(dir: &Path, old: &str, new: &str) -> String {
-    let out = common::specula_in(dir, &["bench", "--compare", old, new]);
+    let out = crate::common::specula_in(dir, &["bench", "--compare", old, new]);
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
@@ -71,7 +69,7 @@ fn figures<'a>(table: &'a str, workload: &str) -> Vec<&'a str> {
 
 #[test]
 fn each_side_takes_its_best_run_per_row() {
-    let dir = common::scratch_dir("bench-compare");
+    let dir = crate::common::scratch_dir("bench-compare");
     // Each file's camera-ray and shadow-ray Mrays/s.
     let files = [
         ("old1.json", 10.0, 5.0),
@@ -100,7 +98,7 @@ fn each_side_takes_its_best_run_per_row() {
 
 #[test]
 fn the_fastest_passes_are_compared_across_all_runs() {
-    let dir = common::scratch_dir("bench-compare-fastest");
+    let dir = crate::common::scratch_dir("bench-compare-fastest");
     // (file, Mrays/s from the median, fastest pass in seconds)
     let files = [
         ("old1.json", 10.0, 4.0),
@@ -142,7 +140,7 @@ fn the_fastest_passes_are_compared_across_all_runs() {
 
 #[test]
 fn runs_of_another_preset_are_another_measurement() {
-    let dir = common::scratch_dir("bench-compare-presets");
+    let dir = crate::common::scratch_dir("bench-compare-presets");
     let with_preset = |preset: &str, mrays| BenchRow {
         bvh_preset: preset.to_string(),
         ..row("a", Workload::Primary, mrays)

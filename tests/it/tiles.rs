@@ -1,19 +1,17 @@
 //! Frames split with --tile and --crop and merged again equal the whole render bit for
 //! bit, on each backend; pieces that do not belong together are refused.
 
-mod common;
-
 use std::path::PathBuf;
 use std::process::Output;
 
 /// The folder these tests render into.
 fn dir() -> PathBuf {
-    common::scratch_dir("tiles")
+    crate::common::scratch_dir("tiles")
 }
 
 /// Runs `specula <args>` in [`dir`].
 fn specula(args: &[&str]) -> Output {
-    common::specula_in(&dir(), args)
+    crate::common::specula_in(&dir(), args)
 }
 
 fn ok(args: &[&str]) {
@@ -31,7 +29,7 @@ fn pixels(name: &str) -> Vec<u8> {
 
 /// Whether the GPU half runs: under CI a missing device fails the test instead.
 fn gpu_present() -> bool {
-    common::gpu_renderer(&Default::default(), "the GPU tile tests").is_some()
+    crate::common::gpu_renderer(&Default::default(), "the GPU tile tests").is_some()
 }
 
 #[test]

@@ -2,13 +2,11 @@
 //! values, 16-bit PNGs have 16-bit levels, `--json` is the only thing on stdout, `default`
 //! names the built-in scene, and a failed render leaves the previous file alone.
 
-mod common;
-
 use std::path::PathBuf;
 
 /// The folder these tests render into.
 fn dir() -> PathBuf {
-    common::scratch_dir("outputs")
+    crate::common::scratch_dir("outputs")
 }
 
 /// A 4 × 4 image of a plane with emission 2.5 (over-bright) and nothing else.
@@ -41,7 +39,7 @@ fn bright_scene() -> PathBuf {
 
 /// Runs `specula <args>` in [`dir`].
 fn specula(args: &[&str]) -> std::process::Output {
-    common::specula_in(&dir(), args)
+    crate::common::specula_in(&dir(), args)
 }
 
 #[test]
@@ -140,10 +138,10 @@ fn a_failed_render_leaves_the_previous_file_alone() {
     let dir = dir().join("failed");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("keep.png"), b"previous").unwrap();
-    let out = common::specula_in(&dir, &["render", "missing.toml", "-o", "keep.png"]);
+    let out = crate::common::specula_in(&dir, &["render", "missing.toml", "-o", "keep.png"]);
     assert!(!out.status.success());
     assert_eq!(std::fs::read(dir.join("keep.png")).unwrap(), b"previous");
-    let out = common::specula_in(&dir, &["render", "-o", "picture.jpg"]);
+    let out = crate::common::specula_in(&dir, &["render", "-o", "picture.jpg"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown image format"));
     // No temporary files are left behind.
@@ -180,4 +178,35 @@ fn max_memory_refuses_before_allocating() {
     );
     let out = specula(&["render", "--max-memory", "lots", "-o", "x.png"]);
     assert!(!out.status.success());
+}
+
+#[test]
+fn the_cli_writes_each_aov_beside_the_image() {
+    let dir = crate::common::scratch_dir("aov");
+    let out = crate::common::specula_in(
+        &dir,
+        &[
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--aov",
+            "depth,normal,albedo,primitive,shadow",
+            "-o",
+            "frame.png",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for aov in ["depth", "normal", "albedo", "primitive", "shadow"] {
+        let (w, h, _) =
+            specula::image_io::read_rgb_f32(&dir.join(format!("frame.{aov}.exr"))).unwrap();
+        assert_eq!((w, h), (32, 18), "{aov:?}");
+    }
 }

@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
+use crate::abi::HitKind;
+use crate::cpu::traverse::{Ray, closest_hit};
+use crate::{RenderOptions, prepare};
 use glam::Vec3;
-use specula::abi::HitKind;
-use specula::cpu::traverse::{Ray, closest_hit};
-use specula::{RenderOptions, prepare};
 
 /// The crossing-number test in the z = 0 plane: a ray from `p` toward +x crosses the
 /// boundary an odd number of times when `p` is inside. The oracle.
@@ -36,8 +36,8 @@ fn distance_to_boundary(polygon: &[[f32; 2]], p: [f32; 2]) -> f32 {
         .fold(f32::INFINITY, f32::min)
 }
 
-fn scene_with(vertices: &str) -> Result<specula::Scene, String> {
-    specula::scene::toml::parse(
+fn scene_with(vertices: &str) -> Result<crate::Scene, String> {
+    crate::scene::toml::parse(
         &format!("[[polygon]]\nvertices = {vertices}\n"),
         Path::new("polygon.toml"),
         Path::new("."),

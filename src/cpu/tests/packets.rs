@@ -11,18 +11,18 @@
 
 use std::path::Path;
 
+use crate::abi::HitKind;
+use crate::abi::{GpuRay, GpuRayHit};
+use crate::bench::{primary_rays, random_rays, shadow_rays};
+use crate::cpu::bvh8;
+use crate::cpu::packet::{self, LANES};
+use crate::cpu::simd::{levels, name};
+use crate::cpu::traverse::{self, Hit, Ray};
+use crate::{PreparedScene, RenderOptions, Scene};
 use glam::Vec3;
-use specula::abi::HitKind;
-use specula::abi::{GpuRay, GpuRayHit};
-use specula::bench::{primary_rays, random_rays, shadow_rays};
-use specula::cpu::bvh8;
-use specula::cpu::packet::{self, LANES};
-use specula::cpu::simd::{levels, name};
-use specula::cpu::traverse::{self, Hit, Ray};
-use specula::{PreparedScene, RenderOptions, Scene};
 
 fn prepared(scene: &Scene) -> PreparedScene {
-    specula::prepare(
+    crate::prepare(
         scene,
         &RenderOptions {
             width: Some(96),
@@ -156,7 +156,7 @@ fn check_scene(scene: &Scene, name: &str) {
 
 #[test]
 fn default_scene_packets_match_single_rays() {
-    let scene = specula::scene::builtin::default_scene().expect("default scene");
+    let scene = crate::scene::builtin::default_scene().expect("default scene");
     check_scene(&scene, "default");
 }
 
@@ -233,7 +233,7 @@ fn camera_packets_walk_the_wide_tree_and_scattered_ones_the_binary_tree() {
 #[test]
 fn primary_blocks_list_every_pixel_once() {
     for (width, height) in [(1, 1), (4, 2), (7, 5), (96, 64), (13, 1), (1, 9)] {
-        let pixels = specula::bench::primary_pixels(width, height);
+        let pixels = crate::bench::primary_pixels(width, height);
         let mut seen = vec![false; (width * height) as usize];
         for &(x, y) in &pixels {
             assert!(
@@ -285,7 +285,7 @@ fn shadow_rays_start_off_the_triangle_hit() {
     let scene = Scene::load(Path::new("tests/data/FlightHelmet/FlightHelmet.gltf")).unwrap();
     let prepared = prepared(&scene);
     let primary = primary_rays(&prepared);
-    let hits = specula::cpu::trace(&prepared, &primary, specula::abi::Query::Closest);
+    let hits = crate::cpu::trace(&prepared, &primary, crate::abi::Query::Closest);
     let shadow = shadow_rays(&prepared, &primary, &hits);
     assert_eq!(prepared.lights.len(), 1, "one shadow ray a hit");
     let hit_rays: Vec<(&GpuRay, &GpuRayHit)> = primary
@@ -309,7 +309,7 @@ fn shadow_rays_start_off_the_triangle_hit() {
         }
         let p = Vec3::from(ray.origin) + hit.t * Vec3::from(ray.direction);
         let height = (Vec3::from(s.origin) - a).dot(n);
-        let offset = specula::cpu::shading::shadow_offset(p);
+        let offset = crate::cpu::shading::shadow_offset(p);
         assert!(
             height > 0.0 && height < 2.0 * offset,
             "a shadow ray starts {height} off triangle {}, for an offset of {offset}",

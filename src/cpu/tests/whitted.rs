@@ -3,15 +3,15 @@
 
 use std::path::Path;
 
+use crate::abi::GpuMaterial;
+use crate::compare::compare;
+use crate::cpu::shading;
+use crate::scene::Scene;
+use crate::{Image, PreparedScene, RenderOptions, prepare};
 use glam::Vec3;
-use specula::abi::GpuMaterial;
-use specula::compare::compare;
-use specula::cpu::shading;
-use specula::scene::Scene;
-use specula::{Image, PreparedScene, RenderOptions, prepare};
 
 fn parse(text: &str) -> Scene {
-    specula::scene::toml::parse(text, Path::new("whitted.toml"), Path::new("."))
+    crate::scene::toml::parse(text, Path::new("whitted.toml"), Path::new("."))
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -26,7 +26,7 @@ fn prepared(scene: &Scene, options: RenderOptions) -> PreparedScene {
 }
 
 fn render(scene: &Scene, options: RenderOptions) -> Image {
-    specula::cpu::render(&prepared(scene, options), &|_| {}).0
+    crate::cpu::render(&prepared(scene, options), &|_| {}).0
 }
 
 const OBJECTS: &str = r#"
@@ -121,19 +121,19 @@ fn a_perfect_mirror_doubles_the_scene() {
         ..RenderOptions::default()
     };
     let prepared = prepared(&a, options);
-    let image_a = specula::cpu::render(&prepared, &|_| {}).0;
+    let image_a = crate::cpu::render(&prepared, &|_| {}).0;
     let image_b = render(&b, options);
     let mut compared = 0;
     let mut mirrored_sphere_pixels = 0;
     for y in 0..prepared.height() {
         for x in 0..prepared.width() {
-            let ray = specula::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
-            let hit = specula::cpu::traverse::closest_hit(&prepared, &ray, f32::INFINITY);
-            if hit.kind != specula::abi::HitKind::Plane {
+            let ray = crate::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
+            let hit = crate::cpu::traverse::closest_hit(&prepared, &ray, f32::INFINITY);
+            if hit.kind != crate::abi::HitKind::Plane {
                 continue;
             }
             let (pa, pb) = (image_a.pixel(x, y), image_b.pixel(x, y));
-            let level = |c: f32| specula::image_io::quantize(c, false) as i32;
+            let level = |c: f32| crate::image_io::quantize(c, false) as i32;
             for c in 0..3 {
                 assert!(
                     (level(pa[c]) - level(pb[c])).abs() <= 1,
@@ -214,12 +214,12 @@ fn max_depth_0_is_the_local_model_only() {
         ..RenderOptions::default()
     };
     let prepared = prepare(&scene, &options).unwrap();
-    let (image, _) = specula::cpu::render(&prepared, &|_| {});
+    let (image, _) = crate::cpu::render(&prepared, &|_| {});
     for y in 0..60 {
         for x in 0..80 {
-            let ray = specula::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
-            let hit = specula::cpu::traverse::closest_hit(&prepared, &ray, f32::INFINITY);
-            let expected = if hit.kind == specula::abi::HitKind::None {
+            let ray = crate::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
+            let hit = crate::cpu::traverse::closest_hit(&prepared, &ray, f32::INFINITY);
+            let expected = if hit.kind == crate::abi::HitKind::None {
                 Vec3::from(prepared.frame.background)
             } else {
                 let s = shading::surface_at(&prepared, &ray, &hit, &[]);
@@ -243,7 +243,7 @@ fn max_depth_0_is_the_local_model_only() {
 
 #[test]
 fn the_image_is_the_same_whatever_the_thread_count() {
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     let prepared = prepare(
         &scene,
         &RenderOptions {
@@ -261,13 +261,13 @@ fn the_image_is_the_same_whatever_the_thread_count() {
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            pool.install(|| specula::cpu::render(&prepared, &|_| {}).0)
+            pool.install(|| crate::cpu::render(&prepared, &|_| {}).0)
         })
         .collect();
     assert!(images[0] == images[1] && images[1] == images[2]);
 
     // Two GPU renders agree bit for bit too, where there is a device.
-    if let Ok(mut gpu) = specula::gpu::Renderer::new(&Default::default()) {
+    if let Ok(mut gpu) = crate::gpu::Renderer::new(&Default::default()) {
         let a = gpu.render(&prepared).unwrap().0;
         let b = gpu.render(&prepared).unwrap().0;
         assert!(a == b, "two GPU renders differ");
@@ -319,7 +319,7 @@ fn material_keys_parse_and_bad_values_are_refused() {
         ),
         ("[render]\nmax_depth = 17", "max_depth 17 is more than 16"),
     ] {
-        let error = specula::scene::toml::parse(text, Path::new("bad.toml"), Path::new("."))
+        let error = crate::scene::toml::parse(text, Path::new("bad.toml"), Path::new("."))
             .unwrap_err()
             .to_string();
         assert!(

@@ -165,3 +165,14 @@ pub fn random_triangles(rng: &mut Lcg, count: usize) -> Vec<[Vec3; 3]> {
     }
     triangles
 }
+
+/// The CPU backend's render of `prepared`, through the backend interface.
+pub fn cpu_render(
+    prepared: &specula::PreparedScene,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (specula::Image, specula::RenderStats) {
+    let mut engine = specula::Engine::Cpu { fallback: None };
+    engine
+        .render(prepared, progress)
+        .expect("the CPU backend renders")
+}

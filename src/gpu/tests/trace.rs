@@ -6,19 +6,17 @@
 //! list of both in turn the packets with their fallback to single rays; on a GPU, one ray
 //! an invocation. Every list is then traced in every scheme, whatever the device picks.
 
-mod common;
-
 use std::path::Path;
 
-use specula::abi::{GpuRay, TRACE_PACKET};
-use specula::abi::{Query, TraceScheme, Walk};
-use specula::bench::BenchScene;
-use specula::cpu::trace as cpu_trace;
-use specula::gpu::{ContextOptions, Renderer};
-use specula::{PreparedScene, RenderOptions, Scene, prepare};
+use crate::abi::{GpuRay, TRACE_PACKET};
+use crate::abi::{Query, TraceScheme, Walk};
+use crate::bench::BenchScene;
+use crate::cpu::trace as cpu_trace;
+use crate::gpu::{ContextOptions, Renderer};
+use crate::{PreparedScene, RenderOptions, Scene, prepare};
 
 fn renderer() -> Option<Renderer> {
-    common::validated_gpu_renderer("the GPU trace test")
+    crate::test_support::validated_gpu_renderer("the GPU trace test")
 }
 
 /// `scene` prepared at `width` × `height`.
@@ -156,7 +154,7 @@ fn check_scene(renderer: &mut Renderer, name: &str, scene: &Scene) {
             );
         }
     }
-    common::assert_no_validation_messages(name);
+    crate::test_support::assert_no_validation_messages(name);
 }
 
 #[test]
@@ -164,7 +162,7 @@ fn trace_kernel_matches_cpu_traversal() {
     let Some(mut renderer) = renderer() else {
         return;
     };
-    let default = specula::scene::builtin::default_scene().unwrap();
+    let default = crate::scene::builtin::default_scene().unwrap();
     check_scene(&mut renderer, "default", &default);
     check_scene(&mut renderer, "FlightHelmet", &helmet());
 }
@@ -186,7 +184,7 @@ fn lists_in_chunks_and_dispatches_are_traced_as_in_one() {
             dispatch_group_limit: Some(groups),
             ..ContextOptions::default()
         };
-        common::gpu_renderer(&options, "the GPU trace test").expect("a device")
+        crate::test_support::gpu_renderer(&options, "the GPU trace test").expect("a device")
     };
     // 64 KiB holds 2048 rays a chunk and 1 MiB 32768. Two workgroups of 64 invocations
     // cover 128 rays a dispatch one ray each, 512 in packets and 8192 refilled.
@@ -226,7 +224,7 @@ fn lists_in_chunks_and_dispatches_are_traced_as_in_one() {
             }
         }
     }
-    common::assert_no_validation_messages("lists in chunks and dispatches");
+    crate::test_support::assert_no_validation_messages("lists in chunks and dispatches");
 }
 
 /// A scene kept on the device through batch after batch of rays, of both queries and
@@ -263,7 +261,8 @@ fn a_resident_scene_traces_batch_after_batch_as_one_shot_traces_do() {
         staged_upload: true,
         ..ContextOptions::default()
     };
-    let mut staged = common::gpu_renderer(&staged, "the GPU trace test").expect("a device");
+    let mut staged =
+        crate::test_support::gpu_renderer(&staged, "the GPU trace test").expect("a device");
     for (renderer, upload) in [(&mut one_shot, "in place"), (&mut staged, "staged")] {
         let mut resident = renderer.resident(&prepared).unwrap();
         for (i, &(list, mode, scheme)) in batches.iter().enumerate() {
@@ -283,5 +282,5 @@ fn a_resident_scene_traces_batch_after_batch_as_one_shot_traces_do() {
     }
     // The renderer is free again once the resident scene is dropped.
     one_shot.render(&prepared).unwrap();
-    common::assert_no_validation_messages("a resident scene");
+    crate::test_support::assert_no_validation_messages("a resident scene");
 }

@@ -5,14 +5,12 @@
 //! failure names a case that can be rerun. Each case specialises new pipelines (its own
 //! BVH depth and features), which dominates the time: two dozen cases.
 
-mod common;
-
-use glam::Vec3;
-use specula::compare::compare;
-use specula::scene::{
+use crate::compare::compare;
+use crate::scene::{
     AreaShape, Light, LightKind, Material, Mesh, Plane, Projection, Scene, Sphere, Spot,
 };
-use specula::{RenderOptions, prepare};
+use crate::{RenderOptions, prepare};
+use glam::Vec3;
 
 /// A small deterministic generator (PCG-style LCG step with an xorshift output).
 struct Random(u64);
@@ -54,9 +52,9 @@ fn random_scene(seed: u64) -> Scene {
     scene.render.global_ambient = r.colour() * 0.3;
     scene.render.background = r.colour() * 0.2;
     scene.render.specular_model = if r.next() < 0.5 {
-        specula::scene::SpecularModel::Phong
+        crate::scene::SpecularModel::Phong
     } else {
-        specula::scene::SpecularModel::Blinn
+        crate::scene::SpecularModel::Blinn
     };
     for _ in 0..4 {
         let kind = r.below(4);
@@ -102,9 +100,9 @@ fn random_scene(seed: u64) -> Scene {
     let mut mesh = Mesh {
         material: material(&mut r),
         shading: Some(match r.below(3) {
-            0 => specula::scene::ShadingMode::Flat,
-            1 => specula::scene::ShadingMode::Gouraud,
-            _ => specula::scene::ShadingMode::Phong,
+            0 => crate::scene::ShadingMode::Flat,
+            1 => crate::scene::ShadingMode::Gouraud,
+            _ => crate::scene::ShadingMode::Phong,
         }),
         ..Mesh::default()
     };
@@ -115,8 +113,8 @@ fn random_scene(seed: u64) -> Scene {
         }
         mesh.indices.push([3 * t, 3 * t + 1, 3 * t + 2]);
     }
-    specula::scene::drop_degenerate_triangles(&mut mesh);
-    mesh.normals = specula::scene::vertex_normals(&mesh.positions, &mesh.indices);
+    crate::scene::drop_degenerate_triangles(&mut mesh);
+    mesh.normals = crate::scene::vertex_normals(&mesh.positions, &mesh.indices);
     scene.meshes.push(mesh);
     for _ in 0..1 + r.below(3) {
         let colour = r.colour();
@@ -167,7 +165,9 @@ fn random_scene(seed: u64) -> Scene {
 
 #[test]
 fn random_scenes_agree_between_backends() {
-    let Some(mut renderer) = common::validated_gpu_renderer("the random-scene GPU test") else {
+    let Some(mut renderer) =
+        crate::test_support::validated_gpu_renderer("the random-scene GPU test")
+    else {
         return;
     };
     for case in 0..24 {
@@ -176,7 +176,7 @@ fn random_scenes_agree_between_backends() {
             .validate(std::path::Path::new("random"))
             .unwrap_or_else(|e| panic!("case {case}: {e}"));
         let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
-        let (cpu, _) = specula::cpu::render(&prepared, &|_| {});
+        let (cpu, _) = crate::cpu::render(&prepared, &|_| {});
         let (gpu, _) = renderer.render(&prepared).unwrap();
         let c = compare(&gpu, &cpu, false, &[2, 8]);
         assert!(
@@ -186,6 +186,6 @@ fn random_scenes_agree_between_backends() {
             100.0 * c.fraction_over(8),
             c.max_difference
         );
-        common::assert_no_validation_messages(&format!("case {case}"));
+        crate::test_support::assert_no_validation_messages(&format!("case {case}"));
     }
 }

@@ -12,7 +12,7 @@ use specula::{RenderOptions, prepare};
 fn default_scene_matches_the_committed_picture() {
     let scene = specula::scene::builtin::default_scene().unwrap();
     let prepared = prepare(&scene, &RenderOptions::default()).unwrap();
-    let (image, _) = specula::cpu::render(&prepared, &|_| {});
+    let (image, _) = crate::common::cpu_render(&prepared, &|_| {});
     let (w, h, golden) = read_png_rgb8(Path::new("tests/data/default_scene.png")).unwrap();
     assert_eq!((w, h), (image.width, image.height));
     let mut over_2 = 0;

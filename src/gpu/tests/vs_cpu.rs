@@ -18,21 +18,19 @@
 //! validation message fails the test. Without a Vulkan device the tests say loudly that
 //! they skipped; under CI (`CI` set) a missing device is a failure.
 
-mod common;
-
 use std::path::Path;
 use std::sync::Mutex;
 
-use common::{load_scene, toml_scene};
+use crate::abi::HitKind;
+use crate::abi::NO_MATERIAL;
+use crate::compare::compare;
+use crate::cpu::shading;
+use crate::cpu::traverse::{self, Ray};
+use crate::gpu::Renderer;
+use crate::scene::{Scene, ShadingMode};
+use crate::test_support::{load_scene, toml_scene};
+use crate::{PreparedScene, RenderOptions, prepare};
 use glam::Vec3;
-use specula::abi::HitKind;
-use specula::abi::NO_MATERIAL;
-use specula::compare::compare;
-use specula::cpu::shading;
-use specula::cpu::traverse::{self, Ray};
-use specula::gpu::Renderer;
-use specula::scene::{Scene, ShadingMode};
-use specula::{PreparedScene, RenderOptions, prepare};
 
 /// One renderer for the whole file: pipelines are reused, and the validation layer's
 /// start-up cost is paid once.
@@ -43,7 +41,8 @@ const HEIGHT: u32 = 120;
 
 fn with_renderer(f: impl FnOnce(&mut Renderer)) {
     let mut guard = RENDERER.lock().unwrap_or_else(|e| e.into_inner());
-    let slot = guard.get_or_insert_with(|| common::validated_gpu_renderer("the GPU-vs-CPU tests"));
+    let slot = guard
+        .get_or_insert_with(|| crate::test_support::validated_gpu_renderer("the GPU-vs-CPU tests"));
     if let Some(renderer) = slot {
         if std::env::var_os("CI").is_some() {
             assert!(
@@ -65,11 +64,11 @@ fn signature(
     y: u32,
 ) -> Vec<(HitKind, u32, u64)> {
     let mut out = Vec::new();
-    let mut pending = vec![(specula::cpu::primary_ray(scene, x, y, 0.5, 0.5), 0u32)];
+    let mut pending = vec![(crate::cpu::primary_ray(scene, x, y, 0.5, 0.5), 0u32)];
     let pixel = y * scene.width() + x;
     let mut node = 0;
     while let Some((ray, depth)) = pending.pop() {
-        let seed = specula::cpu::sampling::shading_seed(pixel, 0, node);
+        let seed = crate::cpu::sampling::shading_seed(pixel, 0, node);
         node += 1;
         let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
         if hit.kind == HitKind::None {
@@ -165,17 +164,17 @@ fn check(name: &str, scene: &Scene, options: RenderOptions) {
         ..options
     };
     let prepared = prepare(scene, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let (cpu, _) = specula::cpu::render(&prepared, &|_| {});
+    let (cpu, _) = crate::cpu::render(&prepared, &|_| {});
     with_renderer(|renderer| {
         let (gpu, _) = renderer
             .render(&prepared)
             .unwrap_or_else(|e| panic!("{name}: GPU render failed: {e}"));
-        common::assert_no_validation_messages(name);
+        crate::test_support::assert_no_validation_messages(name);
         let srgb = scene.render.srgb;
         let c = compare(&gpu, &cpu, srgb, &[2, 8]);
         let over_2 = c.fraction_over(2);
         let over_8 = c.fraction_over(8);
-        let vertex_colors = specula::cpu::vertex_pass(&prepared);
+        let vertex_colors = crate::cpu::vertex_pass(&prepared);
         let stray: Vec<usize> = c
             .pixels_over(2)
             .iter()
@@ -222,31 +221,30 @@ fn check(name: &str, scene: &Scene, options: RenderOptions) {
 
 /// For a failing comparison: both images and the heat map of `specula diff` under
 /// `target/gpu-vs-cpu/`, for the reader.
-fn leave_evidence(name: &str, gpu: &specula::Image, cpu: &specula::Image, srgb: bool) {
+fn leave_evidence(name: &str, gpu: &crate::Image, cpu: &crate::Image, srgb: bool) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/gpu-vs-cpu");
     let _ = std::fs::create_dir_all(&dir);
     let stem: String = name
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
         .collect();
-    let to_unit = |image: &specula::Image| -> Vec<f32> {
+    let to_unit = |image: &crate::Image| -> Vec<f32> {
         image
             .to_rgb8(srgb)
             .iter()
             .map(|&v| v as f32 / 255.0)
             .collect()
     };
-    let report =
-        specula::compare::diff_rgb(&to_unit(gpu), &to_unit(cpu), gpu.width, gpu.height, 2.0);
-    let heat = specula::compare::heatmap(&report, 2.0);
-    let _ = specula::image_io::write_rgb8_png(
+    let report = crate::compare::diff_rgb(&to_unit(gpu), &to_unit(cpu), gpu.width, gpu.height, 2.0);
+    let heat = crate::compare::heatmap(&report, 2.0);
+    let _ = crate::image_io::write_rgb8_png(
         &dir.join(format!("{stem}.heatmap.png")),
         gpu.width,
         gpu.height,
         &heat,
     );
-    let _ = specula::image_io::write_png(&dir.join(format!("{stem}.gpu.png")), gpu, srgb);
-    let _ = specula::image_io::write_png(&dir.join(format!("{stem}.cpu.png")), cpu, srgb);
+    let _ = crate::image_io::write_png(&dir.join(format!("{stem}.gpu.png")), gpu, srgb);
+    let _ = crate::image_io::write_png(&dir.join(format!("{stem}.cpu.png")), cpu, srgb);
     eprintln!("{name}: images and heat map left in {}", dir.display());
 }
 
@@ -280,7 +278,7 @@ fn lit_scene(light: &str, extra: &str) -> Scene {
 
 #[test]
 fn default_scene() {
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     check("default", &scene, RenderOptions::default());
     check(
         "default 320x180",
@@ -295,7 +293,7 @@ fn default_scene() {
 
 #[test]
 fn default_scene_in_each_shading_mode() {
-    let scene = specula::scene::builtin::default_scene().unwrap();
+    let scene = crate::scene::builtin::default_scene().unwrap();
     for mode in [ShadingMode::Flat, ShadingMode::Gouraud, ShadingMode::Phong] {
         check(
             &format!("default {mode:?}"),
@@ -518,9 +516,9 @@ fn orthographic_and_empty() {
 /// row of small spheres behind it, then with walls and a ceiling around it.
 #[test]
 fn more_spheres_or_planes_than_the_uniform_block_holds() {
-    use specula::abi::{ANALYTIC_PLANES, ANALYTIC_SPHERES};
-    use specula::scene::{Plane, Sphere};
-    let mut spheres = specula::scene::builtin::default_scene().unwrap();
+    use crate::abi::{ANALYTIC_PLANES, ANALYTIC_SPHERES};
+    use crate::scene::{Plane, Sphere};
+    let mut spheres = crate::scene::builtin::default_scene().unwrap();
     let extra = ANALYTIC_SPHERES + 2 - spheres.spheres.len();
     for i in 0..extra {
         spheres.spheres.push(Sphere {
@@ -535,7 +533,7 @@ fn more_spheres_or_planes_than_the_uniform_block_holds() {
         RenderOptions::default(),
     );
 
-    let mut planes = specula::scene::builtin::default_scene().unwrap();
+    let mut planes = crate::scene::builtin::default_scene().unwrap();
     let walls = [
         (Vec3::Z, 9.0),
         (Vec3::NEG_Z, 14.0),
@@ -573,7 +571,7 @@ fn gltf_samples() {
         check(path, &load_scene(path), RenderOptions::default());
     }
     for camera in [0, 1] {
-        let scene = specula::scene::gltf::load_with_camera(
+        let scene = crate::scene::gltf::load_with_camera(
             Path::new("tests/data/Cameras/Cameras.gltf"),
             Some(camera),
         )

@@ -9,31 +9,33 @@
 //! Each scene is small enough that the hit point, normal, light and view vectors of a
 //! pixel follow in closed form. The tests trace their own rays (in f64, from the camera
 //! model documented on `GpuFrame`), intersect spheres, planes and triangles analytically
-//! and evaluate the formula term by term; nothing in `specula::cpu::shading` is called.
+//! and evaluate the formula term by term; nothing in `crate::cpu::shading` is called.
 //!
 //! Metric: a pixel matches when every channel is within 1/255 of the expected linear
 //! value. Pixels within a small margin of a discontinuity (a silhouette, a shadow or cone
 //! edge, a terminator) are skipped, since f32 and f64 may put them on different sides.
 
-mod common;
-
 use std::collections::HashMap;
 
+use crate::abi::HitKind;
+use crate::cpu::traverse::closest_hit;
+use crate::image_io::Image;
+use crate::{PreparedScene, RenderOptions};
 use glam::{DVec3, Vec3};
-use specula::abi::HitKind;
-use specula::cpu::traverse::closest_hit;
-use specula::image_io::Image;
-use specula::{PreparedScene, RenderOptions};
 
 const TOLERANCE: f64 = 1.0 / 255.0;
 
 fn prepare(text: &str) -> PreparedScene {
-    specula::prepare(&common::toml_scene(text), &RenderOptions::default()).expect("prepare")
+    crate::prepare(
+        &crate::test_support::toml_scene(text),
+        &RenderOptions::default(),
+    )
+    .expect("prepare")
 }
 
 fn render(text: &str) -> (PreparedScene, Image) {
     let prepared = prepare(text);
-    let (image, _) = specula::cpu::render(&prepared, &|_| {});
+    let (image, _) = crate::cpu::render(&prepared, &|_| {});
     (prepared, image)
 }
 
@@ -941,7 +943,7 @@ linear_attenuation = 0.5
     let mut colour_of: HashMap<u32, Vec3> = HashMap::new();
     for y in 0..48 {
         for x in 0..48 {
-            let ray = specula::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
+            let ray = crate::cpu::primary_ray(&prepared, x, y, 0.5, 0.5);
             let hit = closest_hit(&prepared, &ray, f32::INFINITY);
             if hit.kind != HitKind::Triangle {
                 continue;
@@ -1066,7 +1068,7 @@ fn gouraud_vertex_colour(i: usize, back: bool) -> DVec3 {
 #[test]
 fn gouraud_vertex_colours_are_the_model_at_the_vertices() {
     let prepared = prepare(&gouraud_scene());
-    let colours = specula::cpu::vertex_pass(&prepared);
+    let colours = crate::cpu::vertex_pass(&prepared);
     assert_eq!(colours.len(), 3);
     for (i, [front, back]) in colours.iter().enumerate() {
         let expected_front = gouraud_vertex_colour(i, false);

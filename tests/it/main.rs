@@ -1,0 +1,15 @@
+//! The integration tests, one binary: the command line and the library's public API, a
+//! module per area. (Tests that need the internals are unit tests beside the code.)
+
+mod backends;
+mod bad_input;
+mod bench_compare;
+mod bench_export;
+mod common;
+mod diff;
+mod fuzz_regressions;
+mod golden;
+mod outputs;
+mod scene_loading;
+mod scenes_in_code;
+mod tiles;
