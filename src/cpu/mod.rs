@@ -1,6 +1,7 @@
 //! The CPU reference renderer: the same arrays, rays and shading as the GPU kernel
 //! (`shaders/render.comp`), run over image rows with rayon.
 
+pub mod binary;
 pub mod bvh8;
 pub mod packet;
 pub mod sampling;

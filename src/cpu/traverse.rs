@@ -1,12 +1,12 @@
 //! Ray queries over the prepared arrays: closest hit and any hit against planes, spheres
 //! and the BVH's triangles, with the primitive tests of `shaders/traverse.glsl`.
 //! `closest_hit` and `any_hit` take the triangles through the eight-wide tree (`bvh8`)
-//! where the scene has one, else through the binary tree (`packet`, one lane).
+//! where the scene has one, else through the binary tree (`binary`, a packet of one).
 
 use glam::Vec3;
 
 use super::simd::{self, Level};
-use super::{bvh8, packet};
+use super::{binary, bvh8, packet};
 use crate::abi::{GpuPlane, GpuSphere, GpuTriangle, HitKind};
 use crate::bvh::BvhNode;
 use crate::prepare::PreparedScene;
@@ -213,10 +213,10 @@ pub fn any_analytic(scene: &PreparedScene, ray: &Ray, t_max: f32) -> bool {
 }
 
 /// Closest-hit traversal of the binary tree for one ray: the packets' walk
-/// ([`packet::traverse_closest`]) with one lane, which visits the nearer child first.
+/// ([`binary::traverse_closest`]) with one lane, which visits the nearer child first.
 pub fn traverse_closest(nodes: &[BvhNode], triangles: &[GpuTriangle], ray: &Ray, hit: &mut Hit) {
     let mut hits = [*hit; packet::LANES];
-    packet::traverse_closest(
+    binary::traverse_closest(
         simd::level(),
         nodes,
         triangles,
@@ -231,7 +231,7 @@ pub fn traverse_closest(nodes: &[BvhNode], triangles: &[GpuTriangle], ray: &Ray,
 pub fn traverse_any(nodes: &[BvhNode], triangles: &[GpuTriangle], ray: &Ray, t_max: f32) -> bool {
     let mut limits = [-1.0; packet::LANES];
     limits[0] = t_max;
-    packet::traverse_any(
+    binary::traverse_any(
         simd::level(),
         nodes,
         triangles,

@@ -16,10 +16,10 @@ use crate::abi::GpuTriangle;
 use crate::abi::HitKind;
 use crate::bvh::BvhPreset;
 use crate::bvh::MAX_BVH_DEPTH;
-use crate::cpu::bvh8;
-use crate::cpu::packet::{self, LANES};
+use crate::cpu::packet::LANES;
 use crate::cpu::simd::{Level, levels};
 use crate::cpu::traverse::{Hit, Ray, intersect_triangle, traverse_any, traverse_closest};
+use crate::cpu::{binary, bvh8};
 use crate::scene::{Mesh, Scene};
 use crate::test_support::{Lcg, random_triangles};
 use crate::{PreparedScene, RenderOptions};
@@ -289,7 +289,7 @@ fn check_packet(
     };
     let closest = |level| {
         let mut hits = no_hits();
-        packet::traverse_closest(
+        binary::traverse_closest(
             level,
             &prepared.nodes,
             &prepared.triangles,
@@ -340,7 +340,7 @@ fn check_packet(
         let mut t_max = [f32::INFINITY; LANES];
         t_max[..limits.len()].copy_from_slice(&limits);
         let any =
-            |level| packet::traverse_any(level, &prepared.nodes, &prepared.triangles, &rays, t_max);
+            |level| binary::traverse_any(level, &prepared.nodes, &prepared.triangles, &rays, t_max);
         let blocked = any(levels()[0]);
         for &level in &levels()[1..] {
             assert_eq!(any(level), blocked, "packet of {rays:?} on {level:?}");
