@@ -15,14 +15,7 @@ fn bvh_build(c: &mut Criterion) {
     .expect("sample scene");
     let mut group = c.benchmark_group("prepare, 1M triangles");
     group.sample_size(10);
-    for preset in [
-        BvhPreset::Fastest,
-        BvhPreset::VeryFast,
-        BvhPreset::Fast,
-        BvhPreset::Medium,
-        BvhPreset::Slow,
-        BvhPreset::VerySlow,
-    ] {
+    for preset in BvhPreset::ALL {
         for (trees, cpu_only) in [("the CPU's trees", true), ("the GPU's trees", false)] {
             let options = RenderOptions {
                 width: Some(64),

@@ -5,8 +5,8 @@
 
 // A push constant or frame value as a condition reads it. lavapipe looks for such values
 // in a kernel's branches and loop bounds and, at its first dispatches, tries the kernel
-// with them inlined and compiles it once more: half a second of a first frame with an
-// empty shader cache. Adding gl_NumWorkGroups.z - 1, zero since every dispatch here is one
+// with them inlined and compiles it once more, which a first frame with an empty shader
+// cache waits for. Adding gl_NumWorkGroups.z - 1, zero since every dispatch here is one
 // workgroup deep, hides the value from that search for one addition.
 uint not_inlined(uint value) {
     return value + gl_NumWorkGroups.z - 1u;

@@ -1,4 +1,4 @@
-// Deterministic sample placement. Mirrors src/sampling.rs.
+// Deterministic sample placement. Mirrors src/cpu/sampling.rs.
 
 uint pcg_hash(uint input_word) {
     uint state = input_word * 747796405u + 2891336453u;

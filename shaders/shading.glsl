@@ -1,7 +1,7 @@
 #include "texture.glsl"
 #include "sampling.glsl"
 
-// The illumination model and the three shading modes. Mirrors src/shading.rs function by
+// The illumination model and the three shading modes. Mirrors src/cpu/shading.rs function by
 // function; see its module documentation for the formula.
 
 const float SHADOW_EPSILON = 1e-4;
@@ -69,7 +69,7 @@ void orthonormal_basis(vec3 n, out vec3 u, out vec3 v) {
 }
 
 // light_geometry for one sample of a light: a stratified point on an area light carrying
-// 1/samples of it. Mirrors light_sample in src/shading.rs.
+// 1/samples of it. Mirrors light_sample in src/cpu/shading.rs.
 void light_sample(GpuLight light, uint light_index, vec3 p, uint seed, uint sample_index, out vec3 l,
                   out float distance_to_light, out float factor) {
     if (!FEATURE_AREA_LIGHTS || (light.kind != LIGHT_AREA_RECT && light.kind != LIGHT_AREA_SPHERE)) {
@@ -287,7 +287,7 @@ struct PendingRay {
 };
 
 // Weights of the reflected and refracted rays and the refracted direction (has_refracted
-// false on total internal reflection). Mirrors split_weights in src/shading.rs.
+// false on total internal reflection). Mirrors split_weights in src/cpu/shading.rs.
 void split_weights(GpuMaterial material, vec3 n, vec3 d, bool entering, out vec3 reflected_weight,
                    out vec3 refracted_weight, out vec3 refracted, out bool has_refracted) {
     float cos_i = max(-dot(n, d), 0.0);
@@ -318,7 +318,7 @@ void split_weights(GpuMaterial material, vec3 n, vec3 d, bool entering, out vec3
 }
 
 // The Whitted ray tree of one camera ray, walked with an explicit stack (reflected ray
-// first), as trace() in src/shading.rs walks it.
+// first), as trace_from() in src/cpu/shading.rs walks it.
 // The local model where `ray` hits `hit`, with the surface for the rays that follow.
 vec3 local_color(Ray ray, Hit hit, uint node_seed, out Surface s) {
     s = surface_at(ray, hit, false);
@@ -387,7 +387,7 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
 }
 
 // An output beside the image for the pixel-centre camera ray. Mirrors aov_value in
-// src/shading.rs.
+// src/cpu/shading.rs.
 vec3 aov_value(Ray ray, uint aov, uint pixel) {
     Hit hit = closest_hit(ray, INFINITY);
     if (hit.kind == HIT_NONE) {

@@ -1,4 +1,4 @@
-// Bilinear texture sampling with glTF's wrap modes. Mirrors src/texture.rs.
+// Bilinear texture sampling with glTF's wrap modes. Mirrors src/cpu/texture.rs.
 
 float wrap_coordinate(float c, uint mode) {
     if (mode == WRAP_CLAMP_TO_EDGE) {

@@ -7,7 +7,7 @@
 // take the rays (TraceScheme in src/abi/trace.rs): one each; a packet of TRACE_PACKET
 // consecutive rays each, which walk the tree together where they point into one octant;
 // or refilled, one after another, each invocation taking its next ray as soon as its last
-// is done. Mirrors the CPU side in src/bench.rs, which runs the CPU's packet queries on
+// is done. Mirrors the CPU side in src/cpu/mod.rs (trace_into), which runs the CPU's packet queries on
 // the same rays.
 
 #include "abi.glsl"

@@ -2,7 +2,7 @@
 #extension GL_EXT_samplerless_texture_functions : require
 // The Gouraud pass: the illumination model at every vertex of a Gouraud-shaded mesh, with
 // its normal (front colour) and with its normal flipped (back colour). Mirrors
-// shading::vertex_colors in src/shading.rs.
+// shading::vertex_colors in src/cpu/shading.rs.
 
 #include "abi.glsl"
 

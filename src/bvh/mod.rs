@@ -54,10 +54,9 @@ pub const AUTO_FAST_BELOW: usize = 1 << 19;
 /// picks one of them by the scene's size.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum BvhPreset {
-    /// The default: `fast` below half a million triangles (2^19), where its tree costs at
-    /// most a few hundredths of a second more to build than `very-fast`'s and traces
-    /// up to 1.17 times faster; `very-fast` from there, whose binary tree of a million
-    /// triangles builds in about 0.4 s on two cores.
+    /// The default: `fast` below half a million triangles (2^19), where its tree costs
+    /// little more to build than `very-fast`'s and traces faster; `very-fast` from there,
+    /// where the build's time starts to show in a render's (docs/performance.md).
     #[default]
     Auto,
     Fastest,
@@ -69,7 +68,8 @@ pub enum BvhPreset {
 }
 
 impl BvhPreset {
-    /// Every preset but `Auto` (which stands for `Fast` or `VeryFast`).
+    /// Every preset but `Auto` (which stands for `Fast` or `VeryFast`), from the fastest
+    /// build to the best tree.
     pub const ALL: [BvhPreset; 6] = [
         BvhPreset::Fastest,
         BvhPreset::VeryFast,
@@ -158,8 +158,7 @@ pub struct WideBvh {
 
 /// Builds the BVH of `triangles` (positions, world space) with `preset` (resolved by the
 /// triangle count, [`BvhPreset::resolve`]), and where `wide`
-/// is set the GPU's wide tree (its collapse takes about a quarter of the binary build's
-/// time).
+/// is set the GPU's wide tree (collapsed from the same build, [`wide::collapse`]).
 pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<FlatBvh, Error> {
     let start = Instant::now();
     if triangles.is_empty() {

@@ -3,11 +3,11 @@
 //! incoherent ray traversal on GPUs through compressed wide BVHs", section 4.1).
 //!
 //! It makes the same tree as obvhs's `bvh2_to_cwbvh`, node for node and bit for bit
-//! (`tests/wide_bvh.rs` holds the two to each other), in about a third of its time: each
-//! binary node's decisions take one eight-byte word instead of 56 bytes (16.6 MB instead
-//! of 116 MB for a million triangles), the costs live only on a stack while their
-//! subtree is open, the children's slots are assigned by masked minima instead of nested
-//! scans, and disjoint subtrees are decided and built on rayon's threads.
+//! (`bvh/tests.rs` holds the two to each other), in less time and memory
+//! (docs/performance.md): each binary node's decisions take one eight-byte word instead of
+//! 56 bytes, the costs live only on a stack while their subtree is open, the children's
+//! slots are assigned by masked minima instead of nested scans, and disjoint subtrees are
+//! decided and built on rayon's threads.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -67,8 +67,8 @@ impl Decision {
 const PARALLEL_DECIDE_LEVELS: u32 = 8;
 
 /// Wide levels whose inner children's subtrees are built in parallel (up to eight tasks).
-/// Each task's arrays stay in its thread's allocator after the build: two levels were no
-/// faster and raised the million triangles' peak RSS by another 10 MB.
+/// Each task's arrays stay in its thread's allocator after the build, so more levels
+/// raise the peak memory, for no time gained.
 const PARALLEL_BUILD_LEVELS: u32 = 1;
 
 /// Collapses `bvh` (leaves of one primitive each) into the GPU's wide tree, whose leaf

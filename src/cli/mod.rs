@@ -122,15 +122,15 @@ fn choice<T: Choice>() -> impl TypedValueParser<Value = T> {
 }
 
 impl Choice for BvhPreset {
-    const ALL: &'static [BvhPreset] = &[
-        BvhPreset::Auto,
-        BvhPreset::Fastest,
-        BvhPreset::VeryFast,
-        BvhPreset::Fast,
-        BvhPreset::Medium,
-        BvhPreset::Slow,
-        BvhPreset::VerySlow,
-    ];
+    const ALL: &'static [BvhPreset] = &{
+        let mut all = [BvhPreset::Auto; 7];
+        let mut i = 0;
+        while i < BvhPreset::ALL.len() {
+            all[i + 1] = BvhPreset::ALL[i];
+            i += 1;
+        }
+        all
+    };
 
     fn name(self) -> &'static str {
         BvhPreset::name(self)

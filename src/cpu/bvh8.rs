@@ -328,9 +328,8 @@ impl Stack {
     /// each entry is written once, in place. The places are distinct only for distances
     /// that compare, which the slab tests guarantee: they enter no child at a NaN.
     ///
-    /// Most visits enter one or two children (on FlightHelmet's random rays, 48% and
-    /// 27%); those take a shorter path with the same order, which saved 7% of a random
-    /// ray's instructions.
+    /// Most visits enter one or two children; those take a shorter path with the same
+    /// order (docs/performance.md).
     #[inline(always)]
     fn push_children<S: Simd>(
         &mut self,

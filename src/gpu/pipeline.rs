@@ -96,8 +96,8 @@ impl Shader {
 const SHADERS: usize = crate::abi::KERNELS.len() + 1;
 
 /// The layouts for one [`GpuSpecialization`], and the pipelines made so far. Each
-/// pipeline is made when a run first needs it: lavapipe takes about a tenth of a second
-/// to create one, even from its cache.
+/// pipeline is made when a run first needs it: creating one takes lavapipe a noticeable
+/// time, even from its cache.
 pub(super) struct Pipelines {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,

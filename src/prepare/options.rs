@@ -66,12 +66,11 @@ pub struct RenderOptions {
     pub max_memory: Option<u64>,
     pub bvh_preset: BvhPreset,
     /// Only the GPU traces this scene: the CPU's eight-wide tree is not built, which
-    /// saves its memory (about 34 bytes a triangle) and its build. CPU traversals still
-    /// work, through the binary tree.
+    /// saves its memory and its build. CPU traversals still work, through the binary
+    /// tree.
     pub gpu_only: bool,
     /// Only the CPU traces this scene: the GPU's wide tree is not built, which saves its
-    /// collapse (about an eighth of a second a million triangles on two cores) and 12 bytes a
-    /// triangle. The GPU backend refuses such a scene.
+    /// collapse and its memory. The GPU backend refuses such a scene.
     pub cpu_only: bool,
 }
 
@@ -79,9 +78,9 @@ pub struct RenderOptions {
 /// (16) and the encoded image (up to 8).
 pub const FRAME_BYTES_PER_PIXEL: u64 = 36;
 /// Host bytes a triangle takes while the BVH is built and flattened (the loaded mesh,
-/// obvhs's boxes, sort keys and nodes, then our triangle, index and node arrays),
-/// measured as the peak RSS growth of `specula info` on the million-triangle sample
-/// (272 bytes), rounded up.
+/// obvhs's boxes, sort keys and nodes, then our triangle, index and node arrays): the
+/// peak RSS growth of `specula info` on the million-triangle sample, rounded up
+/// (docs/performance.md).
 pub const BVH_BYTES_PER_TRIANGLE: u64 = 300;
 
 /// Largest frame buffer, in pixels, any backend accepts (a 32k × 32k image).

@@ -1,4 +1,4 @@
-//! Known answers for the illumination model of `src/shading.rs`'s module doc:
+//! Known answers for the illumination model of `src/cpu/shading.rs`'s module doc:
 //!
 //! ```text
 //! emission + ambient_m·global_ambient

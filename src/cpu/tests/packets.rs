@@ -3,7 +3,7 @@
 //! (scattered packets, traced lane by lane).
 //!
 //! Oracle: the planes and spheres, then the scalar traversal of the binary BVH (the
-//! GPU's algorithm), which `tests/bvh_vs_brute_force.rs` holds to a loop over every
+//! GPU's algorithm), which `brute_force.rs` holds to a loop over every
 //! triangle. Each lane must report the same hit at the same `t`, bit for bit; where two
 //! triangles are hit at exactly the same `t`, either may be reported. Scattered packets
 //! go through the eight-wide tree, so they check it against the binary one on whole
