@@ -18,6 +18,19 @@ pub enum Error {
     /// describes something impossible.
     #[error("{}: {message}", path.display())]
     Scene { path: PathBuf, message: String },
+    /// A scene names a file outside the folders it may read from: its own, and those
+    /// [`LoadOptions::allowed_folders`](crate::scene::LoadOptions::allowed_folders) adds.
+    #[error(
+        "{}: \"{}\" lies outside the scene's folder {} and the folders allowed",
+        source_file.display(),
+        path.display(),
+        folder.display()
+    )]
+    OutsideScene {
+        source_file: PathBuf,
+        path: PathBuf,
+        folder: PathBuf,
+    },
     /// A render setting is out of range: `message` starts with the value given.
     #[error("{setting} {message}")]
     Setting { setting: Setting, message: String },

@@ -52,6 +52,9 @@ pub(crate) struct BenchArgs {
     /// All three workloads are written, whatever --workload, --backend and --runs say.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["compare", "json"])]
     export_rays: Option<PathBuf>,
+    /// Let the scenes read files from DIR too. Repeatable.
+    #[arg(long, value_name = "DIR")]
+    allow_path: Vec<PathBuf>,
 }
 
 fn read_report(path: &Path) -> Result<BenchReport> {
@@ -129,7 +132,7 @@ pub(super) fn bench(args: BenchArgs) -> Result<()> {
     }
     let mut rows = Vec::new();
     for path in &scenes {
-        let scene = load_scene(Some(path), None)?;
+        let scene = load_scene(Some(path), None, &args.allow_path)?;
         let prepared = prepare(
             &scene,
             &RenderOptions {

@@ -1,6 +1,6 @@
 //! `specula info` and `specula devices`: what a scene holds, and the Vulkan devices.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -40,8 +40,8 @@ pub(super) fn devices() -> Result<()> {
     Ok(())
 }
 
-pub(super) fn info(path: &Path, preset: BvhPreset) -> Result<()> {
-    let scene = load_scene(Some(path), None)?;
+pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf]) -> Result<()> {
+    let scene = load_scene(Some(path), None, allowed)?;
     let start = Instant::now();
     let prepared = prepare(
         &scene,

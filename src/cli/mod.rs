@@ -56,6 +56,9 @@ enum Command {
         /// BVH build preset.
         #[arg(long, value_parser = choice::<BvhPreset>(), default_value = "auto")]
         bvh: BvhPreset,
+        /// Let the scene read files from DIR too. Repeatable.
+        #[arg(long, value_name = "DIR")]
+        allow_path: Vec<PathBuf>,
     },
     /// List the Vulkan devices and their limits.
     Devices,
@@ -257,6 +260,9 @@ fn library_error(error: &specula::Error) -> String {
             "the frame buffer ({frame_mib} MiB for {pixels} pixels) and the BVH ({bvh_mib} MiB for {triangles} triangles) need about {total_mib} MiB, more than --max-memory {limit_mib} MiB"
         ),
         Error::TooLargeForDevice(message) => format!("{message}; use --backend cpu"),
+        Error::OutsideScene { .. } => {
+            format!("{error} (--allow-path DIR lets a scene read from DIR)")
+        }
         Error::NoSuchDevice { wanted, found } => {
             format!("--device {wanted}: no such device ({found} found; see `specula devices`)")
         }
@@ -267,7 +273,11 @@ fn library_error(error: &specula::Error) -> String {
 pub fn run(args: Args) -> Result<ExitCode> {
     match args.command {
         Command::Render(r) => render::render(r),
-        Command::Info { scene, bvh } => info::info(&scene, bvh),
+        Command::Info {
+            scene,
+            bvh,
+            allow_path,
+        } => info::info(&scene, bvh, &allow_path),
         Command::Devices => info::devices(),
         Command::Bench(b) => bench::bench(b),
         Command::Diff {
@@ -290,7 +300,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
 
 /// Loads the scene at `path`: the built-in default scene when there is none or it is
 /// `default`, as `specula bench` names it.
-fn load_scene(path: Option<&Path>, camera: Option<usize>) -> Result<Scene> {
+fn load_scene(path: Option<&Path>, camera: Option<usize>, allowed: &[PathBuf]) -> Result<Scene> {
     let scene = match path.filter(|p| p.as_os_str() != "default") {
         None => {
             if camera.is_some() {
@@ -306,16 +316,17 @@ fn load_scene(path: Option<&Path>, camera: Option<usize>) -> Result<Scene> {
                     .as_deref(),
                 Some("gltf" | "glb")
             );
-            match camera {
-                Some(_) if !is_gltf => {
-                    bail!(
-                        "{}: --camera picks a glTF camera; this is not a glTF file",
-                        path.display()
-                    )
-                }
-                Some(_) => scene::gltf::load_with_camera(path, camera)?,
-                None => Scene::load(path)?,
+            if camera.is_some() && !is_gltf {
+                bail!(
+                    "{}: --camera picks a glTF camera; this is not a glTF file",
+                    path.display()
+                )
             }
+            let options = scene::LoadOptions {
+                allowed_folders: allowed.to_vec(),
+                camera,
+            };
+            Scene::load_with(path, &options)?
         }
     };
     for warning in &scene.warnings {

@@ -67,6 +67,10 @@ pub(crate) struct RenderArgs {
     /// glTF camera index (into the file's `cameras`).
     #[arg(long)]
     camera: Option<usize>,
+    /// Let the scene read files from DIR too (textures, meshes, buffers, images); by
+    /// default it reads only from its own folder. Repeatable.
+    #[arg(long, value_name = "DIR")]
+    allow_path: Vec<PathBuf>,
     /// Encode the PNG as sRGB (the default for glTF scenes).
     #[arg(long, conflicts_with = "linear")]
     srgb: bool,
@@ -113,7 +117,7 @@ impl Choice for Aov {
 
 pub(super) fn render(args: RenderArgs) -> Result<()> {
     let format = image_io::OutputFormat::for_path(&args.output, args.bit_depth)?;
-    let scene = load_scene(args.scene.as_deref(), args.camera)?;
+    let scene = load_scene(args.scene.as_deref(), args.camera, &args.allow_path)?;
     let mut options = RenderOptions {
         width: args.width,
         height: args.height,

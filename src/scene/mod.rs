@@ -6,13 +6,31 @@
 pub mod builtin;
 pub mod gltf;
 mod polygon;
+mod resources;
 pub mod toml;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};
 
 use crate::error::Error;
+use resources::Resources;
+pub use resources::{MAX_IMAGE_FILE_BYTES, MAX_SCENE_FILE_BYTES};
+
+/// How [`Scene::load_with`] reads a scene file.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// Folders besides the scene's own that the files it names may come from (textures,
+    /// meshes, buffers, images). Paths are resolved, `..` and symbolic links included,
+    /// before they are checked.
+    pub allowed_folders: Vec<PathBuf>,
+    /// For a glTF scene, the camera to view it through (an index into its `cameras`);
+    /// the first camera a node uses when `None`.
+    pub camera: Option<usize>,
+}
+
+/// Largest texture side, in texels: what Vulkan devices commonly allow for a 2D image.
+pub const MAX_TEXTURE_SIDE: u32 = 16384;
 
 /// Most samples an area light may ask for.
 pub const MAX_LIGHT_SAMPLES: u32 = 1024;
@@ -162,16 +180,44 @@ pub struct Texture {
 
 impl Texture {
     /// Loads a PNG or JPEG file whose colours are sRGB-encoded (as glTF base-colour
-    /// textures are), decoding them to linear.
-    pub fn load(path: &Path, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, Error> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    /// textures are), decoding them to linear. `source` is the scene file naming it, and
+    /// `resources` what that scene may read.
+    pub(crate) fn load(
+        source: &Path,
+        path: &Path,
+        resources: &Resources,
+        wrap_s: Wrap,
+        wrap_t: Wrap,
+    ) -> Result<Texture, Error> {
+        let bytes = resources.read(source, path, resources::MAX_IMAGE_FILE_BYTES)?;
         Texture::decode(&bytes, &path.display().to_string(), wrap_s, wrap_t)
-            .map_err(|m| Error::scene(path, m))
+            .map_err(|m| Error::scene(source, format!("\"{}\": {m}", path.display())))
     }
 
     /// Decodes an encoded PNG or JPEG image, as [`Texture::load`].
     pub fn decode(bytes: &[u8], name: &str, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, String> {
-        let image = image::load_from_memory(bytes)
+        let reader = || {
+            image::ImageReader::new(std::io::Cursor::new(bytes))
+                .with_guessed_format()
+                .map_err(|e| format!("cannot read texture image: {e}"))
+        };
+        // The size an image declares is checked before it is decoded: a small file may
+        // declare a huge image.
+        let (width, height) = reader()?
+            .into_dimensions()
+            .map_err(|e| format!("cannot decode texture image: {e}"))?;
+        if width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE {
+            return Err(format!(
+                "texture image is {width}x{height}, larger than {MAX_TEXTURE_SIDE} on a side"
+            ));
+        }
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_TEXTURE_SIDE);
+        limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+        let mut reader = reader()?;
+        reader.limits(limits);
+        let image = reader
+            .decode()
             .map_err(|e| format!("cannot decode texture image: {e}"))?
             .to_rgb8();
         let (width, height) = image.dimensions();
@@ -406,15 +452,26 @@ impl Bounds {
 }
 
 impl Scene {
-    /// Loads a scene, choosing the loader by extension: `.toml`, `.gltf` or `.glb`.
+    /// Loads a scene, choosing the loader by extension: `.toml`, `.gltf` or `.glb`. The
+    /// files it names must lie in its folder.
     pub fn load(path: &Path) -> Result<Scene, Error> {
+        Scene::load_with(path, &LoadOptions::default())
+    }
+
+    /// Loads a scene as [`Scene::load`] does, with `options`.
+    pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
+        let allowed = &options.allowed_folders;
         let extension = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         match extension.as_deref() {
-            Some("toml") => toml::load(path),
-            Some("gltf" | "glb") => gltf::load(path),
+            Some("toml") if options.camera.is_some() => Err(Error::scene(
+                path,
+                "a TOML scene has one camera: choosing one is for glTF files",
+            )),
+            Some("toml") => toml::load(path, allowed),
+            Some("gltf" | "glb") => gltf::load(path, options.camera, allowed),
             _ => Err(Error::scene(
                 path,
                 "unknown scene format (expected .toml, .gltf or .glb)",

@@ -2,11 +2,12 @@
 //! `glMaterialfv`. The README's "Scene format" section is the reference.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Vec3};
 use serde::Deserialize;
 
+use super::resources::{Resources, read_text_file};
 use super::{
     AreaShape, Camera, Light, LightKind, Material, Mesh, Plane, Projection, RenderSettings, Scene,
     ShadingMode, SpecularModel, Sphere, Spot, Texture, Wrap,
@@ -17,16 +18,30 @@ use crate::error::Error;
 /// scene would take all the memory before anything could say so.
 pub const MAX_UV_SPHERE_VERTICES: u64 = 1 << 24;
 
-/// Reads and parses a `.toml` scene; relative mesh files resolve against its folder.
-pub fn load(path: &Path) -> Result<Scene, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+/// Largest TOML scene read: far beyond any scene written by hand or by a script.
+const MAX_TOML_BYTES: u64 = 64 << 20;
+
+/// Reads and parses a `.toml` scene; relative files resolve against its folder and must
+/// lie inside it or in `allowed`.
+pub(crate) fn load(path: &Path, allowed: &[PathBuf]) -> Result<Scene, Error> {
+    let text = read_text_file(path, MAX_TOML_BYTES)?;
     let base = path.parent().unwrap_or(Path::new("."));
-    parse(&text, path, base)
+    let resources = Resources::for_scene(path, allowed)?;
+    parse_with(&text, path, base, &resources)
 }
 
 /// Parses scene text. `source` names it in messages; `base` is the folder mesh files
-/// are relative to.
+/// are relative to, and the only one they may come from.
 pub fn parse(text: &str, source: &Path, base: &Path) -> Result<Scene, Error> {
+    parse_with(text, source, base, &Resources::for_folder(base, &[])?)
+}
+
+fn parse_with(
+    text: &str,
+    source: &Path,
+    base: &Path,
+    resources: &Resources,
+) -> Result<Scene, Error> {
     let file: SceneFile = ::toml::from_str(text).map_err(|e| {
         let message = e.message().trim().replace('\n', " ");
         match e.span() {
@@ -37,7 +52,7 @@ pub fn parse(text: &str, source: &Path, base: &Path) -> Result<Scene, Error> {
             None => Error::scene(source, message),
         }
     })?;
-    let scene = file.into_scene(source, base)?;
+    let scene = file.into_scene(source, base, resources)?;
     scene.validate(source)?;
     Ok(scene)
 }
@@ -332,7 +347,7 @@ struct MeshEntry {
 }
 
 impl SceneFile {
-    fn into_scene(self, source: &Path, base: &Path) -> Result<Scene, Error> {
+    fn into_scene(self, source: &Path, base: &Path, resources: &Resources) -> Result<Scene, Error> {
         let fail = |message: String| Error::scene(source, message);
         let mut scene = Scene::default();
 
@@ -361,7 +376,13 @@ impl SceneFile {
             let both = m.ambient_and_diffuse.map(|c| c.0);
             let texture = match &m.texture {
                 Some(file) => {
-                    let t = Texture::load(&base.join(file), Wrap::Repeat, Wrap::Repeat)?;
+                    let t = Texture::load(
+                        source,
+                        &base.join(file),
+                        resources,
+                        Wrap::Repeat,
+                        Wrap::Repeat,
+                    )?;
                     scene.textures.push(t);
                     Some(scene.textures.len() as u32 - 1)
                 }
@@ -438,10 +459,12 @@ impl SceneFile {
                 Some(_) => Some(lookup(&what, &m.material)?),
                 None => None,
             };
-            let meshes = m.build(&mut scene, base, material).map_err(|e| match e {
-                MeshError::Message(message) => fail(format!("{what}: {message}")),
-                MeshError::Scene(e) => e,
-            })?;
+            let meshes = m
+                .build(&mut scene, source, base, resources, material)
+                .map_err(|e| match e {
+                    MeshError::Message(message) => fail(format!("{what}: {message}")),
+                    MeshError::Scene(e) => e,
+                })?;
             scene.meshes.extend(meshes);
         }
 
@@ -543,7 +566,9 @@ impl MeshEntry {
     fn build(
         self,
         scene: &mut Scene,
+        source: &Path,
         base: &Path,
+        resources: &Resources,
         material: Option<u32>,
     ) -> Result<Vec<Mesh>, MeshError> {
         let (linear, translate) = self.transform()?;
@@ -567,8 +592,10 @@ impl MeshEntry {
             );
         }
         let mut meshes = if let Some(file) = &self.file {
-            let path = base.join(file);
-            super::gltf::load_meshes_into(&path, scene).map_err(MeshError::Scene)?
+            let path = resources
+                .resolve(source, &base.join(file))
+                .map_err(MeshError::Scene)?;
+            super::gltf::load_meshes_into(&path, resources, scene).map_err(MeshError::Scene)?
         } else if let Some(s) = &self.uv_sphere {
             if s.slices < 3 || s.stacks < 2 {
                 return Err("uv_sphere needs at least 3 slices and 2 stacks"

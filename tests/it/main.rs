@@ -9,6 +9,7 @@ mod common;
 mod diff;
 mod fuzz_regressions;
 mod golden;
+mod hostile;
 mod outputs;
 mod scene_loading;
 mod scenes_in_code;

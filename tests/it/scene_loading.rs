@@ -134,7 +134,7 @@ fn cameras_has_a_perspective_and_an_orthographic_camera() {
     );
     assert_eq!((scene.width, scene.height), (600, 600));
 
-    let orthographic = specula::scene::gltf::load_with_camera(path, Some(1)).expect("--camera 1");
+    let orthographic = specula::Scene::load_with(path, &camera(1)).expect("--camera 1");
     assert_eq!(
         orthographic.camera.projection,
         Projection::Orthographic { half_height: 1.0 }
@@ -146,10 +146,10 @@ fn cameras_has_a_perspective_and_an_orthographic_camera() {
         1e-6,
     );
     assert_eq!((orthographic.width, orthographic.height), (600, 600));
-    let explicit_first = specula::scene::gltf::load_with_camera(path, Some(0)).expect("--camera 0");
+    let explicit_first = specula::Scene::load_with(path, &camera(0)).expect("--camera 0");
     assert_eq!(explicit_first.camera, scene.camera);
 
-    let error = specula::scene::gltf::load_with_camera(path, Some(2)).expect_err("--camera 2");
+    let error = specula::Scene::load_with(path, &camera(2)).expect_err("--camera 2");
     assert!(error.to_string().contains("2 camera(s)"), "{error}");
 
     assert_renders_something("Cameras", &scene, 2);
@@ -610,5 +610,12 @@ fn a_scene_prepared_for_the_cpu_alone_has_no_gpu_tree_and_hashes_the_same() {
     if let Ok(mut renderer) = specula::gpu::Renderer::new(&Default::default()) {
         let message = renderer.render(&cpu_only).unwrap_err().to_string();
         assert!(message.contains("CPU only"), "{message}");
+    }
+}
+
+fn camera(index: usize) -> specula::scene::LoadOptions {
+    specula::scene::LoadOptions {
+        camera: Some(index),
+        ..Default::default()
     }
 }

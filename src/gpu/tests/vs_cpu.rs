@@ -571,11 +571,12 @@ fn gltf_samples() {
         check(path, &load_scene(path), RenderOptions::default());
     }
     for camera in [0, 1] {
-        let scene = crate::scene::gltf::load_with_camera(
-            Path::new("tests/data/Cameras/Cameras.gltf"),
-            Some(camera),
-        )
-        .unwrap();
+        let options = crate::scene::LoadOptions {
+            camera: Some(camera),
+            ..Default::default()
+        };
+        let scene = crate::Scene::load_with(Path::new("tests/data/Cameras/Cameras.gltf"), &options)
+            .unwrap();
         check(
             &format!("Cameras camera {camera}"),
             &scene,

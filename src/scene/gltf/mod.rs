@@ -4,30 +4,35 @@
 //! Materials map from metallic/roughness to the OpenGL model with the formula in
 //! `material_from_gltf`; KHR_lights_punctual lights keep their own falloff.
 
-use std::path::Path;
+mod validate;
+
+use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::khr_lights_punctual::Kind as GltfLightKind;
 use gltf::mesh::Mode;
 
+use super::resources::{
+    Cap, MAX_IMAGE_FILE_BYTES, MAX_SCENE_FILE_BYTES, Resources, read_regular_file,
+};
 use super::{Bounds, Camera, Light, LightKind, Material, Mesh, Projection, Scene, Texture, Wrap};
 use crate::error::Error;
 
 /// Height of the image when a glTF camera gives only an aspect ratio.
 const DEFAULT_HEIGHT: u32 = 600;
 
-/// Loads a glTF scene with its first camera (or a framing one) and its lights (or a
-/// headlight).
-pub fn load(path: &Path) -> Result<Scene, Error> {
-    load_with_camera(path, None)
-}
-
 /// Loads a glTF scene viewed through camera `camera` (an index into the file's
-/// `cameras`), or the first camera any node uses when `None`.
-pub fn load_with_camera(path: &Path, camera: Option<usize>) -> Result<Scene, Error> {
+/// `cameras`), or the first camera any node uses when `None` (or a framing one), with its
+/// lights (or a headlight). Its buffers and images must lie in its folder or `allowed`.
+pub(crate) fn load(
+    path: &Path,
+    camera: Option<usize>,
+    allowed: &[PathBuf],
+) -> Result<Scene, Error> {
     let mut scene = Scene::default();
     scene.render.srgb = true;
-    let gltf = Document::open(path)?;
+    let resources = Resources::for_scene(path, allowed)?;
+    let gltf = Document::open(path, &resources)?;
     let instances = gltf.instances();
     scene.meshes = gltf.meshes(&instances, &mut scene)?;
 
@@ -71,8 +76,12 @@ pub fn load_with_camera(path: &Path, camera: Option<usize>) -> Result<Scene, Err
 
 /// Loads only the meshes of a glTF file (for a TOML `[[mesh]] file = ...`), appending its
 /// materials to `scene.materials` and its warnings to `scene.warnings`.
-pub(crate) fn load_meshes_into(path: &Path, scene: &mut Scene) -> Result<Vec<Mesh>, Error> {
-    let gltf = Document::open(path)?;
+pub(crate) fn load_meshes_into(
+    path: &Path,
+    resources: &Resources,
+    scene: &mut Scene,
+) -> Result<Vec<Mesh>, Error> {
+    let gltf = Document::open(path, resources)?;
     let instances = gltf.instances();
     gltf.meshes(&instances, scene)
 }
@@ -216,24 +225,62 @@ fn light_from_gltf(light: &gltf::khr_lights_punctual::Light, world: &Mat4) -> Li
     }
 }
 
-/// A parsed glTF file with its buffers loaded (images are not loaded: missing image
-/// files must not stop a render).
+/// A parsed and checked glTF file with its buffers loaded (images are loaded when a
+/// material uses them; missing image files must not stop a render).
 struct Document<'p> {
     path: &'p Path,
+    resources: &'p Resources,
     document: gltf::Document,
-    buffers: Vec<gltf::buffer::Data>,
+    buffers: Vec<Vec<u8>>,
 }
 
 impl<'p> Document<'p> {
-    fn open(path: &'p Path) -> Result<Self, Error> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        let gltf = gltf::Gltf::from_slice(&bytes)
-            .map_err(|e| Error::scene(path, format!("malformed glTF: {e}")))?;
-        let base = path.parent().unwrap_or(Path::new("."));
-        let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob)
-            .map_err(|e| Error::scene(path, format!("cannot load a buffer: {e}")))?;
+    fn open(path: &'p Path, resources: &'p Resources) -> Result<Self, Error> {
+        let fail = |message: String| Error::scene(path, message);
+        let bytes = read_regular_file(path, MAX_SCENE_FILE_BYTES)?;
+        let gltf = gltf::Gltf::from_slice_without_validation(&bytes)
+            .map_err(|e| fail(format!("malformed glTF: {}", one_line(&e.to_string()))))?;
+        drop(bytes);
+        validate::check(gltf.document.as_json()).map_err(fail)?;
+        let mut blob = gltf.blob;
+        let mut buffers = Vec::new();
+        for buffer in gltf.document.buffers() {
+            let what = format!("buffer {}", buffer.index());
+            let length = buffer.length();
+            let data = match buffer.source() {
+                gltf::buffer::Source::Bin => match (buffer.index(), blob.take()) {
+                    (0, Some(blob)) => blob,
+                    _ => {
+                        return Err(fail(format!(
+                            "{what} has no URI and is not the first buffer of a .glb with a BIN chunk"
+                        )));
+                    }
+                },
+                gltf::buffer::Source::Uri(uri) => {
+                    load_uri(path, resources, uri, length as u64, Cap::Truncate).map_err(|e| {
+                        match e {
+                            UriError::Missing => fail(format!(
+                                "{what}'s file \"{}\" does not exist",
+                                validate::truncate(uri)
+                            )),
+                            UriError::Message(m) => fail(format!("{what}: {m}")),
+                            UriError::Error(e) => e,
+                        }
+                    })?
+                }
+            };
+            if data.len() < length {
+                return Err(fail(format!(
+                    "{what} holds {} bytes, fewer than its byteLength {length}",
+                    data.len()
+                )));
+            }
+            buffers.push(data);
+        }
+        validate::check_sparse_indices(gltf.document.as_json(), &buffers).map_err(fail)?;
         Ok(Document {
             path,
+            resources,
             document: gltf.document,
             buffers,
         })
@@ -278,7 +325,7 @@ impl<'p> Document<'p> {
         scene: &mut Scene,
     ) -> Result<Vec<Mesh>, Error> {
         let fail = |message: String| Error::scene(self.path, message);
-        let textures = self.load_textures(scene);
+        let textures = self.load_textures(scene)?;
         let first_material = scene.materials.len() as u32;
         scene.materials.extend(self.document.materials().map(|m| {
             let texture = m
@@ -295,7 +342,7 @@ impl<'p> Document<'p> {
             let normal_matrix = Mat3::from_mat4(*world).inverse().transpose();
             for primitive in mesh.primitives() {
                 let what = format!("mesh {} primitive {}", mesh.index(), primitive.index());
-                let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
+                let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
                 let positions: Vec<Vec3> = reader
                     .read_positions()
                     .ok_or_else(|| fail(format!("{what} has no POSITION attribute")))?
@@ -348,11 +395,18 @@ impl<'p> Document<'p> {
         Ok(meshes)
     }
 
-    /// Loads every texture's image into `scene.textures`; returns, per glTF texture, its
-    /// index there. A missing or unreadable image gives a warning and no texture (the
-    /// material factors alone are used).
-    fn load_textures(&self, scene: &mut Scene) -> Vec<Option<u32>> {
-        let base = self.path.parent().unwrap_or(Path::new("."));
+    /// Loads the image of every texture a material uses as its base colour into
+    /// `scene.textures`; returns, per glTF texture, its index there. A missing or
+    /// undecodable image gives a warning and no texture (the material factors alone are
+    /// used); an image outside the folders the scene may read from is an error.
+    fn load_textures(&self, scene: &mut Scene) -> Result<Vec<Option<u32>>, Error> {
+        let used: std::collections::BTreeSet<usize> = self
+            .document
+            .materials()
+            .filter_map(|m| m.pbr_metallic_roughness().base_color_texture())
+            .filter(|info| info.tex_coord() == 0)
+            .map(|info| info.texture().index())
+            .collect();
         let mut missing = Vec::new();
         // Textures sharing an image and wrap modes share one decoded copy.
         let mut loaded_images: std::collections::HashMap<(usize, Wrap, Wrap), Option<u32>> =
@@ -362,61 +416,62 @@ impl<'p> Document<'p> {
             gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
             gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
         };
-        let mut result = Vec::new();
-        for texture in self.document.textures() {
+        let mut result = vec![None; self.document.textures().len()];
+        for texture in self
+            .document
+            .textures()
+            .filter(|t| used.contains(&t.index()))
+        {
             let image = texture.source();
             let sampler = texture.sampler();
             let (wrap_s, wrap_t) = (wrap(sampler.wrap_s()), wrap(sampler.wrap_t()));
             let key = (image.index(), wrap_s, wrap_t);
             if let Some(&index) = loaded_images.get(&key) {
-                result.push(index);
+                result[texture.index()] = index;
                 continue;
             }
-            let loaded = match image.source() {
-                gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => Err(format!(
-                    "image \"{}\" is a data URI, which is not supported",
-                    truncate(uri)
-                )),
+            let name = format!("image {}", image.index());
+            let bytes = match image.source() {
                 gltf::image::Source::Uri { uri, .. } => {
-                    let path = base.join(percent_decode(uri));
-                    if path.exists() {
-                        Texture::load(&path, wrap_s, wrap_t).map_err(|e| e.to_string())
-                    } else {
-                        missing.push(uri.to_string());
-                        Err(String::new())
+                    match load_uri(
+                        self.path,
+                        self.resources,
+                        uri,
+                        MAX_IMAGE_FILE_BYTES,
+                        Cap::Refuse,
+                    ) {
+                        Ok(bytes) => Ok(bytes),
+                        Err(UriError::Missing) => {
+                            missing.push(validate::truncate(uri).to_string());
+                            loaded_images.insert(key, None);
+                            continue;
+                        }
+                        Err(UriError::Error(e @ Error::OutsideScene { .. })) => return Err(e),
+                        Err(UriError::Error(e)) => Err(e.to_string()),
+                        Err(UriError::Message(m)) => Err(format!("{name}: {m}")),
                     }
                 }
                 gltf::image::Source::View { view, .. } => {
-                    let buffer = &self.buffers[view.buffer().index()].0;
-                    let range = view.offset()..view.offset() + view.length();
-                    match buffer.get(range) {
-                        Some(bytes) => Texture::decode(
-                            bytes,
-                            &format!("image {}", image.index()),
-                            wrap_s,
-                            wrap_t,
-                        ),
-                        None => Err(format!("image {} lies outside its buffer", image.index())),
-                    }
+                    // Views are checked against their buffers when the file is opened.
+                    let buffer = &self.buffers[view.buffer().index()];
+                    Ok(buffer[view.offset()..view.offset() + view.length()].to_vec())
                 }
             };
-            let index = match loaded {
+            let index = match bytes.and_then(|b| Texture::decode(&b, &name, wrap_s, wrap_t)) {
                 Ok(t) => {
                     scene.textures.push(t);
                     Some(scene.textures.len() as u32 - 1)
                 }
                 Err(message) => {
-                    if !message.is_empty() {
-                        scene.warnings.push(format!(
-                            "{}: {message}; using the material factors",
-                            self.path.display()
-                        ));
-                    }
+                    scene.warnings.push(format!(
+                        "{}: {message}; using the material factors",
+                        self.path.display()
+                    ));
                     None
                 }
             };
             loaded_images.insert(key, index);
-            result.push(index);
+            result[texture.index()] = index;
         }
         if !missing.is_empty() {
             missing.sort();
@@ -428,12 +483,78 @@ impl<'p> Document<'p> {
                 missing.join(", ")
             ));
         }
-        result
+        Ok(result)
     }
 }
 
-fn truncate(s: &str) -> &str {
-    &s[..s.char_indices().nth(32).map_or(s.len(), |(i, _)| i)]
+/// Why a URI's bytes could not be had.
+enum UriError {
+    /// A relative file name that names no file.
+    Missing,
+    /// What is wrong with the URI itself.
+    Message(String),
+    /// The file could not be read.
+    Error(Error),
+}
+
+/// The bytes a glTF URI (§3.6.1.1, §3.8.1) names: a base64 `data:` URI, or a relative
+/// reference, percent-decoded and resolved against the file's folder within what
+/// `resources` allows. At most `cap` bytes are read.
+fn load_uri(
+    source: &Path,
+    resources: &Resources,
+    uri: &str,
+    cap: u64,
+    mode: Cap,
+) -> Result<Vec<u8>, UriError> {
+    use base64::Engine as _;
+    let shown = validate::truncate(uri);
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (_, data) = rest
+            .split_once(";base64,")
+            .ok_or_else(|| UriError::Message("a data URI that is not base64".into()))?;
+        // Four characters give three bytes: the decoded size is known before decoding.
+        if data.len() as u64 / 4 * 3 > cap.saturating_add(3) {
+            return Err(UriError::Message(format!(
+                "its data URI holds more than the {cap} bytes it may have"
+            )));
+        }
+        return base64::engine::general_purpose::STANDARD
+            .decode(data.trim_end())
+            .map_err(|e| UriError::Message(format!("its data URI is not valid base64: {e}")));
+    }
+    // A scheme (RFC 3986 §3.1: letters, digits, +, -, . before a colon) makes the URI
+    // absolute: file:, http: and their kind are not read.
+    if let Some((scheme, _)) = uri.split_once(':')
+        && !scheme.is_empty()
+        && scheme
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.'))
+    {
+        return Err(UriError::Message(format!(
+            "URI \"{shown}\" is absolute ({scheme}:); only relative file names and data URIs are read"
+        )));
+    }
+    let name = percent_decode(uri).ok_or_else(|| {
+        UriError::Message(format!(
+            "URI \"{shown}\" has a bad %-escape or is not UTF-8"
+        ))
+    })?;
+    let base = source.parent().unwrap_or(Path::new("."));
+    let path = base.join(name);
+    if std::fs::symlink_metadata(&path).is_err_and(|e| e.kind() == std::io::ErrorKind::NotFound) {
+        return Err(UriError::Missing);
+    }
+    match mode {
+        Cap::Refuse => resources.read(source, &path, cap),
+        Cap::Truncate => resources.read_prefix(source, &path, cap),
+    }
+    .map_err(UriError::Error)
+}
+
+/// The first line of a message from a library, without trailing blanks.
+fn one_line(message: &str) -> &str {
+    message.lines().next().unwrap_or("").trim_end()
 }
 
 /// Triangle index triples for a primitive mode, or `None` for points and lines.
@@ -465,22 +586,24 @@ fn triangles(mode: Mode, indices: &[u32]) -> Option<Vec<[u32; 3]>> {
     }
 }
 
-/// Decodes `%XX` escapes of a relative URI into a file name.
-fn percent_decode(uri: &str) -> String {
+/// Decodes the `%XX` escapes of a relative URI into a file name; `None` for an escape
+/// that is not two hex digits or a result that is not UTF-8.
+fn percent_decode(uri: &str) -> Option<String> {
     let bytes = uri.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).unwrap_or("");
-            if let Ok(v) = u8::from_str_radix(hex, 16) {
-                out.push(v);
-                i += 3;
-                continue;
+        if bytes[i] == b'%' {
+            let hex = bytes.get(i + 1..i + 3)?;
+            if !hex.iter().all(u8::is_ascii_hexdigit) {
+                return None;
             }
+            out.push(u8::from_str_radix(std::str::from_utf8(hex).ok()?, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
         }
-        out.push(bytes[i]);
-        i += 1;
     }
-    String::from_utf8_lossy(&out).into_owned()
+    String::from_utf8(out).ok()
 }
