@@ -4,6 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::units::human_bytes;
+
 /// Everything that can go wrong between a scene file and an image.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -34,18 +36,22 @@ pub enum Error {
     /// A render setting is out of range: `message` starts with the value given.
     #[error("{setting} {message}")]
     Setting { setting: Setting, message: String },
-    /// The frame buffer and the BVH would need more host memory than
-    /// [`RenderOptions::max_memory`](crate::RenderOptions::max_memory) allows.
+    /// The frame buffer, the BVH and the textures would need more host memory than
+    /// [`RenderOptions::max_memory`](crate::RenderOptions::max_memory) allows, or than the
+    /// process has available.
     #[error(
-        "the frame buffer ({frame_mib} MiB for {pixels} pixels) and the BVH ({bvh_mib} MiB for {triangles} triangles) need about {total_mib} MiB, more than the limit of {limit_mib} MiB"
+        "{estimate} need about {}, more than {}",
+        human_bytes(estimate.total()),
+        match cap {
+            MemoryCap::MaxMemory => format!("the limit of {}", human_bytes(*limit)),
+            MemoryCap::Available => format!("the {} of memory available", human_bytes(*limit)),
+        }
     )]
     MemoryLimit {
-        frame_mib: u64,
-        pixels: u64,
-        bvh_mib: u64,
-        triangles: usize,
-        total_mib: u64,
-        limit_mib: u64,
+        estimate: MemoryEstimate,
+        /// The limit, in bytes.
+        limit: u64,
+        cap: MemoryCap,
     },
     /// Any other impossible parameter (a zero size, a frame buffer too large, ...).
     #[error("{0}")]
@@ -61,6 +67,48 @@ pub enum Error {
     /// The Vulkan backend could not start or failed while rendering.
     #[error("Vulkan: {0}")]
     Gpu(String),
+}
+
+/// What a render is estimated to need in host memory, before anything is allocated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MemoryEstimate {
+    pub frame_bytes: u64,
+    pub pixels: u64,
+    pub bvh_bytes: u64,
+    pub triangles: u64,
+    pub texture_bytes: u64,
+    pub texels: u64,
+}
+
+impl MemoryEstimate {
+    pub fn total(&self) -> u64 {
+        self.frame_bytes + self.bvh_bytes + self.texture_bytes
+    }
+}
+
+impl std::fmt::Display for MemoryEstimate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the frame buffer ({} for {} pixels), the BVH ({} for {} triangles) and the textures ({} for {} texels)",
+            human_bytes(self.frame_bytes),
+            self.pixels,
+            human_bytes(self.bvh_bytes),
+            self.triangles,
+            human_bytes(self.texture_bytes),
+            self.texels
+        )
+    }
+}
+
+/// Which limit an [`Error::MemoryLimit`] met.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MemoryCap {
+    /// [`RenderOptions::max_memory`](crate::RenderOptions::max_memory).
+    MaxMemory,
+    /// What the process has available: free memory, its cgroup's limit or its
+    /// address-space limit, whichever is least.
+    Available,
 }
 
 /// A render setting an [`Error::Setting`] is about: a field of

@@ -1,12 +1,12 @@
 //! The linear frame buffer and its encoding to files.
 
-use std::io::Write;
 use std::path::Path;
 
 use glam::Vec3;
 use image::ImageEncoder;
 
 use crate::error::Error;
+pub use crate::output::write_atomically;
 
 /// A linear-RGB image, row-major from the top-left pixel.
 #[derive(Clone, Debug, PartialEq)]
@@ -68,24 +68,64 @@ pub enum OutputFormat {
 
 impl OutputFormat {
     /// The format for `path`'s extension (`.png`, `.exr`, `.hdr`) and a PNG bit depth.
+    /// A bit depth other than 8 (the default) is refused for EXR and HDR, which hold
+    /// floating-point values, as is any other extension: the format always follows the
+    /// extension.
     pub fn for_path(path: &Path, png_bit_depth: u8) -> Result<OutputFormat, Error> {
-        let extension = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        match (extension.as_deref(), png_bit_depth) {
+        match (extension(path).as_deref(), png_bit_depth) {
             (Some("png"), 8) => Ok(OutputFormat::Png8),
             (Some("png"), 16) => Ok(OutputFormat::Png16),
-            (Some("png"), d) => Err(Error::Parameter(format!(
-                "--bit-depth {d}: a PNG has 8 or 16 bits per channel"
-            ))),
-            (Some("exr"), _) => Ok(OutputFormat::Exr),
-            (Some("hdr"), _) => Ok(OutputFormat::Hdr),
+            (Some("png"), d) => Err(Error::scene(
+                path,
+                format!("--bit-depth {d}: a PNG has 8 or 16 bits per channel"),
+            )),
+            (Some("exr"), 8) => Ok(OutputFormat::Exr),
+            (Some("hdr"), 8) => Ok(OutputFormat::Hdr),
+            (Some(float @ ("exr" | "hdr")), d) => Err(Error::scene(
+                path,
+                format!(
+                    "--bit-depth {d} is for PNG outputs; a .{float} file holds floating-point values"
+                ),
+            )),
             _ => Err(Error::scene(
                 path,
                 "unknown image format (expected .png, .exr or .hdr)",
             )),
         }
+    }
+
+    /// The format in words, for messages.
+    fn name(self) -> &'static str {
+        match self {
+            OutputFormat::Png8 => "8-bit PNG",
+            OutputFormat::Png16 => "16-bit PNG",
+            OutputFormat::Exr => "OpenEXR image",
+            OutputFormat::Hdr => "Radiance HDR image",
+        }
+    }
+
+    /// The bit depth [`OutputFormat::for_path`] takes for this format.
+    fn png_bit_depth(self) -> u8 {
+        if self == OutputFormat::Png16 { 16 } else { 8 }
+    }
+}
+
+/// `path`'s extension, lower case.
+fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+}
+
+/// Refuses `path` unless its extension is `.png`: for the outputs that are PNGs whatever
+/// they are asked for (a merged frame, a heat map), before any work is done.
+pub fn require_png_extension(path: &Path) -> Result<(), Error> {
+    match extension(path).as_deref() {
+        Some("png") => Ok(()),
+        _ => Err(Error::scene(
+            path,
+            "this output is a PNG: its name must end in .png",
+        )),
     }
 }
 
@@ -97,12 +137,21 @@ pub fn write_image(
     srgb: bool,
     format: OutputFormat,
 ) -> Result<(), Error> {
+    if OutputFormat::for_path(path, format.png_bit_depth())? != format {
+        return Err(Error::scene(
+            path,
+            format!(
+                "its extension does not ask for the {} being written",
+                format.name()
+            ),
+        ));
+    }
     let encode_error =
         |e: image::ImageError| Error::scene(path, format!("cannot encode image: {e}"));
     let mut encoded = Vec::new();
     match format {
         OutputFormat::Png8 | OutputFormat::Png16 => {
-            let depth = if format == OutputFormat::Png16 { 16 } else { 8 };
+            let depth = format.png_bit_depth();
             let samples = png_samples(image, srgb, depth);
             return write_png_samples(path, image.width, image.height, depth, &samples, None);
         }
@@ -171,8 +220,8 @@ pub fn png_samples(image: &Image, srgb: bool, bit_depth: u8) -> Vec<u8> {
 }
 
 /// Encodes RGB `samples` (as [`png_samples`] lays them out) as a PNG of `bit_depth`, with
-/// an optional `tEXt` chunk `(keyword, text)`, and writes it atomically. Every PNG the
-/// renderer writes goes through here.
+/// an optional `tEXt` chunk `(keyword, text)`, and writes it atomically to `path`, which
+/// must end in `.png`. Every PNG the renderer writes goes through here.
 pub fn write_png_samples(
     path: &Path,
     width: u32,
@@ -181,6 +230,7 @@ pub fn write_png_samples(
     samples: &[u8],
     text: Option<(&str, String)>,
 ) -> Result<(), Error> {
+    require_png_extension(path)?;
     let fail = |e: png::EncodingError| Error::scene(path, format!("cannot encode PNG: {e}"));
     let mut bytes = Vec::new();
     {
@@ -201,32 +251,6 @@ pub fn write_png_samples(
         writer.finish().map_err(fail)?;
     }
     write_atomically(path, &bytes)
-}
-
-/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::scene(path, "not a file name"))?;
-    let temporary = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut file = std::fs::File::create(&temporary)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        std::fs::rename(&temporary, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        Error::io(path, e)
-    })
 }
 
 /// Reads an 8-bit RGB PNG (as written by [`write_png`]), for comparisons.

@@ -5,20 +5,15 @@ mod cli;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    let args = match cli::Args::try_parse() {
-        Ok(args) => args,
-        Err(e) if !e.use_stderr() => e.exit(), // --help and --version
-        Err(e) => {
-            // clap's first line names the argument and the problem; the usage that
-            // follows it would break the one-line rule for errors.
-            let message = e.to_string();
-            eprintln!(
-                "{}",
-                message.lines().next().unwrap_or("error: invalid arguments")
-            );
-            return std::process::ExitCode::from(2);
-        }
-    };
+    // Usage errors print whole, as clap words them (the argument, what is wrong, a
+    // suggestion or the valid values, the usage line), and exit 2; the one-line rule is
+    // for errors of the run itself.
+    let args = cli::Args::parse();
+    // Ctrl-C and `kill` leave no temporary file behind, and a write past `ulimit -f` is
+    // an error message rather than a SIGXFSZ.
+    if let Err(e) = specula::output::clean_up_on_signals() {
+        eprintln!("warning: cannot handle signals: {e}");
+    }
     match cli::run(args) {
         Ok(code) => code,
         Err(e) => {

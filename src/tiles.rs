@@ -9,8 +9,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
-use crate::image_io::{Image, png_samples, write_png_samples};
-use crate::prepare::{Crop, PreparedScene};
+use crate::image_io::{Image, png_samples, require_png_extension, write_png_samples};
+use crate::prepare::{Crop, MAX_PIXELS, PreparedScene};
+use crate::scene::read_regular_file;
 
 /// The `tEXt` keyword of the metadata.
 pub const TEXT_KEYWORD: &str = "specula";
@@ -77,6 +78,45 @@ pub fn write_png(path: &Path, image: &Image, info: &TileInfo) -> Result<(), Erro
     )
 }
 
+/// Largest piece file read: the PNG of a [`MAX_PIXELS`] frame at 16 bits holds at most 7
+/// bytes a pixel before compression (6 of samples, and a filter byte a row, which a
+/// one-pixel-wide frame has for every pixel), and deflate's stored blocks add a few bytes
+/// every 64 KiB.
+pub const MAX_PIECE_FILE_BYTES: u64 = 8 * MAX_PIXELS;
+
+impl TileInfo {
+    /// Bytes a pixel of its samples takes.
+    fn bytes_per_pixel(&self) -> usize {
+        3 * (self.bit_depth as usize / 8)
+    }
+
+    /// Checks the record on its own: a frame the renderer could have rendered, a
+    /// non-empty crop inside it, a PNG bit depth. The message speaks of the record.
+    fn check(&self) -> Result<(), String> {
+        let (w, h) = (self.frame_width, self.frame_height);
+        let pixels = w as u64 * h as u64;
+        if pixels == 0 || pixels > MAX_PIXELS {
+            return Err(format!(
+                "its specula metadata gives a {w}x{h} frame; a frame has 1 to {MAX_PIXELS} pixels"
+            ));
+        }
+        let c = self.crop;
+        if c.x0 >= c.x1 || c.y0 >= c.y1 || c.x1 > w || c.y1 > h {
+            return Err(format!(
+                "its specula metadata gives the crop {},{},{},{}, not a non-empty rectangle inside the {w}x{h} frame",
+                c.x0, c.y0, c.x1, c.y1
+            ));
+        }
+        if !matches!(self.bit_depth, 8 | 16) {
+            return Err(format!(
+                "its specula metadata gives bit depth {}; a piece has 8 or 16 bits per channel",
+                self.bit_depth
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A PNG written by the renderer: its metadata and its raw samples (big-endian for 16
 /// bits), row by row.
 pub struct Piece {
@@ -84,9 +124,38 @@ pub struct Piece {
     pub samples: Vec<u8>,
 }
 
-/// Reads a PNG the renderer wrote, with its metadata.
+impl Piece {
+    /// Checks the record (as [`read_piece`] does) and that the samples are as many as
+    /// its crop needs, so that [`merge`] can index them.
+    fn check(&self) -> Result<(), String> {
+        self.info.check()?;
+        let c = self.info.crop;
+        let expected = c.width() as u64 * c.height() as u64 * self.info.bytes_per_pixel() as u64;
+        if self.samples.len() as u64 != expected {
+            return Err(format!(
+                "has {} bytes of samples where its crop needs {expected}",
+                self.samples.len()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A zeroed buffer of `len` elements, or `None` where the memory cannot be had.
+fn try_zeroed<T: Clone + Default>(len: u64) -> Option<Vec<T>> {
+    let len = usize::try_from(len).ok()?;
+    let mut buffer = Vec::new();
+    buffer.try_reserve_exact(len).ok()?;
+    buffer.resize(len, T::default());
+    Some(buffer)
+}
+
+/// Reads a PNG the renderer wrote, with its metadata: a regular file of at most
+/// [`MAX_PIECE_FILE_BYTES`], whose record is checked on its own and against the PNG (an
+/// RGB image of the record's bit depth and its crop's size) before the samples are
+/// decoded.
 pub fn read_piece(path: &Path) -> Result<Piece, Error> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_regular_file(path, MAX_PIECE_FILE_BYTES)?;
     let fail = |m: String| Error::scene(path, m);
     let mut reader = png::Decoder::new(Cursor::new(bytes))
         .read_info()
@@ -100,31 +169,76 @@ pub fn read_piece(path: &Path) -> Result<Piece, Error> {
         .ok_or_else(|| fail("not a Specula render (no specula metadata)".into()))?;
     let info: TileInfo = serde_json::from_str(&text)
         .map_err(|e| fail(format!("malformed specula metadata: {e}")))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| fail("image too large".into()))?;
-    let mut samples = vec![0; size];
-    let frame = reader
+    info.check().map_err(fail)?;
+    let (color, depth) = reader.output_color_type();
+    if color != png::ColorType::Rgb {
+        let kind = match color {
+            png::ColorType::Grayscale => "grayscale",
+            png::ColorType::GrayscaleAlpha => "grayscale and alpha",
+            png::ColorType::Indexed => "palette",
+            png::ColorType::Rgba => "RGBA",
+            png::ColorType::Rgb => "RGB",
+        };
+        return Err(fail(format!("is a {kind} PNG; a piece is an RGB one")));
+    }
+    if depth as u8 != info.bit_depth {
+        return Err(fail(format!(
+            "has {}-bit samples but its specula metadata says {}",
+            depth as u8, info.bit_depth
+        )));
+    }
+    let (width, height) = (reader.info().width, reader.info().height);
+    let c = info.crop;
+    if (width, height) != (c.width(), c.height()) {
+        return Err(fail(format!(
+            "is {width}x{height} pixels but its crop {},{},{},{} is {}x{}",
+            c.x0,
+            c.y0,
+            c.x1,
+            c.y1,
+            c.width(),
+            c.height()
+        )));
+    }
+    let size = width as u64 * height as u64 * info.bytes_per_pixel() as u64;
+    if reader.output_buffer_size().map(|s| s as u64) != Some(size) {
+        return Err(fail("its samples are not laid out as RGB rows".into()));
+    }
+    let mut samples = try_zeroed(size)
+        .ok_or_else(|| fail(format!("its {width}x{height} samples do not fit in memory")))?;
+    reader
         .next_frame(&mut samples)
         .map_err(|e| fail(format!("cannot decode PNG: {e}")))?;
-    if frame.width != info.crop.width() || frame.height != info.crop.height() {
-        return Err(fail("its size does not match its crop".into()));
-    }
-    samples.truncate(frame.buffer_size());
     Ok(Piece { info, samples })
 }
 
-/// Puts pieces of one frame together into `output`. They must come from the same scene,
-/// settings, encoding and backend, and cover the frame exactly once.
+/// Puts pieces of one frame together into `output`, a `.png`. They must come from the
+/// same scene, settings, encoding and backend, and cover the frame exactly once.
 pub fn merge(pieces: &[(&Path, Piece)], output: &Path) -> Result<(), Error> {
+    require_png_extension(output)?;
     let (first_path, first) = pieces
         .first()
         .ok_or_else(|| Error::Parameter("merge needs at least one piece".into()))?;
+    for (path, piece) in pieces {
+        piece.check().map_err(|m| Error::scene(path, m))?;
+    }
     let frame = &first.info;
     let (w, h) = (frame.frame_width as usize, frame.frame_height as usize);
-    let bytes_per_pixel = 3 * (frame.bit_depth as usize / 8);
-    let mut merged = vec![0u8; w * h * bytes_per_pixel];
-    let mut covered = vec![false; w * h];
+    let bytes_per_pixel = frame.bytes_per_pixel();
+    // At most MAX_PIXELS pixels of 6 bytes, checked above: no product overflows.
+    let pixels = frame.frame_width as u64 * frame.frame_height as u64;
+    let out_of_memory = || {
+        Error::scene(
+            output,
+            format!(
+                "the {w}x{h} frame needs {} of memory to merge, more than can be had",
+                crate::units::human_bytes(pixels * (bytes_per_pixel as u64 + 1))
+            ),
+        )
+    };
+    let mut merged: Vec<u8> =
+        try_zeroed(pixels * bytes_per_pixel as u64).ok_or_else(out_of_memory)?;
+    let mut covered: Vec<bool> = try_zeroed(pixels).ok_or_else(out_of_memory)?;
     for (path, piece) in pieces {
         let info = &piece.info;
         let same = info.scene_hash == frame.scene_hash

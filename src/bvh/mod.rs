@@ -4,6 +4,7 @@
 //! eight-wide tree the GPU traverses ([`GpuWideNode`], collapsed in [`wide`]).
 
 pub mod eight;
+mod median;
 pub mod wide;
 
 #[cfg(test)]
@@ -165,7 +166,7 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
         return Ok(FlatBvh::default());
     }
     let params = preset.resolve(triangles.len()).params();
-    let (bvh, wide_tree) = if params.pre_split {
+    let quality_tree = if params.pre_split {
         // Spatial splits clip the triangles themselves, in each of the two builds.
         let tris: Vec<Triangle> = triangles
             .iter()
@@ -175,21 +176,23 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
                 v2: t[2].into(),
             })
             .collect();
-        let wide_params = BvhBuildParams {
-            max_prims_per_leaf: WIDE_LEAF_TRIANGLES,
-            ..params
-        };
         let bvh = build_bvh2_from_tris(&tris, params, &mut Duration::default());
-        let wide_tree = wide.then(|| {
-            timed_wide(|| {
-                wide_bvh(build_cwbvh_from_tris(
-                    &tris,
-                    wide_params,
-                    &mut Duration::default(),
-                ))
-            })
-        });
-        (bvh, wide_tree)
+        (median::depth(&bvh) <= MAX_BVH_DEPTH).then(|| {
+            let wide_params = BvhBuildParams {
+                max_prims_per_leaf: WIDE_LEAF_TRIANGLES,
+                ..params
+            };
+            let wide_tree = wide.then(|| {
+                timed_wide(|| {
+                    wide_bvh(build_cwbvh_from_tris(
+                        &tris,
+                        wide_params,
+                        &mut Duration::default(),
+                    ))
+                })
+            });
+            (bvh, wide_tree)
+        })
     } else {
         // obvhs's build_bvh2, with the wide tree converted from its binary tree of one
         // triangle a leaf before the leaves are collapsed. Only the boxes matter: it
@@ -202,22 +205,36 @@ pub fn build(triangles: &[[Vec3; 3]], preset: BvhPreset, wide: bool) -> Result<F
             params.sort_precision,
             params.search_depth_threshold,
         );
-        let mut reinsertion = ReinsertionOptimizer::default();
-        reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
+        (median::depth(&bvh) <= MAX_BVH_DEPTH).then(|| {
+            let mut reinsertion = ReinsertionOptimizer::default();
+            reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
+            let wide_tree = wide.then(|| timed_wide(|| wide::collapse(&bvh, WIDE_LEAF_TRIANGLES)));
+            collapse(
+                &mut bvh,
+                params.max_prims_per_leaf.clamp(1, 255),
+                params.collapse_traversal_cost,
+            );
+            reinsertion.run(
+                &mut bvh,
+                params.reinsertion_batch_ratio
+                    * params.post_collapse_reinsertion_batch_ratio_multiplier,
+                None,
+            );
+            (bvh, wide_tree)
+        })
+    };
+    // A chain too deep to traverse (copies the builders cannot separate): the median
+    // split's tree instead, collapsed alike but not reinserted, which could chain it again.
+    let (bvh, wide_tree) = quality_tree.unwrap_or_else(|| {
+        let mut bvh = median::median_split(triangles);
         let wide_tree = wide.then(|| timed_wide(|| wide::collapse(&bvh, WIDE_LEAF_TRIANGLES)));
         collapse(
             &mut bvh,
             params.max_prims_per_leaf.clamp(1, 255),
             params.collapse_traversal_cost,
         );
-        reinsertion.run(
-            &mut bvh,
-            params.reinsertion_batch_ratio
-                * params.post_collapse_reinsertion_batch_ratio_multiplier,
-            None,
-        );
         (bvh, wide_tree)
-    };
+    });
     let (wide, wide_time) = wide_tree.unwrap_or_default();
 
     let nodes: Vec<BvhNode> = bvh

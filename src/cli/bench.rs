@@ -132,7 +132,7 @@ pub(super) fn bench(args: BenchArgs) -> Result<()> {
     }
     let mut rows = Vec::new();
     for path in &scenes {
-        let scene = load_scene(Some(path), None, &args.allow_path)?;
+        let scene = load_scene(Some(path), None, &args.allow_path, None)?;
         let prepared = prepare(
             &scene,
             &RenderOptions {

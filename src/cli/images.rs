@@ -20,6 +20,9 @@ pub(super) fn diff(
         eprintln!("error: {message}");
         ExitCode::from(2)
     };
+    if let Some(Err(e)) = heatmap.map(image_io::require_png_extension) {
+        return fail(e.to_string());
+    }
     if !(threshold >= 0.0 && (0.0..=1.0).contains(&allow)) {
         return fail(format!(
             "--threshold {threshold} must be at least 0 and --allow {allow} between 0 and 1"
@@ -62,11 +65,24 @@ pub(super) fn diff(
     }
 }
 
+/// `specula merge`: every piece is read and checked, and each bad one reported on a line
+/// of its own, the last as the command's error.
 pub(super) fn merge(paths: &[PathBuf], output: &Path) -> Result<()> {
-    let pieces = paths
-        .iter()
-        .map(|p| Ok((p.as_path(), tiles::read_piece(p)?)))
-        .collect::<Result<Vec<_>>>()?;
+    image_io::require_png_extension(output)?;
+    let mut pieces = Vec::with_capacity(paths.len());
+    let mut bad = Vec::new();
+    for path in paths {
+        match tiles::read_piece(path) {
+            Ok(piece) => pieces.push((path.as_path(), piece)),
+            Err(e) => bad.push(e),
+        }
+    }
+    if let Some(last) = bad.pop() {
+        for e in bad {
+            eprintln!("error: {e}");
+        }
+        return Err(last.into());
+    }
     tiles::merge(&pieces, output)?;
     eprintln!("{}: merged {} pieces", output.display(), pieces.len());
     Ok(())

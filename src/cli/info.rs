@@ -41,7 +41,7 @@ pub(super) fn devices() -> Result<()> {
 }
 
 pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf]) -> Result<()> {
-    let scene = load_scene(Some(path), None, allowed)?;
+    let scene = load_scene(Some(path), None, allowed, None)?;
     let start = Instant::now();
     let prepared = prepare(
         &scene,

@@ -33,6 +33,7 @@ use specula::BvhPreset;
 use specula::Scene;
 use specula::bench::{BenchBackend, Workload};
 use specula::scene::{self, ShadingMode};
+use specula::units::human_bytes;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -232,8 +233,37 @@ pub fn error_message(error: &anyhow::Error) -> String {
             Some(e) => library_error(e),
             None => cause.to_string(),
         })
+        .map(|part| shortened(&part.replace('\n', " ")))
         .collect::<Vec<_>>()
         .join(": ")
+}
+
+/// Longest part of an error message: a cause that quotes its input (an unknown key, a
+/// value) is cut there, so that a huge input is not echoed whole.
+const MAX_CAUSE_CHARS: usize = 400;
+
+fn shortened(text: &str) -> String {
+    match text.char_indices().nth(MAX_CAUSE_CHARS) {
+        Some((end, _)) => format!("{}…", &text[..end]),
+        None => text.to_string(),
+    }
+}
+
+/// Maps a library error of preparing or rendering `scene` to one that names the scene
+/// file, unless the error names a file of its own.
+fn about_scene(scene: Option<&Path>) -> impl Fn(specula::Error) -> anyhow::Error + '_ {
+    move |error| match error {
+        specula::Error::Scene { .. }
+        | specula::Error::OutsideScene { .. }
+        | specula::Error::Io { .. } => error.into(),
+        other => {
+            let name = match scene.filter(|p| p.as_os_str() != "default") {
+                Some(path) => path.display().to_string(),
+                None => "the default scene".to_string(),
+            };
+            anyhow::Error::new(other).context(name)
+        }
+    }
 }
 
 /// A library error as the command line words it.
@@ -250,14 +280,13 @@ fn library_error(error: &specula::Error) -> String {
             format!("{flag} {message}")
         }
         Error::MemoryLimit {
-            frame_mib,
-            pixels,
-            bvh_mib,
-            triangles,
-            total_mib,
-            limit_mib,
+            estimate,
+            limit,
+            cap: specula::MemoryCap::MaxMemory,
         } => format!(
-            "the frame buffer ({frame_mib} MiB for {pixels} pixels) and the BVH ({bvh_mib} MiB for {triangles} triangles) need about {total_mib} MiB, more than --max-memory {limit_mib} MiB"
+            "{estimate} need about {}, more than --max-memory {}",
+            human_bytes(estimate.total()),
+            human_bytes(*limit)
         ),
         Error::TooLargeForDevice(message) => format!("{message}; use --backend cpu"),
         Error::OutsideScene { .. } => {
@@ -300,7 +329,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
 
 /// Loads the scene at `path`: the built-in default scene when there is none or it is
 /// `default`, as `specula bench` names it.
-fn load_scene(path: Option<&Path>, camera: Option<usize>, allowed: &[PathBuf]) -> Result<Scene> {
+fn load_scene(
+    path: Option<&Path>,
+    camera: Option<usize>,
+    allowed: &[PathBuf],
+    max_memory: Option<u64>,
+) -> Result<Scene> {
     let scene = match path.filter(|p| p.as_os_str() != "default") {
         None => {
             if camera.is_some() {
@@ -325,6 +359,7 @@ fn load_scene(path: Option<&Path>, camera: Option<usize>, allowed: &[PathBuf]) -
             let options = scene::LoadOptions {
                 allowed_folders: allowed.to_vec(),
                 camera,
+                max_memory,
             };
             Scene::load_with(path, &options)?
         }

@@ -14,7 +14,7 @@ use specula::scene::ShadingMode;
 use specula::tiles::{self, TileInfo};
 use specula::{Backend, Crop, Engine, RenderOptions, RenderStats, image_io};
 
-use super::{Choice, choice, load_scene};
+use super::{Choice, about_scene, choice, load_scene};
 
 #[derive(Debug, clap::Args)]
 pub(crate) struct RenderArgs {
@@ -117,7 +117,12 @@ impl Choice for Aov {
 
 pub(super) fn render(args: RenderArgs) -> Result<()> {
     let format = image_io::OutputFormat::for_path(&args.output, args.bit_depth)?;
-    let scene = load_scene(args.scene.as_deref(), args.camera, &args.allow_path)?;
+    let scene = load_scene(
+        args.scene.as_deref(),
+        args.camera,
+        &args.allow_path,
+        args.max_memory,
+    )?;
     let mut options = RenderOptions {
         width: args.width,
         height: args.height,
@@ -142,7 +147,9 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
     if let Some(reason) = engine.fallback() {
         eprintln!("warning: rendering on the CPU: {reason}");
     }
-    let prepared = engine.prepare(&scene, &options)?;
+    let prepared = engine
+        .prepare(&scene, &options)
+        .map_err(about_scene(args.scene.as_deref()))?;
     let srgb = if args.srgb {
         true
     } else if args.linear {
@@ -166,7 +173,8 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
         }
     };
     let mut rendered = engine
-        .render_outputs(&prepared, &outputs, &progress)?
+        .render_outputs(&prepared, &outputs, &progress)
+        .map_err(about_scene(args.scene.as_deref()))?
         .into_iter();
     if let Some(bar) = bar {
         bar.finish_and_clear();

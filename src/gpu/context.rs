@@ -13,6 +13,7 @@ use super::device::{self, DeviceInfo, DeviceSelector};
 use super::texels::TexelBuffers;
 use super::vk_error;
 use crate::error::Error;
+use crate::units::human_bytes;
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -96,7 +97,25 @@ pub struct Context {
     _owner: InstanceOwner,
 }
 
+/// Address space a Vulkan driver may need before its first pipeline is built: lavapipe
+/// maps its JIT's and its threads' memory up front, and under a lower `RLIMIT_AS` it
+/// crashes or hangs inside `vkCreateComputePipelines` instead of returning an error
+/// (docs/performance.md has the floor measured). Refused first, with the numbers.
+pub const MIN_ADDRESS_SPACE: u64 = 1536 << 20;
+
+fn check_address_space() -> Result<(), Error> {
+    match crate::memory::address_space_limit() {
+        Some(limit) if limit < MIN_ADDRESS_SPACE => Err(Error::Gpu(format!(
+            "the driver needs about {} of address space, and this process may map only {} (its RLIMIT_AS, `ulimit -v`)",
+            human_bytes(MIN_ADDRESS_SPACE),
+            human_bytes(limit)
+        ))),
+        _ => Ok(()),
+    }
+}
+
 fn load_entry() -> Result<ash::Entry, Error> {
+    check_address_space()?;
     // SAFETY: loading the Vulkan loader library runs its initialisers; the loader is
     // designed to be loaded this way and we keep `Entry` alive as long as any object.
     unsafe { ash::Entry::load() }.map_err(|e| {

@@ -16,7 +16,7 @@ use crate::error::Error;
 use crate::scene::{Scene, ShadingMode};
 use convert::{frame, gpu_light, gpu_textures, shading_constant, wide_slots};
 
-pub use options::{Crop, RenderOptions};
+pub use options::{Crop, MAX_PIXELS, RenderOptions};
 
 /// The scene as flat, GPU-ready arrays.
 #[derive(Clone, Debug, Default)]

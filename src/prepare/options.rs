@@ -3,8 +3,9 @@
 
 use crate::abi::MAX_RAY_DEPTH;
 use crate::bvh::BvhPreset;
-use crate::error::{Error, Setting};
-use crate::scene::{Scene, ShadingMode};
+use crate::error::{Error, MemoryCap, MemoryEstimate, Setting};
+use crate::scene::{BYTES_PER_TRIANGLE, Scene, ShadingMode};
+use crate::units::human_bytes;
 
 /// A rectangle of the frame, in pixels: columns `x0..x1`, rows `y0..y1`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -77,11 +78,8 @@ pub struct RenderOptions {
 /// Host bytes a pixel of the frame takes: the linear buffer (12), the GPU read-back
 /// (16) and the encoded image (up to 8).
 pub const FRAME_BYTES_PER_PIXEL: u64 = 36;
-/// Host bytes a triangle takes while the BVH is built and flattened (the loaded mesh,
-/// obvhs's boxes, sort keys and nodes, then our triangle, index and node arrays): the
-/// peak RSS growth of `specula info` on the million-triangle sample, rounded up
-/// (docs/performance.md).
-pub const BVH_BYTES_PER_TRIANGLE: u64 = 300;
+/// Host bytes a texel takes once prepared: the RGBA copy both backends read.
+pub const PREPARED_BYTES_PER_TEXEL: u64 = 16;
 
 /// Largest frame buffer, in pixels, any backend accepts (a 32k × 32k image).
 pub const MAX_PIXELS: u64 = 1 << 30;
@@ -134,20 +132,26 @@ impl Settings {
             ));
         }
 
-        if let Some(limit) = options.max_memory {
-            let pixels = crop.width() as u64 * crop.height() as u64;
-            let frame_bytes = pixels * FRAME_BYTES_PER_PIXEL;
-            let bvh_bytes = scene.triangle_count() as u64 * BVH_BYTES_PER_TRIANGLE;
-            if frame_bytes + bvh_bytes > limit {
-                return Err(Error::MemoryLimit {
-                    frame_mib: frame_bytes >> 20,
-                    pixels,
-                    bvh_mib: bvh_bytes >> 20,
-                    triangles: scene.triangle_count(),
-                    total_mib: (frame_bytes + bvh_bytes) >> 20,
-                    limit_mib: limit >> 20,
-                });
-            }
+        let pixels = crop.width() as u64 * crop.height() as u64;
+        let estimate = MemoryEstimate {
+            frame_bytes: pixels * FRAME_BYTES_PER_PIXEL,
+            pixels,
+            bvh_bytes: scene.triangle_count() as u64 * BYTES_PER_TRIANGLE,
+            triangles: scene.triangle_count() as u64,
+            texture_bytes: scene.texel_count() * PREPARED_BYTES_PER_TEXEL,
+            texels: scene.texel_count(),
+        };
+        let (limit, cap) = match (options.max_memory, crate::memory::available()) {
+            (Some(set), Some(free)) if free < set => (Some(free), MemoryCap::Available),
+            (Some(set), _) => (Some(set), MemoryCap::MaxMemory),
+            (None, free) => (free, MemoryCap::Available),
+        };
+        if let Some(limit) = limit.filter(|&l| estimate.total() > l) {
+            return Err(Error::MemoryLimit {
+                estimate,
+                limit,
+                cap,
+            });
         }
         Ok(Settings {
             width,
@@ -174,20 +178,12 @@ pub fn check_frame_size(width: u32, height: u32) -> Result<(), Error> {
     }
     // The linear frame buffer (12 bytes a pixel) and the encoded image (up to 8).
     let bytes = pixels * 20;
-    if let Some(available) = available_memory().filter(|&a| bytes > a) {
+    if let Some(available) = crate::memory::available().filter(|&a| bytes > a) {
         return Err(Error::Parameter(format!(
-            "image size {width}x{height} needs {} MiB of frame buffer, more than the {} MiB of memory available",
-            bytes >> 20,
-            available >> 20
+            "image size {width}x{height} needs {} of frame buffer, more than the {} of memory available",
+            human_bytes(bytes),
+            human_bytes(available)
         )));
     }
     Ok(())
-}
-
-/// `MemAvailable` from `/proc/meminfo`, where there is one.
-fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
 }

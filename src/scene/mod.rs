@@ -15,7 +15,11 @@ use glam::{Vec2, Vec3};
 
 use crate::error::Error;
 use resources::Resources;
-pub use resources::{MAX_IMAGE_FILE_BYTES, MAX_SCENE_FILE_BYTES};
+pub(crate) use resources::read_regular_file;
+pub use resources::{
+    BYTES_PER_TRIANGLE, LOADED_BYTES_PER_TEXEL, LOADED_BYTES_PER_VERTEX, MAX_IMAGE_FILE_BYTES,
+    MAX_SCENE_FILE_BYTES,
+};
 
 /// How [`Scene::load_with`] reads a scene file.
 #[derive(Clone, Debug, Default)]
@@ -27,6 +31,10 @@ pub struct LoadOptions {
     /// For a glTF scene, the camera to view it through (an index into its `cameras`);
     /// the first camera a node uses when `None`.
     pub camera: Option<usize>,
+    /// Refuse, before decoding or expanding it, a scene whose textures and meshes would
+    /// take more host memory than this many bytes (and always one that would take more
+    /// than the process has available).
+    pub max_memory: Option<u64>,
 }
 
 /// Largest texture side, in texels: what Vulkan devices commonly allow for a 2D image.
@@ -166,6 +174,14 @@ pub enum Wrap {
     MirroredRepeat,
 }
 
+/// Why a texture image did not become a texture.
+pub(crate) enum TextureError {
+    /// Its bytes are not an image the decoder reads.
+    Undecodable(String),
+    /// The image it declares is larger than a texture may be, or than memory allows.
+    TooLarge(String),
+}
+
 /// A colour texture in linear RGB, row-major from the top-left texel (the glTF UV
 /// convention: v = 0 is the top row).
 #[derive(Clone, Debug, PartialEq)]
@@ -190,12 +206,33 @@ impl Texture {
         wrap_t: Wrap,
     ) -> Result<Texture, Error> {
         let bytes = resources.read(source, path, resources::MAX_IMAGE_FILE_BYTES)?;
-        Texture::decode(&bytes, &path.display().to_string(), wrap_s, wrap_t)
-            .map_err(|m| Error::scene(source, format!("\"{}\": {m}", path.display())))
+        let name = path.display().to_string();
+        Texture::decode_within(&bytes, &name, wrap_s, wrap_t, resources).map_err(|e| {
+            let (TextureError::Undecodable(m) | TextureError::TooLarge(m)) = e;
+            Error::scene(source, format!("\"{name}\": {m}"))
+        })
     }
 
     /// Decodes an encoded PNG or JPEG image, as [`Texture::load`].
     pub fn decode(bytes: &[u8], name: &str, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, String> {
+        let unlimited = Resources::for_folder(Path::new("."), &LoadOptions::default())
+            .map_err(|e| e.to_string())?;
+        Texture::decode_within(bytes, name, wrap_s, wrap_t, &unlimited).map_err(|e| {
+            let (TextureError::Undecodable(m) | TextureError::TooLarge(m)) = e;
+            m
+        })
+    }
+
+    /// Decodes as [`Texture::decode`] does, once the memory its size declares is claimed
+    /// from `resources`.
+    pub(crate) fn decode_within(
+        bytes: &[u8],
+        name: &str,
+        wrap_s: Wrap,
+        wrap_t: Wrap,
+        resources: &Resources,
+    ) -> Result<Texture, TextureError> {
+        let undecodable = TextureError::Undecodable;
         let reader = || {
             image::ImageReader::new(std::io::Cursor::new(bytes))
                 .with_guessed_format()
@@ -203,26 +240,33 @@ impl Texture {
         };
         // The size an image declares is checked before it is decoded: a small file may
         // declare a huge image.
-        let (width, height) = reader()?
+        let (width, height) = reader()
+            .map_err(undecodable)?
             .into_dimensions()
-            .map_err(|e| format!("cannot decode texture image: {e}"))?;
+            .map_err(|e| undecodable(format!("cannot decode texture image: {e}")))?;
         if width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE {
-            return Err(format!(
+            return Err(TextureError::TooLarge(format!(
                 "texture image is {width}x{height}, larger than {MAX_TEXTURE_SIDE} on a side"
-            ));
+            )));
         }
+        resources
+            .claim(
+                width as u64 * height as u64 * resources::LOADED_BYTES_PER_TEXEL,
+                || format!("decoding the {width}x{height} texture image"),
+            )
+            .map_err(TextureError::TooLarge)?;
         let mut limits = image::Limits::default();
         limits.max_image_width = Some(MAX_TEXTURE_SIDE);
         limits.max_image_height = Some(MAX_TEXTURE_SIDE);
-        let mut reader = reader()?;
+        let mut reader = reader().map_err(undecodable)?;
         reader.limits(limits);
         let image = reader
             .decode()
-            .map_err(|e| format!("cannot decode texture image: {e}"))?
+            .map_err(|e| undecodable(format!("cannot decode texture image: {e}")))?
             .to_rgb8();
         let (width, height) = image.dimensions();
         if width == 0 || height == 0 {
-            return Err("texture image is empty".into());
+            return Err(undecodable("texture image is empty".into()));
         }
         let decode = |c: u8| {
             let c = c as f32 / 255.0;
@@ -460,7 +504,6 @@ impl Scene {
 
     /// Loads a scene as [`Scene::load`] does, with `options`.
     pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
-        let allowed = &options.allowed_folders;
         let extension = path
             .extension()
             .and_then(|e| e.to_str())
@@ -470,13 +513,21 @@ impl Scene {
                 path,
                 "a TOML scene has one camera: choosing one is for glTF files",
             )),
-            Some("toml") => toml::load(path, allowed),
-            Some("gltf" | "glb") => gltf::load(path, options.camera, allowed),
+            Some("toml") => toml::load(path, options),
+            Some("gltf" | "glb") => gltf::load(path, options),
             _ => Err(Error::scene(
                 path,
                 "unknown scene format (expected .toml, .gltf or .glb)",
             )),
         }
+    }
+
+    /// Number of texels over all textures.
+    pub fn texel_count(&self) -> u64 {
+        self.textures
+            .iter()
+            .map(|t| t.width as u64 * t.height as u64)
+            .sum()
     }
 
     /// Number of triangles over all meshes.

@@ -6,11 +6,14 @@
 //! scene the user named (or a folder the user allows), must be a regular file (not a
 //! device, a FIFO or a folder), and is read only up to a size fixed before reading.
 
+use std::cell::Cell;
 use std::io::Read;
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 
+use super::LoadOptions;
 use crate::error::Error;
+use crate::units::human_bytes;
 
 /// Largest scene file (TOML, `.gltf` or `.glb`) read: a `.glb` carries its buffers.
 pub const MAX_SCENE_FILE_BYTES: u64 = 4 << 30;
@@ -18,25 +21,56 @@ pub const MAX_SCENE_FILE_BYTES: u64 = 4 << 30;
 /// Largest encoded image file read as a texture.
 pub const MAX_IMAGE_FILE_BYTES: u64 = 1 << 30;
 
-/// The folders a scene's resources may come from.
-#[derive(Clone, Debug)]
+/// Host bytes a texel takes from its decoding to the render: the decoder's buffer (up to
+/// 8), the linear RGB texture (12) and the RGBA copy both backends read (16).
+pub const LOADED_BYTES_PER_TEXEL: u64 = 36;
+
+/// Host bytes a loaded vertex takes: position, normal (12 each) and texture coordinates.
+pub const LOADED_BYTES_PER_VERTEX: u64 = 32;
+
+/// Host bytes a triangle takes from its loading until its BVH is built and flattened
+/// (the loaded mesh, obvhs's boxes, sort keys and nodes, then the triangle, index and
+/// node arrays): the peak RSS growth of `specula info` on the million-triangle sample,
+/// rounded up (docs/performance.md).
+pub const BYTES_PER_TRIANGLE: u64 = 300;
+
+/// The folders a scene's resources may come from, and the memory its loading may take.
+#[derive(Debug)]
 pub(crate) struct Resources {
     /// Canonical folders: the scene's own first, then those the user allows.
     roots: Vec<PathBuf>,
+    /// Bytes the scene may take in memory, with the limit's description for messages.
+    limit: Option<(u64, String)>,
+    /// Bytes claimed so far by what was loaded.
+    claimed: Cell<u64>,
 }
 
 impl Resources {
-    /// The policy for the scene at `scene`: its own folder, and `allowed`.
-    pub(crate) fn for_scene(scene: &Path, allowed: &[PathBuf]) -> Result<Resources, Error> {
+    /// The policy for the scene at `scene` read with `options`: its own folder and the
+    /// folders allowed, within the memory limit given or available.
+    pub(crate) fn for_scene(scene: &Path, options: &LoadOptions) -> Result<Resources, Error> {
         let folder = match scene.parent() {
             Some(d) if !d.as_os_str().is_empty() => d,
             _ => Path::new("."),
         };
-        Resources::for_folder(folder, allowed)
+        Resources::for_folder(folder, options)
     }
 
-    /// The policy for resources relative to `folder`, and `allowed`.
-    pub(crate) fn for_folder(folder: &Path, allowed: &[PathBuf]) -> Result<Resources, Error> {
+    /// The policy for resources relative to `folder`, as [`Resources::for_scene`].
+    pub(crate) fn for_folder(folder: &Path, options: &LoadOptions) -> Result<Resources, Error> {
+        let allowed = &options.allowed_folders;
+        let limit = match (options.max_memory, crate::memory::available()) {
+            (Some(set), Some(free)) if free < set => Some((
+                free,
+                format!("the {} of memory available", human_bytes(free)),
+            )),
+            (Some(set), _) => Some((set, format!("the limit of {}", human_bytes(set)))),
+            (None, Some(free)) => Some((
+                free,
+                format!("the {} of memory available", human_bytes(free)),
+            )),
+            (None, None) => None,
+        };
         let mut roots = Vec::with_capacity(1 + allowed.len());
         for dir in std::iter::once(folder).chain(allowed.iter().map(PathBuf::as_path)) {
             let canonical = dir.canonicalize().map_err(|e| Error::io(dir, e))?;
@@ -45,7 +79,30 @@ impl Resources {
             }
             roots.push(canonical);
         }
-        Ok(Resources { roots })
+        Ok(Resources {
+            roots,
+            limit,
+            claimed: Cell::new(0),
+        })
+    }
+
+    /// Claims `bytes` more for `what` (a description, "image 3 (11000x11000)"); refuses
+    /// when everything claimed would pass the memory limit. Called before the memory is
+    /// allocated.
+    pub(crate) fn claim(&self, bytes: u64, what: impl FnOnce() -> String) -> Result<(), String> {
+        let total = self.claimed.get().saturating_add(bytes);
+        if let Some((limit, described)) = &self.limit
+            && total > *limit
+        {
+            return Err(format!(
+                "{} needs about {} (the scene {} in all so far), more than {described}",
+                what(),
+                human_bytes(bytes),
+                human_bytes(total)
+            ));
+        }
+        self.claimed.set(total);
+        Ok(())
     }
 
     /// Resolves `path` (relative to the current folder, or absolute) to a canonical path
@@ -133,8 +190,8 @@ fn read_file(path: &Path, cap: u64, mode: Cap) -> Result<Vec<u8>, Error> {
             path,
             format!(
                 "is {}, more than the {} a file of its kind may have",
-                crate::units::human_bytes(metadata.len()),
-                crate::units::human_bytes(cap)
+                human_bytes(metadata.len()),
+                human_bytes(cap)
             ),
         ));
     }
@@ -175,7 +232,7 @@ mod tests {
         std::os::unix::fs::symlink(dir.path().join("outside.bin"), scene_dir.join("link.bin"))
             .unwrap();
         let source = scene_dir.join("scene.gltf");
-        let resources = Resources::for_scene(&source, &[]).unwrap();
+        let resources = Resources::for_scene(&source, &LoadOptions::default()).unwrap();
         assert_eq!(
             resources
                 .read(&source, &scene_dir.join("inside.bin"), 16)
@@ -191,7 +248,11 @@ mod tests {
                 "{escape}: {error}"
             );
         }
-        let wider = Resources::for_scene(&source, &[dir.path().to_path_buf()]).unwrap();
+        let options = LoadOptions {
+            allowed_folders: vec![dir.path().to_path_buf()],
+            ..LoadOptions::default()
+        };
+        let wider = Resources::for_scene(&source, &options).unwrap();
         assert_eq!(
             wider
                 .read(&source, &scene_dir.join("link.bin"), 16)

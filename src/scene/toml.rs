@@ -2,12 +2,13 @@
 //! `glMaterialfv`. The README's "Scene format" section is the reference.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{Mat3, Vec3};
 use serde::Deserialize;
 
-use super::resources::{Resources, read_text_file};
+use super::LoadOptions;
+use super::resources::{BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, Resources, read_text_file};
 use super::{
     AreaShape, Camera, Light, LightKind, Material, Mesh, Plane, Projection, RenderSettings, Scene,
     ShadingMode, SpecularModel, Sphere, Spot, Texture, Wrap,
@@ -22,18 +23,23 @@ pub const MAX_UV_SPHERE_VERTICES: u64 = 1 << 24;
 const MAX_TOML_BYTES: u64 = 64 << 20;
 
 /// Reads and parses a `.toml` scene; relative files resolve against its folder and must
-/// lie inside it or in `allowed`.
-pub(crate) fn load(path: &Path, allowed: &[PathBuf]) -> Result<Scene, Error> {
+/// lie inside it or in the folders `options` allows.
+pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
     let text = read_text_file(path, MAX_TOML_BYTES)?;
     let base = path.parent().unwrap_or(Path::new("."));
-    let resources = Resources::for_scene(path, allowed)?;
+    let resources = Resources::for_scene(path, options)?;
     parse_with(&text, path, base, &resources)
 }
 
 /// Parses scene text. `source` names it in messages; `base` is the folder mesh files
 /// are relative to, and the only one they may come from.
 pub fn parse(text: &str, source: &Path, base: &Path) -> Result<Scene, Error> {
-    parse_with(text, source, base, &Resources::for_folder(base, &[])?)
+    parse_with(
+        text,
+        source,
+        base,
+        &Resources::for_folder(base, &LoadOptions::default())?,
+    )
 }
 
 fn parse_with(
@@ -613,6 +619,11 @@ impl MeshEntry {
                 )
                 .into());
             }
+            let triangles = 2 * s.slices as u64 * s.stacks as u64;
+            resources.claim(
+                vertices * LOADED_BYTES_PER_VERTEX + triangles * BYTES_PER_TRIANGLE,
+                || format!("uv_sphere with {} slices and {} stacks", s.slices, s.stacks),
+            )?;
             vec![super::uv_sphere(
                 Vec3::from(s.center),
                 s.radius,

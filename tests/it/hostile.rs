@@ -494,3 +494,213 @@ fn lights_outside_the_extensions_ranges_are_refused() {
     );
     assert!(status.success(), "{stderr}");
 }
+
+/// `specula <args>` in `dir` under `ulimit -v kib`, as [`run`] runs it.
+fn run_with_address_space(dir: &Path, kib: u64, args: &[&str]) -> (ExitStatus, String) {
+    let script = format!("ulimit -v {kib}; exec \"$0\" \"$@\"");
+    let mut full = vec!["-c", script.as_str(), env!("CARGO_BIN_EXE_specula")];
+    full.extend_from_slice(args);
+    let mut child = std::process::Command::new("sh")
+        .args(&full)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run sh");
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            let mut stderr = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut stderr)
+                .unwrap();
+            return (status, stderr);
+        }
+        if start.elapsed() > LIMIT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "specula {} under ulimit -v {kib}: still running after {LIMIT:?}",
+                args.join(" ")
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// A clean refusal: exit 1 (neither a panic's 101 nor a signal), one line holding
+/// every one of `expected`.
+fn assert_one_line_error(what: &str, status: ExitStatus, stderr: &str, expected: &[&str]) {
+    use std::os::unix::process::ExitStatusExt;
+    assert!(
+        status.signal().is_none(),
+        "{what}: killed by a signal: {stderr}"
+    );
+    assert_eq!(status.code(), Some(1), "{what}: {stderr}");
+    let message = stderr.trim_end();
+    assert_eq!(
+        message.lines().count(),
+        1,
+        "{what}: not one line: {stderr:?}"
+    );
+    for needle in expected {
+        assert!(
+            message.contains(needle),
+            "{what}: {message:?} lacks {needle:?}"
+        );
+    }
+}
+
+#[test]
+fn what_does_not_fit_in_memory_is_refused_before_it_is_made() {
+    let dir = TempDir::new("hostile-memory");
+    // An image that declares 11000 x 11000 texels in a file of a few hundred bytes.
+    let mut png = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut png, 11000, 11000);
+        encoder.set_color(png::ColorType::Rgb);
+        let mut writer = encoder.write_header().unwrap();
+        let mut stream = writer.stream_writer().unwrap();
+        let row = vec![0u8; 3 * 11000];
+        use std::io::Write;
+        for _ in 0..11000 {
+            stream.write_all(&row).unwrap();
+        }
+        stream.finish().unwrap();
+    }
+    dir.write("big.png", &png);
+    dir.write(
+        "big.toml",
+        "[[material]]\nname = \"m\"\ntexture = \"big.png\"\n\
+         [[mesh]]\nmaterial = \"m\"\npositions = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\n",
+    );
+    assert_refused(
+        dir.path(),
+        "big.toml",
+        &["--max-memory", "100M"],
+        &["11000x11000", "100.0 MiB"],
+    );
+    dir.write(
+        "sphere.toml",
+        "[[mesh]]\nuv_sphere = { slices = 4095, stacks = 4095 }\n",
+    );
+    assert_refused(
+        dir.path(),
+        "sphere.toml",
+        &["--max-memory", "1G"],
+        &["uv_sphere", "1.0 GiB"],
+    );
+
+    // The address-space limit counts as much as --max-memory does.
+    let args = [
+        "render",
+        "--backend",
+        "cpu",
+        "--width",
+        "16384",
+        "--height",
+        "16384",
+        "-o",
+        "o.png",
+    ];
+    let (status, stderr) = run_with_address_space(dir.path(), 2_000_000, &args);
+    assert_one_line_error(
+        "16384x16384 under ulimit -v",
+        status,
+        &stderr,
+        &["16384x16384", "available"],
+    );
+    assert!(!dir.path().join("o.png").exists());
+}
+
+#[test]
+fn the_gpu_backend_refuses_an_address_space_its_driver_cannot_start_in() {
+    let dir = TempDir::new("hostile-address-space");
+    let args = [
+        "render",
+        "--backend",
+        "gpu",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "-o",
+        "o.png",
+    ];
+    let (status, stderr) = run_with_address_space(dir.path(), 800_000, &args);
+    assert_one_line_error(
+        "gpu under ulimit -v 800000",
+        status,
+        &stderr,
+        &["address space"],
+    );
+}
+
+#[test]
+fn copies_the_builders_cannot_separate_render_as_one_copy() {
+    // Three hundred copies of one triangle in one place: the tree builders chain them
+    // deeper than traversal allows. Oracle: they draw exactly what one copy draws.
+    let copy = "[[mesh]]\npositions = [[-1, -1, 0], [1, -1, 0], [0, 1, 0]]\n";
+    let lights = "[[light]]\nposition = [0, 0, 4, 1]\n";
+    let one = crate::common::toml_scene(&format!("{lights}{copy}"));
+    let many = crate::common::toml_scene(&format!("{lights}{}", copy.repeat(300)));
+    let options = specula::RenderOptions {
+        width: Some(32),
+        height: Some(24),
+        ..Default::default()
+    };
+    for backend in [specula::Backend::Cpu, specula::Backend::Gpu] {
+        let Ok(mut engine) = specula::Engine::new(backend, &Default::default()) else {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "no Vulkan device under CI"
+            );
+            continue;
+        };
+        let mut render = |scene: &specula::Scene| {
+            let prepared = engine.prepare(scene, &options).expect("prepare");
+            engine.render(&prepared, &|_| {}).expect("render").0
+        };
+        let (a, b) = (render(&one), render(&many));
+        assert!(
+            a.pixels.iter().any(|p| p.max_element() > 0.0),
+            "{backend:?}: black"
+        );
+        assert_eq!(a, b, "{backend:?}");
+    }
+}
+
+#[test]
+fn errors_name_the_scene_show_sizes_in_their_units_and_do_not_echo_whole_inputs() {
+    let dir = TempDir::new("hostile-messages");
+    dir.write("huge.toml", "[camera]\nwidth = 200000\nheight = 200000\n");
+    let (status, stderr) = run(dir.path(), &["render", "huge.toml", "--backend", "cpu"]);
+    assert_one_line_error(
+        "a huge size",
+        status,
+        &stderr,
+        &["huge.toml", "200000x200000"],
+    );
+    dir.write("small.toml", "");
+    assert_refused(
+        dir.path(),
+        "small.toml",
+        &["--max-memory", "1K"],
+        &["1.0 KiB"],
+    );
+    // A ten-megabyte key is named, not echoed whole.
+    dir.write("key.toml", format!("{} = 1\n", "k".repeat(10 << 20)));
+    let (status, stderr) = run(dir.path(), &["render", "key.toml", "-o", "out.png"]);
+    assert_one_line_error(
+        "a huge unknown key",
+        status,
+        &stderr,
+        &["key.toml", "unknown"],
+    );
+    assert!(stderr.len() < 2000, "{} bytes of message", stderr.len());
+}

@@ -10,6 +10,7 @@ mod diff;
 mod fuzz_regressions;
 mod golden;
 mod hostile;
+mod hostile_outputs;
 mod outputs;
 mod scene_loading;
 mod scenes_in_code;

@@ -159,7 +159,10 @@ fn max_memory_refuses_before_allocating() {
     let out = specula(&["render", "--max-memory", "1M", "-o", "capped.png"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
-    assert!(stderr.contains("more than --max-memory 1 MiB"), "{stderr}");
+    assert!(
+        stderr.contains("more than --max-memory 1.0 MiB"),
+        "{stderr}"
+    );
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     assert!(!dir().join("capped.png").exists());
     let out = specula(&[

@@ -6,16 +6,20 @@
 
 mod validate;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::khr_lights_punctual::Kind as GltfLightKind;
 use gltf::mesh::Mode;
 
 use super::resources::{
-    Cap, MAX_IMAGE_FILE_BYTES, MAX_SCENE_FILE_BYTES, Resources, read_regular_file,
+    BYTES_PER_TRIANGLE, Cap, LOADED_BYTES_PER_VERTEX, MAX_IMAGE_FILE_BYTES, MAX_SCENE_FILE_BYTES,
+    Resources, read_regular_file,
 };
-use super::{Bounds, Camera, Light, LightKind, Material, Mesh, Projection, Scene, Texture, Wrap};
+use super::{
+    Bounds, Camera, Light, LightKind, LoadOptions, Material, Mesh, Projection, Scene, Texture,
+    TextureError, Wrap,
+};
 use crate::error::Error;
 
 /// Height of the image when a glTF camera gives only an aspect ratio.
@@ -23,15 +27,13 @@ const DEFAULT_HEIGHT: u32 = 600;
 
 /// Loads a glTF scene viewed through camera `camera` (an index into the file's
 /// `cameras`), or the first camera any node uses when `None` (or a framing one), with its
-/// lights (or a headlight). Its buffers and images must lie in its folder or `allowed`.
-pub(crate) fn load(
-    path: &Path,
-    camera: Option<usize>,
-    allowed: &[PathBuf],
-) -> Result<Scene, Error> {
+/// lights (or a headlight). Its buffers and images must lie in its folder or those
+/// `options` allows.
+pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
+    let camera = options.camera;
     let mut scene = Scene::default();
     scene.render.srgb = true;
-    let resources = Resources::for_scene(path, allowed)?;
+    let resources = Resources::for_scene(path, options)?;
     let gltf = Document::open(path, &resources)?;
     let instances = gltf.instances();
     scene.meshes = gltf.meshes(&instances, &mut scene)?;
@@ -342,6 +344,18 @@ impl<'p> Document<'p> {
             let normal_matrix = Mat3::from_mat4(*world).inverse().transpose();
             for primitive in mesh.primitives() {
                 let what = format!("mesh {} primitive {}", mesh.index(), primitive.index());
+                // Every instance is a copy: claim its memory before making it, so that a
+                // small file naming a large mesh many times is refused up front.
+                let vertices = primitive
+                    .get(&gltf::Semantic::Positions)
+                    .map_or(0, |a| a.count() as u64);
+                let corners = primitive.indices().map_or(vertices, |a| a.count() as u64);
+                self.resources
+                    .claim(
+                        vertices * LOADED_BYTES_PER_VERTEX + corners / 3 * BYTES_PER_TRIANGLE,
+                        || format!("{what} (node {}, {vertices} vertices)", node.index()),
+                    )
+                    .map_err(fail)?;
                 let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
                 let positions: Vec<Vec3> = reader
                     .read_positions()
@@ -457,14 +471,21 @@ impl<'p> Document<'p> {
                     Ok(buffer[view.offset()..view.offset() + view.length()].to_vec())
                 }
             };
-            let index = match bytes.and_then(|b| Texture::decode(&b, &name, wrap_s, wrap_t)) {
+            let decoded = match bytes {
+                Ok(b) => Texture::decode_within(&b, &name, wrap_s, wrap_t, self.resources),
+                Err(m) => Err(TextureError::Undecodable(m)),
+            };
+            let index = match decoded {
                 Ok(t) => {
                     scene.textures.push(t);
                     Some(scene.textures.len() as u32 - 1)
                 }
-                Err(message) => {
+                Err(TextureError::TooLarge(message)) => {
+                    return Err(Error::scene(self.path, format!("{name}: {message}")));
+                }
+                Err(TextureError::Undecodable(message)) => {
                     scene.warnings.push(format!(
-                        "{}: {message}; using the material factors",
+                        "{}: {name}: {message}; using the material factors",
                         self.path.display()
                     ));
                     None
