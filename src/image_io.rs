@@ -253,10 +253,15 @@ pub fn write_png_samples(
     write_atomically(path, &bytes)
 }
 
-/// Reads an 8-bit RGB PNG (as written by [`write_png`]), for comparisons.
+/// Largest image file read back for comparisons: the largest frame as 16-bit PNG, about.
+const MAX_IMAGE_FILE_BYTES: u64 = crate::tiles::MAX_PIECE_FILE_BYTES;
+
+/// Reads an 8-bit RGB PNG (as written by [`write_png`]), for comparisons. Regular files
+/// only, as every input the renderer reads; decoding keeps the `image` crate's default
+/// allocation limit.
 pub fn read_png_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), Error> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(file))
+    let bytes = crate::scene::read_regular_file(path, MAX_IMAGE_FILE_BYTES)?;
+    let decoder = image::codecs::png::PngDecoder::new(std::io::Cursor::new(bytes))
         .map_err(|e| Error::scene(path, format!("cannot decode PNG: {e}")))?;
     let image = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| Error::scene(path, format!("cannot decode PNG: {e}")))?;
@@ -267,7 +272,7 @@ pub fn read_png_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), Error> {
 /// Reads any image the renderer writes (PNG of 8 or 16 bits, and HDR or EXR where
 /// enabled) as RGB `f32`: `[0, 1]` for integer formats, linear values for float ones.
 pub fn read_rgb_f32(path: &Path) -> Result<(u32, u32, Vec<f32>), Error> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::scene::read_regular_file(path, MAX_IMAGE_FILE_BYTES)?;
     let image = image::load_from_memory(&bytes)
         .map_err(|e| Error::scene(path, format!("cannot decode image: {e}")))?;
     let rgb = image.to_rgb32f();

@@ -290,6 +290,10 @@ fn only_regular_files_are_read() {
         &["not a regular file"],
     );
 
+    // `diff` reads its images the same way.
+    let (status, stderr) = run(&scene_dir(&dir), &["diff", "zero.bin", "zero.bin"]);
+    assert!(!status.success() && stderr.contains("not a regular file"), "{stderr}");
+
     let dir = TempDir::new("hostile-device-scene");
     std::os::unix::fs::symlink("/dev/urandom", dir.path().join("s.gltf")).unwrap();
     std::os::unix::fs::symlink("/dev/zero", dir.path().join("zero.png")).unwrap();
