@@ -43,11 +43,12 @@ void trace_one(uint index, uint query) {
 // Ray `index` of the dispatch as a refilled invocation takes it up: its hit with the
 // planes and spheres (for any hits, kind 1 where one blocks it), and the group its walk
 // of the tree starts from (none where it misses the tree or is blocked already).
-void start_refilled(uint index, uint query, out Ray ray, out vec3 inv_dir, out uint octant, out Hit hit,
-                    out uvec2 node_group) {
+void start_refilled(uint index, uint query, out Ray ray, out vec3 inv_dir, out Shear shear, out uint octant,
+                    out Hit hit, out uvec2 node_group) {
     GpuRay r = rays[push.first_ray + index];
     ray = Ray(r.origin, r.direction);
     inv_dir = safe_inverse(ray.direction);
+    shear = shear_of(ray.direction);
     octant = octant_inverse(ray.direction);
     if (query == QUERY_ANY) {
         hit = hit_none(r.t_max);
@@ -74,16 +75,17 @@ void trace_refilled(uint count, uint query) {
     }
     Ray ray;
     vec3 inv_dir;
+    Shear shear;
     uint octant;
     Hit hit;
     uvec2 node_group;
     uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
-    start_refilled(index, query, ray, inv_dir, octant, hit, node_group);
+    start_refilled(index, query, ray, inv_dir, shear, octant, hit, node_group);
 #define WALK_VISIT(child) visit_node(child, ray.origin, inv_dir, octant, hit.t, node_group, triangle_group)
     // An any-hit ray found blocked empties its walk, which ends it.
 #define WALK_TEST(slot)                                     \
-    if (hits_triangle(ray, slot, hit) && query == QUERY_ANY) { \
+    if (hits_triangle(ray, shear, slot, hit) && query == QUERY_ANY) { \
         hit.kind = 1u;                                      \
         triangle_group.y = 0u;                              \
         node_group.y = 0u;                                  \
@@ -100,7 +102,7 @@ void trace_refilled(uint count, uint query) {
     if (index >= count) {                                                   \
         return;                                                             \
     }                                                                       \
-    start_refilled(index, query, ray, inv_dir, octant, hit, node_group);    \
+    start_refilled(index, query, ray, inv_dir, shear, octant, hit, node_group); \
     stack_size = 0u
     WALK_WIDE_TREE(octant)
 #undef WALK_VISIT

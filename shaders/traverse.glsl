@@ -50,29 +50,61 @@ vec3 max_of(vec3 a, vec3 b) {
     return mix(b, a, greaterThan(a, b));
 }
 
-// Möller–Trumbore, both faces. Returns true with (t, u, v) on a hit at 0 < t < t_max.
-bool intersect_triangle(Ray ray, GpuTriangle tri, float t_max, out vec3 tuv) {
+// The shear of the watertight ray/triangle test (Woop, Benthin and Wald, "Watertight
+// Ray/Triangle Intersection", JCGT 2(1), 2013): k.z is the axis of the direction's largest
+// magnitude, k.x and k.y the others in the order that keeps the winding, and s shears the
+// ray onto +z. Computed once a ray, as `Shear::of` in src/cpu/traverse.rs.
+struct Shear {
+    uvec3 k;
+    vec3 s;
+};
+
+Shear shear_of(vec3 d) {
+    vec3 a = abs(d);
+    uint kz = a.x > a.y ? (a.x > a.z ? 0u : 2u) : (a.y > a.z ? 1u : 2u);
+    uint kx = kz == 2u ? 0u : kz + 1u;
+    uint ky = kx == 2u ? 0u : kx + 1u;
+    if (d[kz] < 0.0) {
+        uint swap = kx;
+        kx = ky;
+        ky = swap;
+    }
+    precise float inv = 1.0 / d[kz];
+    precise vec3 s = vec3(d[kx] * inv, d[ky] * inv, inv);
+    return Shear(uvec3(kx, ky, kz), s);
+}
+
+// The watertight test, both faces: a ray through an edge or a vertex that triangles share
+// hits at least one of them. Returns true with (t, u, v) (u weighting v1, v weighting v2)
+// on a hit at 0 < t < t_max. `precise` keeps every operation apart, as the CPU's are
+// (a fused multiply-add would round an edge's two triangles differently).
+bool intersect_triangle(Ray ray, Shear sh, GpuTriangle tri, float t_max, out vec3 tuv) {
     tuv = vec3(0.0);
-    vec3 e1 = tri.v1 - tri.v0;
-    vec3 e2 = tri.v2 - tri.v0;
-    vec3 p = cross(ray.direction, e2);
-    float det = dot(e1, p);
+    precise vec3 a = tri.v0 - ray.origin;
+    precise vec3 b = tri.v1 - ray.origin;
+    precise vec3 c = tri.v2 - ray.origin;
+    precise float ax = a[sh.k.x] - sh.s.x * a[sh.k.z];
+    precise float ay = a[sh.k.y] - sh.s.y * a[sh.k.z];
+    precise float bx = b[sh.k.x] - sh.s.x * b[sh.k.z];
+    precise float by = b[sh.k.y] - sh.s.y * b[sh.k.z];
+    precise float cx = c[sh.k.x] - sh.s.x * c[sh.k.z];
+    precise float cy = c[sh.k.y] - sh.s.y * c[sh.k.z];
+    precise float u = cx * by - cy * bx;
+    precise float v = ax * cy - ay * cx;
+    precise float w = bx * ay - by * ax;
+    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) {
+        return false;
+    }
+    precise float det = u + v + w;
     if (det == 0.0) {
         return false;
     }
-    float inv_det = 1.0 / det;
-    vec3 s = ray.origin - tri.v0;
-    float u = dot(s, p) * inv_det;
-    if (!(u >= 0.0 && u <= 1.0)) {
-        return false;
-    }
-    vec3 q = cross(s, e1);
-    float v = dot(ray.direction, q) * inv_det;
-    if (v < 0.0 || u + v > 1.0) {
-        return false;
-    }
-    float t = dot(e2, q) * inv_det;
-    tuv = vec3(t, u, v);
+    precise float az = sh.s.z * a[sh.k.z];
+    precise float bz = sh.s.z * b[sh.k.z];
+    precise float cz = sh.s.z * c[sh.k.z];
+    precise float inv_det = 1.0 / det;
+    precise float t = (u * az + v * bz + w * cz) * inv_det;
+    tuv = vec3(t, v * inv_det, w * inv_det);
     return t > 0.0 && t < t_max;
 }
 
@@ -123,10 +155,7 @@ uint byte_of(uvec2 bytes, uint c) {
     return ((c < 4u ? bytes.x : bytes.y) >> (8u * (c & 3u))) & 0xffu;
 }
 
-// The slab test's far distance, enlarged by a few ulps: with eight-bit boxes a box may be
-// flat on an axis, and rounding must not miss what it holds (Pharr, Jakob and Humphreys,
-// "Physically Based Rendering", 4th ed., 6.8.2).
-const float SLAB_FAR_SCALE = 1.0000008;
+// SLAB_FAR_SCALE (src/abi/trace.rs) enlarges every slab test's far distance.
 
 // Child c's box in its node's grid: the quantized planes, 0 to 255 on each axis.
 void child_box(GpuWideNode n, uint c, out vec3 lo, out vec3 hi) {
@@ -249,9 +278,9 @@ uint next_triangle(inout uvec2 group) {
 const uvec2 ROOT_GROUP = uvec2(0u, 0x80000000u);
 
 // Whether triangle `slot` is hit within (0, hit.t): then `hit` becomes it.
-bool hits_triangle(Ray ray, uint slot, inout Hit hit) {
+bool hits_triangle(Ray ray, Shear shear, uint slot, inout Hit hit) {
     vec3 tuv;
-    if (intersect_triangle(ray, load_triangle(slot), hit.t, tuv)) {
+    if (intersect_triangle(ray, shear, load_triangle(slot), hit.t, tuv)) {
         hit = Hit(tuv.x, HIT_TRIANGLE, slot, tuv.y, tuv.z);
         return true;
     }
@@ -271,11 +300,12 @@ bool walk_single(Ray ray, inout Hit hit, bool any_hit) {
         return false;
     }
     uint octant = octant_inverse(ray.direction);
+    Shear shear = shear_of(ray.direction);
     uvec2 stack[STACK_SIZE];
     uint stack_size = 0u;
     uvec2 node_group = ROOT_GROUP;
 #define WALK_VISIT(child) visit_node(child, ray.origin, inv_dir, octant, hit.t, node_group, triangle_group)
-#define WALK_TEST(slot) if (hits_triangle(ray, slot, hit) && any_hit) { return true; }
+#define WALK_TEST(slot) if (hits_triangle(ray, shear, slot, hit) && any_hit) { return true; }
 #define WALK_DONE return false
     WALK_WIDE_TREE(octant)
 #undef WALK_VISIT
@@ -391,12 +421,12 @@ void visit_node_packet(uint child, Ray rays[TRACE_PACKET], vec3 inv_dirs[TRACE_P
 // Triangle `slot` against every ray of a packet: for closest hits (any_hit false), each
 // ray's hit and t_max take it where it is nearer; for any hits (any_hit true), the rays it
 // blocks join `blocked`, their t_max becoming -1, which no box or triangle meets.
-void test_packet(uint slot, Ray rays[TRACE_PACKET], inout float t_max[TRACE_PACKET], inout Hit hits[TRACE_PACKET],
-                 inout uint blocked, bool any_hit) {
+void test_packet(uint slot, Ray rays[TRACE_PACKET], Shear shears[TRACE_PACKET], inout float t_max[TRACE_PACKET],
+                 inout Hit hits[TRACE_PACKET], inout uint blocked, bool any_hit) {
     GpuTriangle tri = load_triangle(slot);
     [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
         vec3 tuv;
-        if (intersect_triangle(rays[k], tri, t_max[k], tuv)) {
+        if (intersect_triangle(rays[k], shears[k], tri, t_max[k], tuv)) {
             if (any_hit) {
                 blocked |= 1u << k;
                 t_max[k] = -1.0;
@@ -421,9 +451,11 @@ uint walk_packet(Ray rays[TRACE_PACKET], inout float t_max[TRACE_PACKET], inout 
         return blocked;
     }
     vec3 inv_dirs[TRACE_PACKET];
+    Shear shears[TRACE_PACKET];
     bool meets = false;
     [[unroll]] for (uint k = 0u; k < TRACE_PACKET; ++k) {
         inv_dirs[k] = safe_inverse(rays[k].direction);
+        shears[k] = shear_of(rays[k].direction);
         meets = meets || meets_root(rays[k].origin, inv_dirs[k], t_max[k]);
     }
     if (!meets) {
@@ -436,7 +468,7 @@ uint walk_packet(Ray rays[TRACE_PACKET], inout float t_max[TRACE_PACKET], inout 
     uint stack_size = 0u;
     uvec2 node_group = ROOT_GROUP;
 #define WALK_VISIT(child) visit_node_packet(child, rays, inv_dirs, octant, t_max, node_group, triangle_group)
-#define WALK_TEST(slot) test_packet(slot, rays, t_max, hits, blocked, any_hit); \
+#define WALK_TEST(slot) test_packet(slot, rays, shears, t_max, hits, blocked, any_hit); \
     if (any_hit && blocked == all_rays) { return blocked; }
 #define WALK_DONE return blocked
     WALK_WIDE_TREE(octant)

@@ -10,8 +10,8 @@
 use std::fmt::Write as _;
 
 use crate::abi::{
-    BINDINGS, Binding, BindingKind, CONSTANTS, ENUMS, Glsl, GpuEnum, GpuSpecialization, GpuStruct,
-    KERNELS, STRUCTS, StructLayout, TexelFormat,
+    BINDINGS, Binding, BindingKind, CONSTANTS, ENUMS, FLOAT_CONSTANTS, Glsl, GpuEnum,
+    GpuSpecialization, GpuStruct, KERNELS, STRUCTS, StructLayout, TexelFormat,
 };
 
 /// The whole header.
@@ -60,6 +60,9 @@ fn constants(out: &mut String) {
         for (variant, code) in *variants {
             let _ = writeln!(out, "#define {prefix}_{} {code}u", screaming(variant));
         }
+    }
+    for c in FLOAT_CONSTANTS {
+        let _ = writeln!(out, "#define {} uintBitsToFloat(0x{:08x}u)", c.name, c.bits);
     }
     out.push('\n');
 }

@@ -286,6 +286,19 @@ pub const STRUCTS: &[StructLayout] = &[
 /// Every list of constants the GLSL header defines.
 pub const CONSTANTS: &[&[Constant]] = &[SCENE_CONSTANTS, TRACE_CONSTANTS, KERNEL_CONSTANTS];
 
+/// A `f32` constant both languages use, as GLSL gets it: its bits, so that it is the
+/// same number exactly.
+pub struct FloatConstant {
+    pub name: &'static str,
+    pub bits: u32,
+}
+
+/// Every float constant of the GLSL header.
+pub const FLOAT_CONSTANTS: &[FloatConstant] = &[FloatConstant {
+    name: "SLAB_FAR_SCALE",
+    bits: SLAB_FAR_SCALE.to_bits(),
+}];
+
 /// The GLSL names and codes of every enum that crosses to the GPU: `(prefix, variants)`.
 pub const ENUMS: &[(&str, &[(&str, u32)])] = &[
     enum_codes::<Binding>(),

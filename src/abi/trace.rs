@@ -9,6 +9,13 @@ gpu_constants! {
     pub const TRACE_PACKET: u32 = 4;
 }
 
+/// The slab test's far distance is multiplied by this, a few ulps above 1: rounding must
+/// not move a box's far side in front of its near side where a hit lies on the box's
+/// face (a vertex, an edge, a flat box), which would make the watertight triangle test's
+/// hit unreachable (Ize, "Robust BVH Ray Traversal", JCGT 2(2), 2013; Pharr, Jakob and
+/// Humphreys, "Physically Based Rendering", 4th ed., 6.8.2).
+pub const SLAB_FAR_SCALE: f32 = 1.000_000_8;
+
 gpu_enum! {
     /// What a ray hit.
     pub enum HitKind ("HIT") {

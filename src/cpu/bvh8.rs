@@ -16,7 +16,7 @@ use glam::Vec3;
 
 use super::packet::{LANES, RayPacket, bits, intersect_triangles, slab_test};
 use super::simd::{self, Level, axes};
-use super::traverse::{Hit, Ray, intersect_aabb, safe_inverse};
+use super::traverse::{Hit, Ray, Shear, intersect_aabb, safe_inverse};
 use crate::abi::{GpuTriangle, HitKind};
 use crate::bvh::eight::{Bvh8, Node8, STACK_SIZE, WIDTH};
 
@@ -24,19 +24,25 @@ use crate::bvh::eight::{Bvh8, Node8, STACK_SIZE, WIDTH};
 struct WideRay<S: Simd> {
     simd: S,
     origin: [f32x8<S>; 3],
-    direction: [f32x8<S>; 3],
     inv_direction: [f32x8<S>; 3],
+    /// The ray's origin, its axes permuted to its shear's.
+    sheared_origin: [f32; 3],
+    axes: [usize; 3],
+    shear: [f32x8<S>; 3],
 }
 
 impl<S: Simd> WideRay<S> {
     /// The ray with its `safe_inverse` direction.
     #[inline(always)]
     fn new(simd: S, ray: &Ray, inv: Vec3) -> WideRay<S> {
+        let Shear { k, s } = Shear::of(ray.direction);
         WideRay {
             simd,
             origin: axes(|a| simd.splat_f32x8(ray.origin[a])),
-            direction: axes(|a| simd.splat_f32x8(ray.direction[a])),
             inv_direction: axes(|a| simd.splat_f32x8(inv[a])),
+            sheared_origin: k.map(|axis| ray.origin[axis]),
+            axes: k,
+            shear: s.map(|c| simd.splat_f32x8(c)),
         }
     }
 
@@ -56,9 +62,9 @@ impl<S: Simd> WideRay<S> {
         (t_near, bits(entered) & node.used)
     }
 
-    /// Möller–Trumbore of the ray against up to eight triangles, one a lane, with the
-    /// arithmetic of `traverse::intersect_triangle`: each lane's `(t, u, v)`, and the bits
-    /// of the triangles hit at `0 < t < t_max`.
+    /// The watertight test of the ray against up to eight triangles, one a lane, with
+    /// the arithmetic of `traverse::intersect_triangle`: each lane's `(t, u, v)`, and the
+    /// bits of the triangles hit at `0 < t < t_max`.
     #[inline(always)]
     fn intersect_triangles(
         &self,
@@ -66,24 +72,23 @@ impl<S: Simd> WideRay<S> {
         t_max: f32,
     ) -> ([f32; WIDTH], [f32; WIDTH], [f32; WIDTH], u32) {
         let simd = self.simd;
-        // Vertex `k`, axis `a`, lane `i` at `[k][a][i]`; unused lanes stay degenerate.
+        // Vertex `k`, permuted axis `a`, lane `i` at `[k][a][i]`; unused lanes stay
+        // degenerate (all three vertices at the origin).
         let mut corners = [[[0.0; WIDTH]; 3]; 3];
         for (i, tri) in triangles.iter().enumerate() {
             for (k, vertex) in [tri.v0, tri.v1, tri.v2].into_iter().enumerate() {
-                for axis in 0..3 {
-                    corners[k][axis][i] = vertex[axis];
+                for (a, &axis) in self.axes.iter().enumerate() {
+                    corners[k][a][i] = vertex[axis];
                 }
             }
         }
-        let [v0, v1, v2] = axes(|k| axes(|a| f32x8::simd_from(simd, corners[k][a])));
-        let e1 = axes(|a| v1[a] - v0[a]);
-        let e2 = axes(|a| v2[a] - v0[a]);
-        let (t, u, v, hit) = intersect_triangles(
-            simd,
-            (&self.origin, &self.direction),
-            [v0, e1, e2],
-            simd.splat_f32x8(t_max),
-        );
+        let triangle = axes(|k| {
+            axes(|a| {
+                f32x8::simd_from(simd, corners[k][a]) - simd.splat_f32x8(self.sheared_origin[a])
+            })
+        });
+        let (t, u, v, hit) =
+            intersect_triangles(simd, &self.shear, triangle, simd.splat_f32x8(t_max));
         let used = (1u32 << triangles.len()) - 1;
         (t.to_array(), u.to_array(), v.to_array(), bits(hit) & used)
     }

@@ -21,10 +21,10 @@ use fearless_simd::{Simd, SimdBase, SimdFrom, SimdMask, f32x8, mask32x8};
 use glam::Vec3;
 
 use super::simd::{self, Level, axes};
-use super::traverse::{self, Hit, Ray};
+use super::traverse::{self, Hit, Ray, Shear};
 use super::{binary, bvh8};
 use crate::abi::GpuTriangle;
-use crate::abi::HitKind;
+use crate::abi::{HitKind, SLAB_FAR_SCALE};
 use crate::bvh::BvhNode;
 use crate::prepare::PreparedScene;
 
@@ -37,8 +37,21 @@ pub(super) struct RayPacket<S: Simd> {
     pub(super) origin: [f32x8<S>; 3],
     pub(super) direction: [f32x8<S>; 3],
     pub(super) inv_direction: [f32x8<S>; 3],
+    /// Each lane's `Shear::s`.
+    shear: [f32x8<S>; 3],
+    /// The lanes' `Shear::k`: one permutation for all (coherent rays), or per lane.
+    axes: PacketAxes<S>,
     /// Lanes that hold a ray.
     pub(super) lanes: mask32x8<S>,
+}
+
+/// How the lanes of a packet permute a triangle's axes for the watertight test.
+enum PacketAxes<S: Simd> {
+    /// Every lane's `Shear::k` is this.
+    Shared([usize; 3]),
+    /// Lane by lane: for each of the three permuted axes, the lanes whose axis is x and
+    /// those whose axis is y (the others' is z).
+    PerLane([[mask32x8<S>; 2]; 3]),
 }
 
 impl<S: Simd> RayPacket<S> {
@@ -53,21 +66,40 @@ impl<S: Simd> RayPacket<S> {
         let mut origin = [[0.0; LANES]; 3];
         let mut direction = [[0.0; LANES]; 3];
         let mut inv_direction = [[0.0; LANES]; 3];
+        let mut shear = [[0.0; LANES]; 3];
+        let mut is_axis = [[[-1i32; LANES]; 2]; 3];
+        let first_axes = Shear::of(rays[0].direction).k;
+        let mut shared = true;
         for lane in 0..LANES {
             let ray = rays.get(lane).unwrap_or(&rays[0]);
             let inv = traverse::safe_inverse(ray.direction);
+            let Shear { k, s } = Shear::of(ray.direction);
+            shared &= k == first_axes;
             for axis in 0..3 {
                 origin[axis][lane] = ray.origin[axis];
                 direction[axis][lane] = ray.direction[axis];
                 inv_direction[axis][lane] = inv[axis];
+                shear[axis][lane] = s[axis];
+                for (which, flags) in is_axis[axis].iter_mut().enumerate() {
+                    flags[lane] = if k[axis] == which { -1 } else { 0 };
+                }
             }
         }
+        let axes_of = if shared {
+            PacketAxes::Shared(first_axes)
+        } else {
+            PacketAxes::PerLane(axes(|a| {
+                [0, 1].map(|which| mask32x8::simd_from(simd, is_axis[a][which]))
+            }))
+        };
         let lanes = (1u64 << rays.len()) - 1;
         RayPacket {
             simd,
             origin: axes(|a| f32x8::simd_from(simd, origin[a])),
             direction: axes(|a| f32x8::simd_from(simd, direction[a])),
             inv_direction: axes(|a| f32x8::simd_from(simd, inv_direction[a])),
+            shear: axes(|a| f32x8::simd_from(simd, shear[a])),
+            axes: axes_of,
             lanes: simd.from_bitmask_mask32x8(lanes),
         }
     }
@@ -114,7 +146,7 @@ impl<S: Simd> RayPacket<S> {
         true
     }
 
-    /// Möller–Trumbore on every lane, as [`traverse::intersect_triangle`] does it:
+    /// The watertight test on every lane, as [`traverse::intersect_triangle`] does it:
     /// `(t, u, v)` and the mask of the lanes that hit the triangle at `0 < t < t_max`.
     #[inline(always)]
     pub(super) fn intersect_triangle(
@@ -122,53 +154,55 @@ impl<S: Simd> RayPacket<S> {
         tri: &GpuTriangle,
         t_max: f32x8<S>,
     ) -> (f32x8<S>, f32x8<S>, f32x8<S>, mask32x8<S>) {
-        let v0 = Vec3::from(tri.v0);
-        let e1 = Vec3::from(tri.v1) - v0;
-        let e2 = Vec3::from(tri.v2) - v0;
-        let splat = |v: Vec3| axes(|a| self.simd.splat_f32x8(v[a]));
-        let triangle = [splat(v0), splat(e1), splat(e2)];
-        intersect_triangles(self.simd, (&self.origin, &self.direction), triangle, t_max)
+        let simd = self.simd;
+        let relative = |v: [f32; 3]| axes(|a| simd.splat_f32x8(v[a]) - self.origin[a]);
+        let permute = |r: [f32x8<S>; 3]| match &self.axes {
+            PacketAxes::Shared(k) => [r[k[0]], r[k[1]], r[k[2]]],
+            PacketAxes::PerLane(is) => axes(|a| {
+                let y_or_z = simd.select_f32x8(is[a][1], r[1], r[2]);
+                simd.select_f32x8(is[a][0], r[0], y_or_z)
+            }),
+        };
+        let triangle = [tri.v0, tri.v1, tri.v2].map(|v| permute(relative(v)));
+        intersect_triangles(simd, &self.shear, triangle, t_max)
     }
 }
 
-/// Möller–Trumbore ("Fast, Minimum Storage Ray/Triangle Intersection", 1997) in eight
-/// lanes at once, with the operations of `traverse::intersect_triangle` in the same order:
-/// eight rays against one triangle (the packets) or one ray against eight (the eight-wide
-/// tree's leaves). `triangle` is `[v0, v1 - v0, v2 - v0]`. Returns each lane's `(t, u, v)`
-/// and the mask of the lanes that hit at `0 < t < t_max`.
+/// The watertight test of `traverse::intersect_triangle` in eight lanes at once, with its
+/// operations in the same order: eight rays against one triangle (the packets) or one ray
+/// against eight (the eight-wide tree's leaves). `[a, b, c]` are the vertices less the
+/// ray's origin, their axes permuted to the ray's `Shear::k`; `shear` is its `Shear::s`.
+/// Returns each lane's `(t, u, v)` and the mask of the lanes that hit at `0 < t < t_max`.
 #[inline(always)]
 pub(super) fn intersect_triangles<S: Simd>(
     simd: S,
-    (origin, direction): (&[f32x8<S>; 3], &[f32x8<S>; 3]),
-    [v0, e1, e2]: [[f32x8<S>; 3]; 3],
+    shear: &[f32x8<S>; 3],
+    [a, b, c]: [[f32x8<S>; 3]; 3],
     t_max: f32x8<S>,
 ) -> (f32x8<S>, f32x8<S>, f32x8<S>, mask32x8<S>) {
-    let [dx, dy, dz] = *direction;
-    // p = d × e2
-    let px = dy * e2[2] - e2[1] * dz;
-    let py = dz * e2[0] - e2[2] * dx;
-    let pz = dx * e2[1] - e2[0] * dy;
-    let det = e1[0] * px + e1[1] * py + e1[2] * pz;
+    let ax = a[0] - shear[0] * a[2];
+    let ay = a[1] - shear[1] * a[2];
+    let bx = b[0] - shear[0] * b[2];
+    let by = b[1] - shear[1] * b[2];
+    let cx = c[0] - shear[0] * c[2];
+    let cy = c[1] - shear[1] * c[2];
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    let zero = simd.splat_f32x8(0.0);
+    let negative =
+        simd.simd_lt_f32x8(u, zero) | simd.simd_lt_f32x8(v, zero) | simd.simd_lt_f32x8(w, zero);
+    let positive =
+        simd.simd_gt_f32x8(u, zero) | simd.simd_gt_f32x8(v, zero) | simd.simd_gt_f32x8(w, zero);
+    let det = u + v + w;
+    let (az, bz, cz) = (shear[2] * a[2], shear[2] * b[2], shear[2] * c[2]);
     let inv_det = simd.splat_f32x8(1.0) / det;
-    let sx = origin[0] - v0[0];
-    let sy = origin[1] - v0[1];
-    let sz = origin[2] - v0[2];
-    let u = (sx * px + sy * py + sz * pz) * inv_det;
-    // q = s × e1
-    let qx = sy * e1[2] - e1[1] * sz;
-    let qy = sz * e1[0] - e1[2] * sx;
-    let qz = sx * e1[1] - e1[0] * sy;
-    let v = (dx * qx + dy * qy + dz * qz) * inv_det;
-    let t = (e2[0] * qx + e2[1] * qy + e2[2] * qz) * inv_det;
-    let (zero, one) = (simd.splat_f32x8(0.0), simd.splat_f32x8(1.0));
-    let hit = simd.simd_ne_f32x8(det, zero)
-        & simd.simd_ge_f32x8(u, zero)
-        & simd.simd_le_f32x8(u, one)
-        & simd.simd_ge_f32x8(v, zero)
-        & simd.simd_le_f32x8(u + v, one)
+    let t = (u * az + v * bz + w * cz) * inv_det;
+    let hit = !(negative & positive)
+        & simd.simd_ne_f32x8(det, zero)
         & simd.simd_gt_f32x8(t, zero)
         & simd.simd_lt_f32x8(t, t_max);
-    (t, u, v, hit)
+    (t, v * inv_det, w * inv_det, hit)
 }
 
 /// The slab test of `traverse::intersect_aabb` in eight lanes at once: eight rays against
@@ -199,7 +233,7 @@ pub(super) fn slab_test<S: Simd>(
     let t_far = simd.min_f32x8(
         simd.min_f32x8(simd.min_f32x8(far[0], far[1]), far[2]),
         t_max,
-    );
+    ) * simd.splat_f32x8(SLAB_FAR_SCALE);
     (t_near, simd.simd_le_f32x8(t_near, t_far))
 }
 

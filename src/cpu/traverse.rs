@@ -7,7 +7,7 @@ use glam::Vec3;
 
 use super::simd::{self, Level};
 use super::{binary, bvh8, packet};
-use crate::abi::{GpuPlane, GpuSphere, GpuTriangle, HitKind};
+use crate::abi::{GpuPlane, GpuSphere, GpuTriangle, HitKind, SLAB_FAR_SCALE};
 use crate::bvh::BvhNode;
 use crate::prepare::PreparedScene;
 
@@ -62,7 +62,7 @@ pub(crate) fn intersect_aabb(origin: Vec3, inv_dir: Vec3, node: &BvhNode, t_max:
     let t0 = (Vec3::from(node.aabb_min) - origin) * inv_dir;
     let t1 = (Vec3::from(node.aabb_max) - origin) * inv_dir;
     let t_near = t0.min(t1).max_element().max(0.0);
-    let t_far = t0.max(t1).min_element().min(t_max);
+    let t_far = t0.max(t1).min_element().min(t_max) * SLAB_FAR_SCALE;
     if t_near <= t_far {
         t_near
     } else {
@@ -70,31 +70,71 @@ pub(crate) fn intersect_aabb(origin: Vec3, inv_dir: Vec3, node: &BvhNode, t_max:
     }
 }
 
-/// Möller–Trumbore ("Fast, Minimum Storage Ray/Triangle Intersection", 1997), both faces.
-/// Returns `(t, u, v)` when the ray hits the triangle at `0 < t < t_max`.
+/// The shear of the watertight ray/triangle test (Woop, Benthin and Wald, "Watertight
+/// Ray/Triangle Intersection", JCGT 2(1), 2013): `k[2]` is the axis of the direction's
+/// largest magnitude, `k[0]` and `k[1]` the others in the order that keeps the winding,
+/// and `s` shears the ray onto +z. Computed once a ray, as `shear_of` in
+/// `shaders/traverse.glsl`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Shear {
+    pub k: [usize; 3],
+    pub s: [f32; 3],
+}
+
+impl Shear {
+    #[inline(always)]
+    pub(crate) fn of(d: Vec3) -> Shear {
+        let a = d.abs();
+        let kz = if a.x > a.y {
+            if a.x > a.z { 0 } else { 2 }
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = if kz == 2 { 0 } else { kz + 1 };
+        let mut ky = if kx == 2 { 0 } else { kx + 1 };
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let inv = 1.0 / d[kz];
+        Shear {
+            k: [kx, ky, kz],
+            s: [d[kx] * inv, d[ky] * inv, inv],
+        }
+    }
+}
+
+/// The watertight ray/triangle test of [`Shear`], both faces: a ray through an edge or a
+/// vertex that triangles share hits at least one of them. Returns `(t, u, v)` (`u`
+/// weighting `v1`, `v` weighting `v2`) when the ray hits the triangle at `0 < t < t_max`.
+/// The reference of the SIMD test in `packet` and of `intersect_triangle` in
+/// `shaders/traverse.glsl`, operation for operation (no fused multiply-add).
 #[cfg(test)]
 pub fn intersect_triangle(ray: &Ray, tri: &GpuTriangle, t_max: f32) -> Option<(f32, f32, f32)> {
-    let v0 = Vec3::from(tri.v0);
-    let e1 = Vec3::from(tri.v1) - v0;
-    let e2 = Vec3::from(tri.v2) - v0;
-    let p = ray.direction.cross(e2);
-    let det = e1.dot(p);
+    let Shear { k, s } = Shear::of(ray.direction);
+    let rel = |v: [f32; 3]| Vec3::from(v) - ray.origin;
+    let (a, b, c) = (rel(tri.v0), rel(tri.v1), rel(tri.v2));
+    let ax = a[k[0]] - s[0] * a[k[2]];
+    let ay = a[k[1]] - s[1] * a[k[2]];
+    let bx = b[k[0]] - s[0] * b[k[2]];
+    let by = b[k[1]] - s[1] * b[k[2]];
+    let cx = c[k[0]] - s[0] * c[k[2]];
+    let cy = c[k[1]] - s[1] * c[k[2]];
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
     if det == 0.0 {
         return None;
     }
+    let (az, bz, cz) = (s[2] * a[k[2]], s[2] * b[k[2]], s[2] * c[k[2]]);
     let inv_det = 1.0 / det;
-    let s = ray.origin - v0;
-    let u = s.dot(p) * inv_det;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let q = s.cross(e1);
-    let v = ray.direction.dot(q) * inv_det;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let t = e2.dot(q) * inv_det;
-    (t > 0.0 && t < t_max).then_some((t, u, v))
+    let t = (u * az + v * bz + w * cz) * inv_det;
+    (t > 0.0 && t < t_max).then_some((t, v * inv_det, w * inv_det))
 }
 
 /// The nearer root of `|o + t·d − c|² = r²` in `(0, t_max)`.

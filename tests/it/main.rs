@@ -15,3 +15,4 @@ mod outputs;
 mod scene_loading;
 mod scenes_in_code;
 mod tiles;
+mod watertight;
