@@ -47,8 +47,8 @@ pub(super) struct RayPacket<S: Simd> {
 
 /// How the lanes of a packet permute a triangle's axes for the watertight test.
 enum PacketAxes<S: Simd> {
-    /// Every lane's `Shear::k` is this.
-    Shared([usize; 3]),
+    /// Every lane's `Shear::k` is this; the lanes' origins permuted to it.
+    Shared([usize; 3], [f32x8<S>; 3]),
     /// Lane by lane: for each of the three permuted axes, the lanes whose axis is x and
     /// those whose axis is y (the others' is z).
     PerLane([[mask32x8<S>; 2]; 3]),
@@ -86,7 +86,8 @@ impl<S: Simd> RayPacket<S> {
             }
         }
         let axes_of = if shared {
-            PacketAxes::Shared(first_axes)
+            let k = first_axes;
+            PacketAxes::Shared(k, axes(|a| f32x8::simd_from(simd, origin[k[a]])))
         } else {
             PacketAxes::PerLane(axes(|a| {
                 [0, 1].map(|which| mask32x8::simd_from(simd, is_axis[a][which]))
@@ -155,15 +156,18 @@ impl<S: Simd> RayPacket<S> {
         t_max: f32x8<S>,
     ) -> (f32x8<S>, f32x8<S>, f32x8<S>, mask32x8<S>) {
         let simd = self.simd;
-        let relative = |v: [f32; 3]| axes(|a| simd.splat_f32x8(v[a]) - self.origin[a]);
-        let permute = |r: [f32x8<S>; 3]| match &self.axes {
-            PacketAxes::Shared(k) => [r[k[0]], r[k[1]], r[k[2]]],
-            PacketAxes::PerLane(is) => axes(|a| {
-                let y_or_z = simd.select_f32x8(is[a][1], r[1], r[2]);
-                simd.select_f32x8(is[a][0], r[0], y_or_z)
+        let triangle = match &self.axes {
+            // The scalar vertices permuted, against the origins permuted once.
+            PacketAxes::Shared(k, sheared_origin) => [tri.v0, tri.v1, tri.v2]
+                .map(|v| axes(|a| simd.splat_f32x8(v[k[a]]) - sheared_origin[a])),
+            PacketAxes::PerLane(is) => [tri.v0, tri.v1, tri.v2].map(|v| {
+                let r = axes(|a| simd.splat_f32x8(v[a]) - self.origin[a]);
+                axes(|a| {
+                    let y_or_z = simd.select_f32x8(is[a][1], r[1], r[2]);
+                    simd.select_f32x8(is[a][0], r[0], y_or_z)
+                })
             }),
         };
-        let triangle = [tri.v0, tri.v1, tri.v2].map(|v| permute(relative(v)));
         intersect_triangles(simd, &self.shear, triangle, t_max)
     }
 }
