@@ -65,6 +65,43 @@ pub fn specula_in(dir: &Path, args: &[&str]) -> Output {
         .expect("run specula")
 }
 
+/// Longest a run of [`run_limited`] may take.
+pub const RUN_LIMIT: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Runs `command` in `dir` with no input and stdout discarded, under [`RUN_LIMIT`]: its
+/// status and stderr. A run past the limit is killed and fails the test.
+pub fn run_limited(dir: &Path, mut command: Command) -> (std::process::ExitStatus, String) {
+    use std::process::Stdio;
+    let what = format!("{command:?}");
+    let mut child = command
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run the command");
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            let mut stderr = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut stderr)
+                .unwrap();
+            return (status, stderr);
+        }
+        if start.elapsed() > RUN_LIMIT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: still running after {RUN_LIMIT:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
 /// The scene at `path` (glTF or TOML, by extension).
 pub fn load_scene(path: &str) -> Scene {
     Scene::load(Path::new(path)).unwrap_or_else(|e| panic!("{path}: {e}"))

@@ -7,51 +7,21 @@
 //! is what the loader must catch.
 
 use std::path::Path;
-use std::process::{ExitStatus, Stdio};
-use std::time::{Duration, Instant};
+use std::process::ExitStatus;
 
 use serde_json::{Value, json};
 
-use crate::common::{TempDir, specula_command};
-
-/// Longest a hostile case may run.
-const LIMIT: Duration = Duration::from_secs(5);
+use crate::common::{TempDir, run_limited, specula_command};
 
 /// A text that only the files outside the scene hold: a case that prints it has read
 /// one of them and shown its bytes.
 const SECRET: &str = "secret-7f3a";
 
-/// Runs `specula <args>` in `dir` under [`LIMIT`]: its status, stderr and run time. A
-/// run past the limit is killed and fails the test.
+/// Runs `specula <args>` in `dir` under the common run limit: its status and stderr.
 fn run(dir: &Path, args: &[&str]) -> (ExitStatus, String) {
-    let mut child = specula_command()
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run specula");
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            let mut stderr = String::new();
-            use std::io::Read;
-            child
-                .stderr
-                .take()
-                .unwrap()
-                .read_to_string(&mut stderr)
-                .unwrap();
-            return (status, stderr);
-        }
-        if start.elapsed() > LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("specula {}: still running after {LIMIT:?}", args.join(" "));
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let mut command = specula_command();
+    command.args(args);
+    run_limited(dir, command)
 }
 
 /// `specula render SCENE --backend B -o out.png` in `dir` must fail as the module says,
@@ -292,7 +262,10 @@ fn only_regular_files_are_read() {
 
     // `diff` reads its images the same way.
     let (status, stderr) = run(&scene_dir(&dir), &["diff", "zero.bin", "zero.bin"]);
-    assert!(!status.success() && stderr.contains("not a regular file"), "{stderr}");
+    assert!(
+        !status.success() && stderr.contains("not a regular file"),
+        "{stderr}"
+    );
 
     let dir = TempDir::new("hostile-device-scene");
     std::os::unix::fs::symlink("/dev/urandom", dir.path().join("s.gltf")).unwrap();
@@ -502,39 +475,11 @@ fn lights_outside_the_extensions_ranges_are_refused() {
 /// `specula <args>` in `dir` under `ulimit -v kib`, as [`run`] runs it.
 fn run_with_address_space(dir: &Path, kib: u64, args: &[&str]) -> (ExitStatus, String) {
     let script = format!("ulimit -v {kib}; exec \"$0\" \"$@\"");
-    let mut full = vec!["-c", script.as_str(), env!("CARGO_BIN_EXE_specula")];
-    full.extend_from_slice(args);
-    let mut child = std::process::Command::new("sh")
-        .args(&full)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run sh");
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            let mut stderr = String::new();
-            use std::io::Read;
-            child
-                .stderr
-                .take()
-                .unwrap()
-                .read_to_string(&mut stderr)
-                .unwrap();
-            return (status, stderr);
-        }
-        if start.elapsed() > LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!(
-                "specula {} under ulimit -v {kib}: still running after {LIMIT:?}",
-                args.join(" ")
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let mut command = std::process::Command::new("sh");
+    command
+        .args(["-c", script.as_str(), env!("CARGO_BIN_EXE_specula")])
+        .args(args);
+    run_limited(dir, command)
 }
 
 /// A clean refusal: exit 1 (neither a panic's 101 nor a signal), one line holding

@@ -16,9 +16,6 @@ use serde_json::{Value, json};
 
 use crate::common::{TempDir, specula_command};
 
-/// Longest a refused case may run.
-const LIMIT: Duration = Duration::from_secs(5);
-
 /// A 4 × 4 view of one emissive plane: the fastest scene to render at any size.
 const PLANE_SCENE: &str = r#"
 [camera]
@@ -39,37 +36,9 @@ normal = [0.0, 1.0, 0.0]
 material = "glow"
 "#;
 
-/// Runs `command` in `dir` under [`LIMIT`]: its status and stderr. A run past the limit
-/// is killed and fails the test.
-fn run_in(dir: &Path, mut command: Command) -> (ExitStatus, String) {
-    let what = format!("{command:?}");
-    let mut child = command
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run specula");
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            let mut stderr = String::new();
-            use std::io::Read;
-            child
-                .stderr
-                .take()
-                .unwrap()
-                .read_to_string(&mut stderr)
-                .unwrap();
-            return (status, stderr);
-        }
-        if start.elapsed() > LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what}: still running after {LIMIT:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+/// Runs `command` in `dir` under the common run limit: its status and stderr.
+fn run_in(dir: &Path, command: Command) -> (ExitStatus, String) {
+    crate::common::run_limited(dir, command)
 }
 
 /// `specula <args>` in `dir`, as [`run_in`] runs it.
