@@ -420,6 +420,28 @@ fn malformed_gltf_is_refused_before_it_is_read() {
             "byteLength",
         ),
         (
+            "image-without-source",
+            |d| {
+                d["meshes"][0]["primitives"][0]["material"] = json!(0);
+                d["materials"] =
+                    json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+                d["textures"] = json!([{"source": 0}]);
+                d["images"] = json!([{"name": "nothing"}]);
+            },
+            "image 0",
+        ),
+        (
+            "image-view-without-mime-type",
+            |d| {
+                d["meshes"][0]["primitives"][0]["material"] = json!(0);
+                d["materials"] =
+                    json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+                d["textures"] = json!([{"source": 0}]);
+                d["images"] = json!([{"bufferView": 0}]);
+            },
+            "mimeType",
+        ),
+        (
             "camera-znear",
             |d| {
                 d["cameras"] = json!([{"type": "perspective",

@@ -45,6 +45,9 @@ pub(super) fn check(root: &json::Root) -> Result<(), String> {
                 .map_err(|message| format!("mesh {m} primitive {p}: {message}"))?;
         }
     }
+    for (i, image) in root.images.iter().enumerate() {
+        check_image(image).map_err(|m| format!("image {i}: {m}"))?;
+    }
     check_node_forest(root)?;
     for (i, camera) in root.cameras.iter().enumerate() {
         check_camera(camera).map_err(|m| format!("camera {i}: {m}"))?;
@@ -379,6 +382,17 @@ fn check_primitive(root: &json::Root, primitive: &json::mesh::Primitive) -> Resu
         }
     }
     Ok(())
+}
+
+/// §5.17: an image has a URI or a bufferView, not both, and a bufferView needs a
+/// mimeType (the crate's reader assumes both).
+fn check_image(image: &json::Image) -> Result<(), String> {
+    match (&image.uri, &image.buffer_view, &image.mime_type) {
+        (Some(_), None, _) | (None, Some(_), Some(_)) => Ok(()),
+        (Some(_), Some(_), _) => Err("has both a uri and a bufferView".into()),
+        (None, Some(_), None) => Err("has a bufferView but no mimeType".into()),
+        (None, None, _) => Err("has neither a uri nor a bufferView".into()),
+    }
 }
 
 /// §3.5.3: nodes form disjoint strict trees: a node has at most one parent, no node is
