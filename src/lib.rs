@@ -41,7 +41,7 @@ pub use bvh::BvhPreset;
 pub use engine::{Backend, Engine};
 pub use error::{Error, MemoryCap, MemoryEstimate, Result, Setting};
 pub use image_io::Image;
-pub use prepare::{Crop, PreparedScene, RenderOptions, TreeStats, prepare};
+pub use prepare::{Crop, MAX_PIXELS, PreparedScene, RenderOptions, TreeStats, prepare};
 pub use scene::Scene;
 
 /// Renders `scene` with `options` on `backend`: the image (of the crop, when the options

@@ -213,7 +213,7 @@ impl Texture {
         })
     }
 
-    /// Decodes an encoded PNG or JPEG image, as [`Texture::load`].
+    /// Decodes an encoded PNG or JPEG image whose colours are sRGB-encoded, to linear.
     pub fn decode(bytes: &[u8], name: &str, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, String> {
         let unlimited = Resources::for_folder(Path::new("."), &LoadOptions::default())
             .map_err(|e| e.to_string())?;
