@@ -11,9 +11,13 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    let Ok(scene) =
-        specula::scene::toml::parse(text, Path::new("fuzz.toml"), Path::new("/nonexistent"))
-    else {
+    // An empty folder of this process's own: the parser resolves the folder (a missing
+    // one fails every input), and the files a scene names are not there.
+    let base = std::env::temp_dir().join(format!("specula-fuzz-toml-{}", std::process::id()));
+    if std::fs::create_dir_all(&base).is_err() {
+        return;
+    }
+    let Ok(scene) = specula::scene::toml::parse(text, Path::new("fuzz.toml"), &base) else {
         return;
     };
     let options = RenderOptions {

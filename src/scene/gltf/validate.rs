@@ -17,6 +17,43 @@ pub(super) const SUPPORTED_EXTENSIONS: [&str; 3] = [
     "KHR_materials_transmission",
 ];
 
+/// §4.4: a `.glb` container's header and chunks lie within the file (the crate's reader
+/// slices by the lengths it holds). Runs before the container is parsed.
+pub(super) fn check_glb(bytes: &[u8]) -> Result<(), String> {
+    let word = |at: usize| -> Option<u32> {
+        Some(u32::from_le_bytes(
+            bytes.get(at..at.checked_add(4)?)?.try_into().ok()?,
+        ))
+    };
+    let (Some(version), Some(length)) = (word(4), word(8)) else {
+        return Err("GLB header is shorter than 12 bytes".into());
+    };
+    if version != 2 {
+        return Err(format!("GLB version {version} is not 2"));
+    }
+    let length = length as usize;
+    if length < 12 || length > bytes.len() {
+        return Err(format!(
+            "GLB header's length {length} is not from 12 to the file's {} bytes",
+            bytes.len()
+        ));
+    }
+    let mut at = 12;
+    while at < length {
+        let (Some(chunk), Some(_)) = (word(at), word(at + 4)) else {
+            return Err(format!("GLB chunk header at byte {at} is cut short"));
+        };
+        let end = (at + 8)
+            .checked_add(chunk as usize)
+            .filter(|&end| end <= length)
+            .ok_or_else(|| {
+                format!("GLB chunk at byte {at} of {chunk} bytes passes the end of the file")
+            })?;
+        at = end;
+    }
+    Ok(())
+}
+
 /// Checks the whole document; the message names the first element that breaks a rule.
 pub(super) fn check(root: &json::Root) -> Result<(), String> {
     check_version(&root.asset)?;
