@@ -241,7 +241,7 @@ impl<'p> Document<'p> {
         let fail = |message: String| Error::scene(path, message);
         let bytes = read_regular_file(path, MAX_SCENE_FILE_BYTES)?;
         if bytes.starts_with(b"glTF") {
-            validate::check_glb(&bytes).map_err(fail)?;
+            validate::check_glb(&bytes).map_err(|m| fail(format!("malformed glTF: {m}")))?;
         }
         let gltf = gltf::Gltf::from_slice_without_validation(&bytes)
             .map_err(|e| fail(format!("malformed glTF: {}", one_line(&e.to_string()))))?;
