@@ -236,6 +236,17 @@ pub fn merge(pieces: &[(&Path, Piece)], output: &Path) -> Result<(), Error> {
             ),
         )
     };
+    // Pieces whose areas add up to less than the frame leave some of it uncovered: said
+    // before the frame's buffers are allocated, which a record may make huge.
+    let area: u64 = pieces
+        .iter()
+        .map(|(_, p)| p.info.crop.width() as u64 * p.info.crop.height() as u64)
+        .sum();
+    if area < pixels {
+        return Err(Error::Parameter(format!(
+            "the pieces cover {area} pixels and leave the rest of the {w}x{h} frame's {pixels} uncovered"
+        )));
+    }
     let mut merged: Vec<u8> =
         try_zeroed(pixels * bytes_per_pixel as u64).ok_or_else(out_of_memory)?;
     let mut covered: Vec<bool> = try_zeroed(pixels).ok_or_else(out_of_memory)?;
