@@ -19,7 +19,7 @@ pub(crate) struct BenchArgs {
     /// Backends, comma-separated.
     #[arg(long, value_parser = choice::<BenchBackend>(), value_delimiter = ',', default_values = ["cpu", "gpu"])]
     backend: Vec<BenchBackend>,
-    /// Workloads, comma-separated (the README defines each).
+    /// Workloads, comma-separated (docs/performance.md defines each).
     #[arg(long, value_parser = choice::<Workload>(), value_delimiter = ',', default_values = ["primary", "shadow", "random", "render"])]
     workload: Vec<Workload>,
     #[arg(long, default_value_t = 1920)]
@@ -48,7 +48,7 @@ pub(crate) struct BenchArgs {
     compare: Option<Vec<String>>,
     /// Write each scene's triangles, its primary, shadow and random rays and the CPU's
     /// hits under DIR/<scene> instead of measuring, for tracing them with another ray
-    /// tracer (README, "Benchmarks"; `benches/embree.py` traces them with Embree).
+    /// tracer (docs/performance.md, "Benchmarks"; `benches/embree.py` traces them with Embree).
     /// All three workloads are written, whatever --workload, --backend and --runs say.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["compare", "json"])]
     export_rays: Option<PathBuf>,

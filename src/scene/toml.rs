@@ -1,5 +1,5 @@
 //! Specula's own scene format: TOML whose names and defaults mirror `glLightfv` and
-//! `glMaterialfv`. The README's "Scene format" section is the reference.
+//! `glMaterialfv`. docs/scene-format.md is the reference.
 
 use std::collections::HashMap;
 use std::path::Path;
