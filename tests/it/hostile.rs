@@ -122,6 +122,14 @@ fn edited(name: &str, edit: impl FnOnce(&mut Value)) -> TempDir {
     dir
 }
 
+/// `d` with a material whose base colour is a texture of `image`, on its primitive.
+fn with_image(d: &mut Value, image: Value) {
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    d["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    d["textures"] = json!([{"source": 0}]);
+    d["images"] = json!([image]);
+}
+
 fn scene_dir(dir: &TempDir) -> std::path::PathBuf {
     dir.path().join("scene")
 }
@@ -181,10 +189,7 @@ fn resources_outside_the_scene_folder_are_refused() {
 
     // An image a material uses, outside the folder.
     let dir = edited("outside-image", |d| {
-        d["meshes"][0]["primitives"][0]["material"] = json!(0);
-        d["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
-        d["textures"] = json!([{"source": 0}]);
-        d["images"] = json!([{"uri": "../secret.txt"}]);
+        with_image(d, json!({"uri": "../secret.txt"}))
     });
     assert_refused(
         &scene_dir(&dir),
@@ -422,22 +427,14 @@ fn malformed_gltf_is_refused_before_it_is_read() {
         (
             "image-without-source",
             |d| {
-                d["meshes"][0]["primitives"][0]["material"] = json!(0);
-                d["materials"] =
-                    json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
-                d["textures"] = json!([{"source": 0}]);
-                d["images"] = json!([{"name": "nothing"}]);
+                with_image(d, json!({"name": "nothing"}));
             },
             "image 0",
         ),
         (
             "image-view-without-mime-type",
             |d| {
-                d["meshes"][0]["primitives"][0]["material"] = json!(0);
-                d["materials"] =
-                    json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
-                d["textures"] = json!([{"source": 0}]);
-                d["images"] = json!([{"bufferView": 0}]);
+                with_image(d, json!({"bufferView": 0}));
             },
             "mimeType",
         ),
