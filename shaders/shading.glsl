@@ -191,10 +191,14 @@ vec3 illuminate(vec3 p, vec3 n, vec3 v, vec3 offset_normal, GpuMaterial material
 }
 
 vec3 view_direction(vec3 p) {
-    if (not_inlined(frame.projection) == PROJECTION_ORTHOGRAPHIC) {
+    if (not_inlined(frame.projection) == PROJECTION_ORTHOGRAPHIC || frame.local_viewer == 0u) {
         return -frame.forward;
     }
     return normalize(frame.eye - p);
+}
+
+vec3 ray_view(Ray ray) {
+    return frame.local_viewer == 0u ? -frame.forward : -ray.direction;
 }
 
 struct Surface {
@@ -204,6 +208,7 @@ struct Surface {
     vec3 n;
     vec3 v;
     vec3 offset_normal;
+    bool back_face;
     uint material;
     bool has_color;
     vec3 color;
@@ -228,8 +233,8 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
     bool front = dot(face_normal, ray.direction) <= 0.0;
     vec3 toward_viewer = front ? face_normal : -face_normal;
     float w = 1.0 - hit.u - hit.v;
-    Surface surface = Surface(p, front, p, toward_viewer, -ray.direction, toward_viewer, tri.material, false, vec3(0.0),
-                              vec3(1.0), SEED_FROM_PIXEL);
+    Surface surface = Surface(p, front, p, toward_viewer, ray_view(ray), toward_viewer, !front, tri.material, false,
+                              vec3(0.0), vec3(1.0), SEED_FROM_PIXEL);
     uint texture_index = load_material(tri.material).texture;
     if (FEATURE_TEXTURES && texture_index != NO_TEXTURE) {
         vec2 uv = w * vec2(a.u, a.v) + hit.u * vec2(b.u, b.v) + hit.v * vec2(c.u, c.v);
@@ -238,14 +243,16 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
     if (tri.shading == SHADING_FLAT) {
         vec3 tri_centroid = (tri.v0 + tri.v1 + tri.v2) / 3.0;
         vec3 v = view_direction(tri_centroid);
-        vec3 n = dot(face_normal, v) >= 0.0 ? face_normal : -face_normal;
+        bool facing = dot(face_normal, v) >= 0.0;
+        vec3 n = facing ? face_normal : -face_normal;
         surface.p = tri_centroid;
         surface.n = n;
         surface.v = v;
         surface.offset_normal = n;
+        surface.back_face = !facing;
         surface.seed_key = triangle_seed(tri.scene_index);
     } else if (FEATURE_GOURAUD && tri.shading == SHADING_GOURAUD && !skip_gouraud) {
-        uint side = front ? 0u : 1u;
+        uint side = (front || frame.two_side == 0u) ? 0u : 1u;
         surface.has_color = true;
         surface.color = w * vertex_colors[2u * i0 + side].rgb + hit.u * vertex_colors[2u * i1 + side].rgb
                       + hit.v * vertex_colors[2u * i2 + side].rgb;
@@ -259,7 +266,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
 
 Surface surface_at(Ray ray, Hit hit, bool skip_gouraud) {
     vec3 p = ray.origin + hit.t * ray.direction;
-    vec3 v = -ray.direction;
+    vec3 v = ray_view(ray);
     vec3 n;
     uint material;
     if (FEATURE_ANALYTIC && hit.kind == HIT_SPHERE) {
@@ -275,7 +282,7 @@ Surface surface_at(Ray ray, Hit hit, bool skip_gouraud) {
     }
     bool entering = dot(n, ray.direction) <= 0.0;
     n = entering ? n : -n;
-    return Surface(p, entering, p, n, v, n, material, false, vec3(0.0), vec3(1.0), SEED_FROM_PIXEL);
+    return Surface(p, entering, p, n, v, n, !entering, material, false, vec3(0.0), vec3(1.0), SEED_FROM_PIXEL);
 }
 
 const float MIN_RAY_WEIGHT = 0.5 / 255.0;
@@ -329,7 +336,8 @@ vec3 local_color(Ray ray, Hit hit, uint node_seed, out Surface s) {
     textured.ambient *= s.tint;
     textured.diffuse *= s.tint;
     uint seed = s.seed_key == SEED_FROM_PIXEL ? node_seed : s.seed_key;
-    return illuminate(s.p, s.n, s.v, s.offset_normal, textured, seed);
+    vec3 n = (s.back_face && frame.two_side == 0u) ? -s.n : s.n;
+    return illuminate(s.p, n, s.v, s.offset_normal, textured, seed);
 }
 
 vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {

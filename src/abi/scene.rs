@@ -282,10 +282,15 @@ gpu_struct! {
         /// 1 when some material is transparent: shadow rays then pass through transparent
         /// occluders, tinted by their transparency.
         pub transparent_shadows: u32,
-        pub _pad: u32,
+        /// 1 for GL_LIGHT_MODEL_LOCAL_VIEWER: V points from the shaded point to the eye
+        /// (along the ray that arrived there); 0 for the viewer at infinity: V is
+        /// `-forward` everywhere.
+        pub local_viewer: u32,
         /// The BVH's root box, which the GPU tests before it reads a node.
         pub bvh_min: [f32; 3],
-        pub _pad_min: u32,
+        /// 1 for GL_LIGHT_MODEL_TWO_SIDE: back faces are lit with the normal turned toward
+        /// the viewer; 0: with their front normal.
+        pub two_side: u32,
         pub bvh_max: [f32; 3],
         pub _pad_max: u32,
     }

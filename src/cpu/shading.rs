@@ -253,12 +253,24 @@ pub fn hit_material(scene: &PreparedScene, hit: &Hit) -> u32 {
     }
 }
 
-/// Unit direction from `p` to the viewer, for a point not on a primary ray.
+/// Unit direction from `p` to the viewer, for a point not on a primary ray: toward the
+/// eye, or the camera's backward axis for an orthographic camera or a viewer at infinity
+/// (GL_LIGHT_MODEL_LOCAL_VIEWER false).
 pub fn view_direction(scene: &PreparedScene, p: Vec3) -> Vec3 {
-    if scene.frame.projection == PROJECTION_ORTHOGRAPHIC {
+    if scene.frame.projection == PROJECTION_ORTHOGRAPHIC || scene.frame.local_viewer == 0 {
         -Vec3::from(scene.frame.forward)
     } else {
         (Vec3::from(scene.frame.eye) - p).normalize()
+    }
+}
+
+/// Unit direction to the viewer at a point `ray` hits: back along the ray, or the
+/// camera's backward axis for a viewer at infinity.
+pub fn ray_view(scene: &PreparedScene, ray: &Ray) -> Vec3 {
+    if scene.frame.local_viewer == 0 {
+        -Vec3::from(scene.frame.forward)
+    } else {
+        -ray.direction
     }
 }
 
@@ -297,6 +309,9 @@ pub struct Surface {
     pub n: Vec3,
     pub v: Vec3,
     pub offset_normal: Vec3,
+    /// Whether `n` was turned around to face the viewer: the surface's front normal is
+    /// `-n`, which lights it without GL_LIGHT_MODEL_TWO_SIDE.
+    pub back_face: bool,
     pub material: u32,
     /// `Some` when the colour is already known (Gouraud).
     pub color: Option<Vec3>,
@@ -317,7 +332,7 @@ pub fn surface_at(
     vertex_colors: &[[Vec3; 2]],
 ) -> Surface {
     let p = ray.origin + hit.t * ray.direction;
-    let v = -ray.direction;
+    let v = ray_view(scene, ray);
     let (n, material) = match hit.kind {
         HitKind::Sphere => {
             let sphere = &scene.spheres[hit.index as usize];
@@ -341,6 +356,7 @@ pub fn surface_at(
         n,
         v,
         offset_normal: n,
+        back_face: !entering,
         material,
         color: None,
         tint: Vec3::ONE,
@@ -376,8 +392,9 @@ fn triangle_surface(
         entering: front,
         p,
         n: toward_viewer,
-        v: -ray.direction,
+        v: ray_view(scene, ray),
         offset_normal: toward_viewer,
+        back_face: !front,
         material: tri.material,
         color: None,
         tint: Vec3::ONE,
@@ -393,18 +410,21 @@ fn triangle_surface(
     if tri.shading == SHADING_FLAT {
         let centroid = (v0 + v1 + v2) / 3.0;
         let v = view_direction(scene, centroid);
-        let n = if face_normal.dot(v) >= 0.0 {
-            face_normal
-        } else {
-            -face_normal
-        };
+        let facing = face_normal.dot(v) >= 0.0;
+        let n = if facing { face_normal } else { -face_normal };
         surface.p = centroid;
         surface.n = n;
         surface.v = v;
         surface.offset_normal = n;
+        surface.back_face = !facing;
         surface.seed_key = triangle_seed(tri.scene_index);
     } else if tri.shading == SHADING_GOURAUD && !vertex_colors.is_empty() {
-        let side = if front { 0 } else { 1 };
+        // Without two-sided lighting both sides take the front colour, as in OpenGL.
+        let side = if front || scene.frame.two_side == 0 {
+            0
+        } else {
+            1
+        };
         surface.color = Some(
             w * vertex_colors[i0 as usize][side]
                 + hit.u * vertex_colors[i1 as usize][side]
@@ -497,8 +517,15 @@ pub fn local_color(
     } else {
         s.seed_key
     };
+    // A back face is lit with its normal facing the viewer under two-sided lighting, and
+    // with its front normal otherwise; shadow rays leave on the viewer's side either way.
+    let n = if s.back_face && scene.frame.two_side == 0 {
+        -s.n
+    } else {
+        s.n
+    };
     (
-        illuminate(scene, s.p, s.n, s.v, s.offset_normal, &textured, seed),
+        illuminate(scene, s.p, n, s.v, s.offset_normal, &textured, seed),
         s,
     )
 }

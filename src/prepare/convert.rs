@@ -81,9 +81,9 @@ pub(super) fn frame(
         vertex_count: vertex_count as u32,
         max_depth: 0,
         transparent_shadows: 0,
-        _pad: 0,
+        local_viewer: r.local_viewer as u32,
         bvh_min: root.aabb_min,
-        _pad_min: 0,
+        two_side: r.two_side as u32,
         bvh_max: root.aabb_max,
         _pad_max: 0,
     }

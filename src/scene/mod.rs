@@ -126,6 +126,13 @@ pub struct RenderSettings {
     pub srgb: bool,
     /// Deepest ray tree of reflections and refractions; 0 traces camera rays only.
     pub max_depth: u32,
+    /// GL_LIGHT_MODEL_LOCAL_VIEWER: the view vector points from each shaded point to the
+    /// eye. Without it, it is the camera's backward axis everywhere (OpenGL's default,
+    /// the viewer at infinity).
+    pub local_viewer: bool,
+    /// GL_LIGHT_MODEL_TWO_SIDE: a back face is lit with its normal turned toward the
+    /// viewer. Without it, it is lit with its front normal (OpenGL's default).
+    pub two_side: bool,
 }
 
 impl Default for RenderSettings {
@@ -138,6 +145,8 @@ impl Default for RenderSettings {
             shadows: true,
             srgb: false,
             max_depth: 5,
+            local_viewer: true,
+            two_side: true,
         }
     }
 }

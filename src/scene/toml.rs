@@ -178,6 +178,8 @@ struct RenderEntry {
     shadows: Option<bool>,
     srgb: Option<bool>,
     max_depth: Option<u32>,
+    local_viewer: Option<bool>,
+    two_side: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -367,6 +369,8 @@ impl SceneFile {
             shadows: r.shadows.unwrap_or(defaults.shadows),
             srgb: r.srgb.unwrap_or(defaults.srgb),
             max_depth: r.max_depth.unwrap_or(defaults.max_depth),
+            local_viewer: r.local_viewer.unwrap_or(defaults.local_viewer),
+            two_side: r.two_side.unwrap_or(defaults.two_side),
         };
 
         let mut material_index = HashMap::new();

@@ -362,6 +362,9 @@ position = [1.0, 2.0, 3.0, 1.0]
             shadows: true,
             srgb: false,
             max_depth: 5,
+            // Not OpenGL's defaults: docs/lighting-model.md says why.
+            local_viewer: true,
+            two_side: true,
         }
     );
     // GL_AMBIENT (0.2), GL_DIFFUSE (0.8), GL_SPECULAR (0), GL_SHININESS (0), GL_EMISSION (0);

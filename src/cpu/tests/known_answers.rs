@@ -830,7 +830,7 @@ material = "glow"
 // ---------------------------------------------------------------------------------------
 // Two-sided lighting.
 
-fn back_facing_triangle_scene(shading: &str, light_z: f64) -> String {
+fn back_facing_triangle_scene(shading: &str, light_z: f64, render: &str) -> String {
     // The triangle's normals (and winding) face +z; the camera looks at it from −z.
     format!(
         r#"
@@ -844,6 +844,7 @@ height = 15
 
 [render]
 global_ambient = [0.1, 0.1, 0.1]
+{render}
 
 [[material]]
 name = "m"
@@ -885,7 +886,7 @@ fn back_face_is_lit_as_if_its_normal_faced_the_viewer() {
     let unlit = m.ambient * ga;
     for shading in ["flat", "gouraud", "phong"] {
         for (light_z, expected) in [(-1.0, lit), (1.0, unlit)] {
-            let (_, image) = render(&back_facing_triangle_scene(shading, light_z));
+            let (_, image) = render(&back_facing_triangle_scene(shading, light_z, ""));
             for y in 0..15 {
                 for x in 0..15 {
                     assert_close(
@@ -895,6 +896,117 @@ fn back_face_is_lit_as_if_its_normal_faced_the_viewer() {
                     );
                 }
             }
+        }
+    }
+}
+
+#[test]
+fn without_two_side_a_back_face_is_lit_with_its_front_normal() {
+    // GL_LIGHT_MODEL_TWO_SIDE false, as OpenGL's default: the face seen from −z is lit
+    // with its +z normal. With the light on the viewer's side N·L < 0: ambient only. With
+    // the light behind it (no shadow rays, which the triangle itself would stop, as in
+    // OpenGL) N·L = L_z lights it, while R·V = −R_z < 0 leaves no highlight.
+    let m = Material {
+        ambient: rgb(0.2, 0.3, 0.4),
+        diffuse: rgb(0.6, 0.5, 0.4),
+        specular: DVec3::splat(0.4),
+        shininess: 8.0,
+        emission: DVec3::ZERO,
+    };
+    let ga = DVec3::splat(0.1);
+    let l = DVec3::new(0.3, 0.2, 1.0).normalize();
+    let unlit = m.ambient * ga;
+    let lit_from_behind = m.ambient * ga + l.z * m.diffuse;
+    assert!(
+        2.0 * l.z * l.z - l.z > 0.0,
+        "R_z > 0: no highlight toward −z"
+    );
+    for shading in ["flat", "gouraud", "phong"] {
+        for (light_z, expected) in [(-1.0, unlit), (1.0, lit_from_behind)] {
+            let scene =
+                back_facing_triangle_scene(shading, light_z, "two_side = false\nshadows = false");
+            let (_, image) = render(&scene);
+            for y in 0..15 {
+                for x in 0..15 {
+                    assert_close(
+                        &format!("one-sided {shading}, light z {light_z}, pixel ({x}, {y})"),
+                        image.pixel(x, y),
+                        expected,
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// A plane facing a perspective camera under a directional light from the camera's side,
+/// specular only.
+fn specular_plane_scene(local_viewer: bool) -> String {
+    format!(
+        r#"
+[camera]
+eye = [0.0, 0.0, 4.0]
+target = [0.0, 0.0, 0.0]
+fov_y_deg = 70.0
+width = 24
+height = 18
+
+[render]
+global_ambient = [0.0, 0.0, 0.0]
+local_viewer = {local_viewer}
+
+[[material]]
+name = "m"
+ambient = [0.0, 0.0, 0.0]
+diffuse = [0.0, 0.0, 0.0]
+specular = [0.9, 0.8, 0.7]
+shininess = 20.0
+
+[[plane]]
+normal = [0.0, 0.0, 1.0]
+material = "m"
+
+[[light]]
+position = [0.0, 0.0, 1.0, 0.0]
+"#
+    )
+}
+
+#[test]
+fn the_local_viewer_sees_the_highlight_move_and_the_infinite_one_does_not() {
+    // L = N = (0, 0, 1), so R = (0, 0, 1). A viewer at infinity has V = −forward = R at
+    // every pixel: R·V = 1 and the plane is the specular colour throughout. A local
+    // viewer has V = normalize(eye − p), so R·V = V_z falls off from the centre.
+    let specular = rgb(0.9, 0.8, 0.7);
+    let camera = Camera::new(
+        [0.0, 0.0, 4.0],
+        [0.0; 3],
+        [0.0, 1.0, 0.0],
+        Lens::Perspective { fov_y_deg: 70.0 },
+        (24, 18),
+    );
+    for local_viewer in [false, true] {
+        let (_, image) = render(&specular_plane_scene(local_viewer));
+        let mut darkest = f64::INFINITY;
+        for (x, y) in camera.pixels() {
+            let (origin, dir) = camera.ray(x, y);
+            let t = hit_plane(origin, dir, DVec3::Z, 0.0).expect("every ray meets the plane");
+            let v = if local_viewer { -dir } else { -camera.forward };
+            let r_dot_v = DVec3::Z.dot(v);
+            let expected = specular * r_dot_v.powf(20.0);
+            darkest = darkest.min(expected.x);
+            assert!((origin + t * dir).z.abs() < 1e-9);
+            assert_close(
+                &format!("local_viewer = {local_viewer}, pixel ({x}, {y})"),
+                image.pixel(x, y),
+                expected,
+            );
+        }
+        // The two settings differ by far more than the tolerance at the corners.
+        if local_viewer {
+            assert!(darkest < 0.5 * specular.x, "darkest {darkest}");
+        } else {
+            assert!(darkest > specular.x - 1e-9);
         }
     }
 }

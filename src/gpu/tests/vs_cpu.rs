@@ -307,6 +307,25 @@ fn default_scene_in_each_shading_mode() {
 }
 
 #[test]
+fn default_scene_as_opengl_lights_it_by_default() {
+    // One-sided lighting and a viewer at infinity, OpenGL's defaults: the glass sphere's
+    // refracted rays see back faces, lit with their front normals.
+    let mut scene = crate::scene::builtin::default_scene().unwrap();
+    scene.render.two_side = false;
+    scene.render.local_viewer = false;
+    for mode in [ShadingMode::Flat, ShadingMode::Gouraud, ShadingMode::Phong] {
+        check(
+            &format!("default, OpenGL's light model defaults, {mode:?}"),
+            &scene,
+            RenderOptions {
+                shading: Some(mode),
+                ..RenderOptions::default()
+            },
+        );
+    }
+}
+
+#[test]
 fn light_types() {
     check(
         "directional",
@@ -363,6 +382,11 @@ fn specular_models_and_settings() {
     check(
         "no shadows",
         &lit_scene(light, "[render]\nshadows = false"),
+        RenderOptions::default(),
+    );
+    check(
+        "viewer at infinity",
+        &lit_scene(light, "[render]\nlocal_viewer = false"),
         RenderOptions::default(),
     );
     check(
