@@ -125,19 +125,24 @@ pub fn diff_rgb(a: &[f32], b: &[f32], width: u32, height: u32, threshold: f64) -
     }
 }
 
-/// A heat map of a [`DiffReport`] as 8-bit RGB: black where the images agree, dark blue
+/// A heat map of a [`DiffReport`] as 8-bit RGB over a faint grey copy of `under` (RGB in
+/// [0, 1], the first image): grey where the images agree, dark blue
 /// up to the threshold, then red to yellow to white at four times the threshold and more.
-pub fn heatmap(report: &DiffReport, threshold: f64) -> Vec<u8> {
+pub fn heatmap(report: &DiffReport, threshold: f64, under: &[f32]) -> Vec<u8> {
     let threshold = threshold.max(1e-6);
     report
         .per_pixel
         .iter()
-        .flat_map(|&d| {
+        .zip(under.chunks_exact(3))
+        .flat_map(|(&d, rgb)| {
             let d = d as f64;
+            // A faint grey copy of the image shows where each difference lies.
+            let luma = 0.2126 * rgb[0] as f64 + 0.7152 * rgb[1] as f64 + 0.0722 * rgb[2] as f64;
+            let faint = (FAINT * luma.clamp(0.0, 1.0)) as u8;
             if d == 0.0 {
-                [0, 0, 0]
+                [faint, faint, faint]
             } else if d <= threshold {
-                [0, 0, (64.0 + 96.0 * d / threshold) as u8]
+                [faint, faint, (64.0 + 96.0 * d / threshold) as u8]
             } else {
                 let t = ((d - threshold) / (3.0 * threshold)).min(1.0);
                 let ramp = |x: f64| (255.0 * x.clamp(0.0, 1.0)) as u8;
@@ -150,3 +155,7 @@ pub fn heatmap(report: &DiffReport, threshold: f64) -> Vec<u8> {
         })
         .collect()
 }
+
+/// The brightest level of the grey copy under a heat map: dim enough that the blues of
+/// differences within the threshold (64 and up) stand out.
+const FAINT: f64 = 56.0;

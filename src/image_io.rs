@@ -67,21 +67,21 @@ pub enum OutputFormat {
 }
 
 impl OutputFormat {
-    /// The format for `path`'s extension (`.png`, `.exr`, `.hdr`) and a PNG bit depth.
-    /// A bit depth other than 8 (the default) is refused for EXR and HDR, which hold
-    /// floating-point values, as is any other extension: the format always follows the
+    /// The format for `path`'s extension (`.png`, `.exr`, `.hdr`) and a PNG bit depth
+    /// (8 when `None`). A bit depth given for EXR or HDR, which hold floating-point
+    /// values, is refused, as is any other extension: the format always follows the
     /// extension.
-    pub fn for_path(path: &Path, png_bit_depth: u8) -> Result<OutputFormat, Error> {
+    pub fn for_path(path: &Path, png_bit_depth: Option<u8>) -> Result<OutputFormat, Error> {
         match (extension(path).as_deref(), png_bit_depth) {
-            (Some("png"), 8) => Ok(OutputFormat::Png8),
-            (Some("png"), 16) => Ok(OutputFormat::Png16),
-            (Some("png"), d) => Err(Error::scene(
+            (Some("png"), None | Some(8)) => Ok(OutputFormat::Png8),
+            (Some("png"), Some(16)) => Ok(OutputFormat::Png16),
+            (Some("png"), Some(d)) => Err(Error::scene(
                 path,
                 format!("--bit-depth {d}: a PNG has 8 or 16 bits per channel"),
             )),
-            (Some("exr"), 8) => Ok(OutputFormat::Exr),
-            (Some("hdr"), 8) => Ok(OutputFormat::Hdr),
-            (Some(float @ ("exr" | "hdr")), d) => Err(Error::scene(
+            (Some("exr"), None) => Ok(OutputFormat::Exr),
+            (Some("hdr"), None) => Ok(OutputFormat::Hdr),
+            (Some(float @ ("exr" | "hdr")), Some(d)) => Err(Error::scene(
                 path,
                 format!(
                     "--bit-depth {d} is for PNG outputs; a .{float} file holds floating-point values"
@@ -137,7 +137,11 @@ pub fn write_image(
     srgb: bool,
     format: OutputFormat,
 ) -> Result<(), Error> {
-    if OutputFormat::for_path(path, format.png_bit_depth())? != format {
+    let png_bit_depth = match format {
+        OutputFormat::Png8 | OutputFormat::Png16 => Some(format.png_bit_depth()),
+        OutputFormat::Exr | OutputFormat::Hdr => None,
+    };
+    if OutputFormat::for_path(path, png_bit_depth)? != format {
         return Err(Error::scene(
             path,
             format!(

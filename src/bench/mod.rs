@@ -16,11 +16,10 @@
 
 mod rays;
 mod report;
+mod scenes;
 
 #[cfg(test)]
 mod tests;
-
-use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +32,7 @@ pub use rays::{
     shadow_rays,
 };
 pub use report::{best_of, format_comparison, format_table};
+pub use scenes::{StandardScenes, standard_scenes};
 
 /// The JSON file's `schema` field.
 pub const SCHEMA: &str = "specula-bench";
@@ -135,26 +135,6 @@ pub struct BenchOptions {
     pub warmup: u32,
     /// Rays of the `random` workload.
     pub random_rays: u32,
-}
-
-/// The scenes benchmarked when none are named: the built-in default and the sample
-/// models committed with the sources (where the sources are still there).
-pub fn default_scenes() -> Vec<PathBuf> {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
-    let mut scenes = vec![PathBuf::from("default")];
-    for name in [
-        "Box/Box.gltf",
-        "Duck/Duck.gltf",
-        "Lights/LightsSpot.gltf",
-        "FlightHelmet/FlightHelmet.gltf",
-        "MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf",
-    ] {
-        let path = data.join(name);
-        if path.exists() {
-            scenes.push(path);
-        }
-    }
-    scenes
 }
 
 /// Peak resident set since the last [`reset_peak_rss`], from `/proc/self/status`.

@@ -7,14 +7,14 @@ use anyhow::{Context, Result, bail};
 use specula::BvhPreset;
 use specula::bench::{self, BenchBackend, BenchOptions, BenchReport, Workload};
 use specula::gpu::ContextOptions;
-use specula::{Backend, Engine, RenderOptions, image_io, prepare};
+use specula::{Backend, Engine, RenderOptions, prepare};
 
 use super::{choice, load_scene};
 
 #[derive(Debug, clap::Args)]
 pub(crate) struct BenchArgs {
     /// Scenes to measure (`default` is the built-in scene); the built-in scene and the
-    /// sample models in tests/data when none are given.
+    /// sample models of tests/data, which the binary carries, when none are given.
     scenes: Vec<PathBuf>,
     /// Backends, comma-separated.
     #[arg(long, value_parser = choice::<BenchBackend>(), value_delimiter = ',', default_values = ["cpu", "gpu"])]
@@ -38,9 +38,10 @@ pub(crate) struct BenchArgs {
     /// Rays of the random workload.
     #[arg(long, default_value_t = 1 << 20)]
     rays: u32,
-    /// Also write the results as JSON (schema "specula-bench", version 1).
+    /// Print the results as JSON on stdout (schema "specula-bench", version 1), the table
+    /// on stderr: `specula bench --json > run.json`.
     #[arg(long)]
-    json: Option<PathBuf>,
+    json: bool,
     /// Print the ratios between earlier --json files instead of measuring. Each side may
     /// be several files, comma-separated: each row then takes its best run, so that runs
     /// alternating between two builds can be compared on a machine whose speed drifts.
@@ -99,16 +100,27 @@ pub(super) fn bench(args: BenchArgs) -> Result<()> {
         bail!("--runs must be at least 1");
     }
     let exporting = args.export_rays.is_some();
-    let scenes = if args.scenes.is_empty() {
-        let mut scenes = bench::default_scenes();
-        // The built-in scene has spheres and a plane, which the export cannot carry.
-        scenes.retain(|p| !exporting || p.as_os_str() != "default");
-        scenes
-    } else {
-        args.scenes.clone()
+    // Kept until the end: the embedded scenes' files live in its folder.
+    let standard = args
+        .scenes
+        .is_empty()
+        .then(bench::standard_scenes)
+        .transpose()?;
+    let scenes: Vec<(String, PathBuf)> = match &standard {
+        Some(standard) => {
+            let mut scenes = standard.scenes.clone();
+            // The built-in scene has spheres and a plane, which the export cannot carry.
+            scenes.retain(|(name, _)| !exporting || name != "default");
+            scenes
+        }
+        None => args
+            .scenes
+            .iter()
+            .map(|p| (p.display().to_string(), p.clone()))
+            .collect(),
     };
     if exporting {
-        let mut stems: Vec<_> = scenes.iter().map(|p| export_folder(p)).collect();
+        let mut stems: Vec<_> = scenes.iter().map(|(_, p)| export_folder(p)).collect();
         stems.sort();
         if let Some(pair) = stems.windows(2).find(|w| w[0] == w[1]) {
             bail!(
@@ -131,7 +143,7 @@ pub(super) fn bench(args: BenchArgs) -> Result<()> {
         }
     }
     let mut rows = Vec::new();
-    for path in &scenes {
+    for (name, path) in &scenes {
         let scene = load_scene(Some(path), None, &args.allow_path, None)?;
         let prepared = prepare(
             &scene,
@@ -150,7 +162,7 @@ pub(super) fn bench(args: BenchArgs) -> Result<()> {
         } else {
             (bounds.min, bounds.max)
         };
-        let name = path.display().to_string();
+        let name = name.clone();
         let prepared_rays =
             bench::BenchScene::new(name.clone(), &prepared, bounds, options.random_rays);
         if let Some(dir) = &args.export_rays {
@@ -177,15 +189,16 @@ pub(super) fn bench(args: BenchArgs) -> Result<()> {
     if exporting {
         return Ok(());
     }
-    out!("{}", bench::format_table(&rows));
-    if let Some(path) = &args.json {
+    if args.json {
+        eprint!("{}", bench::format_table(&rows));
         let report = BenchReport {
             schema: bench::SCHEMA.to_string(),
             version: bench::SCHEMA_VERSION,
             rows,
         };
-        let text = serde_json::to_string_pretty(&report)?;
-        image_io::write_atomically(path, text.as_bytes())?;
+        outln!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        out!("{}", bench::format_table(&rows));
     }
     Ok(())
 }

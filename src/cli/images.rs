@@ -15,6 +15,7 @@ pub(super) fn diff(
     heatmap: Option<&Path>,
     threshold: f64,
     allow: f64,
+    json: bool,
 ) -> ExitCode {
     let fail = |message: String| {
         eprintln!("error: {message}");
@@ -44,21 +45,41 @@ pub(super) fn diff(
         ));
     }
     let report = specula::compare::diff_rgb(&pa, &pb, wa, ha, threshold);
-    outln!("max difference: {:.3}/255", report.max_difference);
-    outln!(
-        "over {threshold}/255: {} pixels ({:.4}%)",
-        report.pixels_over,
-        100.0 * report.fraction_over
-    );
-    outln!("RMSE: {:.4}/255", report.rmse);
-    outln!("PSNR: {:.2} dB", report.psnr_db);
+    let within = report.fraction_over <= allow;
+    if json {
+        let summary = serde_json::json!({
+            "a": a.display().to_string(),
+            "b": b.display().to_string(),
+            "width": wa,
+            "height": ha,
+            "max_difference": report.max_difference,
+            "threshold": threshold,
+            "pixels_over": report.pixels_over,
+            "fraction_over": report.fraction_over,
+            "allow": allow,
+            "within_allowance": within,
+            "rmse": report.rmse,
+            // Infinite for identical images, which JSON cannot hold.
+            "psnr_db": report.psnr_db.is_finite().then_some(report.psnr_db),
+        });
+        outln!("{summary}");
+    } else {
+        outln!("max difference: {:.3}/255", report.max_difference);
+        outln!(
+            "over {threshold}/255: {} pixels ({:.4}%)",
+            report.pixels_over,
+            100.0 * report.fraction_over
+        );
+        outln!("RMSE: {:.4}/255", report.rmse);
+        outln!("PSNR: {:.2} dB", report.psnr_db);
+    }
     if let Some(path) = heatmap {
-        let rgb = specula::compare::heatmap(&report, threshold);
+        let rgb = specula::compare::heatmap(&report, threshold, &pa);
         if let Err(e) = image_io::write_rgb8_png(path, wa, ha, &rgb) {
             return fail(e.to_string());
         }
     }
-    if report.fraction_over <= allow {
+    if within {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
@@ -67,7 +88,7 @@ pub(super) fn diff(
 
 /// `specula merge`: every piece is read and checked, and each bad one reported on a line
 /// of its own, the last as the command's error.
-pub(super) fn merge(paths: &[PathBuf], output: &Path) -> Result<()> {
+pub(super) fn merge(paths: &[PathBuf], output: &Path, json: bool) -> Result<()> {
     image_io::require_png_extension(output)?;
     let mut pieces = Vec::with_capacity(paths.len());
     let mut bad = Vec::new();
@@ -85,5 +106,12 @@ pub(super) fn merge(paths: &[PathBuf], output: &Path) -> Result<()> {
     }
     tiles::merge(&pieces, output)?;
     eprintln!("{}: merged {} pieces", output.display(), pieces.len());
+    if json {
+        let summary = serde_json::json!({
+            "output": output.display().to_string(),
+            "pieces": paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        });
+        outln!("{summary}");
+    }
     Ok(())
 }

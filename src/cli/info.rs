@@ -5,15 +5,44 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 
+use glam::Vec3;
+use serde_json::json;
+
 use specula::BvhPreset;
+use specula::scene::{AreaShape, Camera, Light, LightKind, Projection};
 use specula::{RenderOptions, gpu, prepare};
 
 use super::load_scene;
 
-pub(super) fn devices() -> Result<()> {
+pub(super) fn devices(json: bool) -> Result<()> {
     let devices = gpu::list_devices()?;
     if devices.is_empty() {
         bail!("no Vulkan device with a compute queue (install mesa-vulkan-drivers for lavapipe)");
+    }
+    if json {
+        let list: Vec<_> = devices
+            .iter()
+            .map(|d| {
+                json!({
+                    "index": d.index,
+                    "name": d.name,
+                    "type": d.device_type,
+                    "api_version": d.api_version,
+                    "driver": d.driver,
+                    "max_storage_buffer_range": d.max_storage_buffer_range,
+                    "max_texel_buffer_elements": d.max_texel_buffer_elements,
+                    "max_compute_work_group_count": d.max_compute_work_group_count,
+                    "max_compute_work_group_invocations": d.max_compute_work_group_invocations,
+                    "max_push_constants_size": d.max_push_constants_size,
+                    "subgroup_size": d.subgroup_size,
+                    "timestamp_period_ns": d.timestamp_period_ns,
+                    "device_local_bytes": d.device_local_bytes,
+                    "texel_buffers": d.texel_buffers().name(),
+                })
+            })
+            .collect();
+        outln!("{}", json!(list));
+        return Ok(());
     }
     for d in devices {
         outln!(
@@ -40,7 +69,115 @@ pub(super) fn devices() -> Result<()> {
     Ok(())
 }
 
-pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf]) -> Result<()> {
+fn v3(v: Vec3) -> String {
+    format!("[{:.4}, {:.4}, {:.4}]", v.x, v.y, v.z)
+}
+
+fn camera_words(c: &Camera) -> String {
+    let lens = match c.projection {
+        Projection::Perspective { fov_y_deg } => format!("perspective, {fov_y_deg:.2}° vertical"),
+        Projection::Orthographic { half_height } => {
+            format!("orthographic, half height {half_height:.4}")
+        }
+    };
+    format!("{lens}, eye {} looking at {}", v3(c.eye), v3(c.target))
+}
+
+fn camera_json(c: &Camera) -> serde_json::Value {
+    let (projection, value) = match c.projection {
+        Projection::Perspective { fov_y_deg } => ("perspective", json!({ "fov_y_deg": fov_y_deg })),
+        Projection::Orthographic { half_height } => {
+            ("orthographic", json!({ "half_height": half_height }))
+        }
+    };
+    json!({
+        "projection": projection,
+        "lens": value,
+        "eye": c.eye.to_array(),
+        "target": c.target.to_array(),
+        "up": c.up.to_array(),
+    })
+}
+
+/// A light's type and where it is, in words and as JSON.
+fn light_words(light: &Light) -> (&'static str, String) {
+    match light.kind {
+        LightKind::Directional { direction } => {
+            ("directional", format!("toward {}", v3(direction)))
+        }
+        LightKind::Positional {
+            position,
+            spot,
+            constant_attenuation: kc,
+            linear_attenuation: kl,
+            quadratic_attenuation: kq,
+        } => {
+            let attenuation = format!("attenuation {kc}, {kl}, {kq}");
+            if spot.cutoff_deg == 180.0 {
+                ("point", format!("at {}, {attenuation}", v3(position)))
+            } else {
+                (
+                    "spot",
+                    format!(
+                        "at {} along {}, cutoff {}°, exponent {}, {attenuation}",
+                        v3(position),
+                        v3(spot.direction),
+                        spot.cutoff_deg,
+                        spot.exponent
+                    ),
+                )
+            }
+        }
+        LightKind::GltfPoint { position, range } => (
+            "glTF point",
+            format!("at {}, range {}", v3(position), range_words(range)),
+        ),
+        LightKind::GltfSpot {
+            position,
+            direction,
+            inner_cone_angle,
+            outer_cone_angle,
+            range,
+        } => (
+            "glTF spot",
+            format!(
+                "at {} along {}, cone {:.2}° to {:.2}°, range {}",
+                v3(position),
+                v3(direction),
+                inner_cone_angle.to_degrees(),
+                outer_cone_angle.to_degrees(),
+                range_words(range)
+            ),
+        ),
+        LightKind::Area { shape, samples, .. } => (
+            "area",
+            match shape {
+                AreaShape::Rect {
+                    corner,
+                    edge_u,
+                    edge_v,
+                } => format!(
+                    "rectangle at {} with edges {} and {}, {samples} samples",
+                    v3(corner),
+                    v3(edge_u),
+                    v3(edge_v)
+                ),
+                AreaShape::Sphere { center, radius } => {
+                    format!(
+                        "sphere at {} of radius {radius}, {samples} samples",
+                        v3(center)
+                    )
+                }
+            },
+        ),
+    }
+}
+
+fn range_words(range: Option<f32>) -> String {
+    range.map_or("unlimited".to_string(), |r| r.to_string())
+}
+
+pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bool) -> Result<()> {
     let scene = load_scene(Some(path), None, allowed, None)?;
     let start = Instant::now();
     let prepared = prepare(
@@ -53,8 +190,100 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf]) -> Resul
     .with_context(|| format!("{}: preparing the scene", path.display()))?;
     let prepare_time = start.elapsed();
     let bounds = scene.bounds();
+    let trees = prepared.trees();
+    let (bvh_bytes, triangle_bytes) = (trees.wide_bytes, trees.wide_triangle_bytes);
+    let buffer_bytes = gpu::Renderer::scene_buffer_bytes(&prepared);
+    let per_triangle = |bytes: u64| bytes as f64 / prepared.triangle_count().max(1) as f64;
+    let lights: Vec<(&str, String)> = scene.lights.iter().map(light_words).collect();
+
+    if json {
+        let report = json!({
+            "scene": path.display().to_string(),
+            "width": scene.width,
+            "height": scene.height,
+            "camera": camera_json(&scene.camera),
+            "camera_index": scene.camera_index,
+            "cameras": scene.cameras.iter().map(|c| json!({
+                "index": c.index,
+                "name": c.name,
+                "camera": c.camera.as_ref().map(camera_json),
+            })).collect::<Vec<_>>(),
+            "triangles": scene.triangle_count(),
+            "meshes": scene.meshes.len(),
+            "vertices": prepared.vertex_count(),
+            "spheres": scene.spheres.len(),
+            "planes": scene.planes.len(),
+            "lights": scene.lights.iter().zip(&lights).map(|(light, (kind, words))| json!({
+                "type": kind,
+                "description": words,
+                "ambient": light.ambient.to_array(),
+                "diffuse": light.diffuse.to_array(),
+                "specular": light.specular.to_array(),
+            })).collect::<Vec<_>>(),
+            "materials": scene.materials.iter().map(|m| json!({
+                "name": m.name,
+                "ambient": m.ambient.to_array(),
+                "diffuse": m.diffuse.to_array(),
+                "specular": m.specular.to_array(),
+                "shininess": m.shininess,
+                "emission": m.emission.to_array(),
+                "reflectivity": m.reflectivity.to_array(),
+                "transparency": m.transparency.to_array(),
+                "ior": m.ior,
+                "fresnel": m.fresnel,
+                "texture": m.texture,
+            })).collect::<Vec<_>>(),
+            "textures": scene.textures.iter().map(|t| json!({
+                "name": t.name,
+                "width": t.width,
+                "height": t.height,
+            })).collect::<Vec<_>>(),
+            "bounds": (!bounds.is_empty()).then(|| [bounds.min.to_array(), bounds.max.to_array()]),
+            "bvh": {
+                "preset": trees.preset.name(),
+                "binary_nodes": trees.binary_nodes,
+                "binary_depth": trees.binary_depth,
+                "wide_nodes": trees.wide_nodes,
+                "wide_depth": trees.wide_depth,
+                "cpu_build_seconds": trees.cpu_build.as_secs_f64(),
+                "gpu_build_seconds": trees.gpu_build.as_secs_f64(),
+                "prepare_seconds": prepare_time.as_secs_f64(),
+            },
+            "device_bytes": {
+                "bvh": bvh_bytes,
+                "triangles": triangle_bytes,
+                "scene_buffers": buffer_bytes,
+            },
+        });
+        outln!("{report}");
+        return Ok(());
+    }
+
     outln!("scene:      {}", path.display());
     outln!("image:      {}x{}", scene.width, scene.height);
+    outln!("camera:     {}", camera_words(&scene.camera));
+    if !scene.cameras.is_empty() {
+        outln!(
+            "cameras:    {} in the file (--camera N; * is the one rendered)",
+            scene.cameras.len()
+        );
+        for c in &scene.cameras {
+            let chosen = if scene.camera_index == Some(c.index) {
+                "*"
+            } else {
+                " "
+            };
+            let name = c
+                .name
+                .as_deref()
+                .map_or(String::new(), |n| format!(" \"{n}\""));
+            let place = c
+                .camera
+                .as_ref()
+                .map_or("used by no node".to_string(), camera_words);
+            outln!("  {chosen}{}{name}: {place}", c.index);
+        }
+    }
     outln!(
         "geometry:   {} triangles in {} meshes, {} vertices, {} spheres, {} planes",
         scene.triangle_count(),
@@ -63,22 +292,46 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf]) -> Resul
         scene.spheres.len(),
         scene.planes.len()
     );
-    outln!("lights:     {}", scene.lights.len());
+    let mut kinds: Vec<(&str, usize)> = Vec::new();
+    for (kind, _) in &lights {
+        match kinds.iter_mut().find(|(k, _)| k == kind) {
+            Some((_, n)) => *n += 1,
+            None => kinds.push((kind, 1)),
+        }
+    }
+    let by_kind: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    outln!(
+        "lights:     {} ({})",
+        scene.lights.len(),
+        by_kind.join(", ")
+    );
+    for (i, (kind, words)) in lights.iter().enumerate() {
+        outln!("  {i}: {kind} {words}");
+    }
     outln!("materials:  {}", scene.materials.len());
+    for (i, m) in scene.materials.iter().enumerate() {
+        let texture = m
+            .texture
+            .and_then(|t| scene.textures.get(t as usize))
+            .map_or(String::new(), |t| format!(", texture {}", t.name));
+        outln!(
+            "  {i} {}: ambient {}, diffuse {}, specular {}, shininess {}{texture}",
+            m.name,
+            v3(m.ambient),
+            v3(m.diffuse),
+            v3(m.specular),
+            m.shininess
+        );
+    }
+    outln!("textures:   {}", scene.textures.len());
+    for (i, t) in scene.textures.iter().enumerate() {
+        outln!("  {i} {}: {}x{}", t.name, t.width, t.height);
+    }
     if bounds.is_empty() {
         outln!("bounds:     empty");
     } else {
-        outln!(
-            "bounds:     [{:.4}, {:.4}, {:.4}] to [{:.4}, {:.4}, {:.4}]",
-            bounds.min.x,
-            bounds.min.y,
-            bounds.min.z,
-            bounds.max.x,
-            bounds.max.y,
-            bounds.max.z
-        );
+        outln!("bounds:     {} to {}", v3(bounds.min), v3(bounds.max));
     }
-    let trees = prepared.trees();
     outln!(
         "bvh:        {} nodes, depth {}; GPU {} eight-wide nodes, depth {}; preset {}, built in {:.3} s for the CPU, {:.3} s for the GPU (prepare {:.3} s)",
         trees.binary_nodes,
@@ -90,9 +343,6 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf]) -> Resul
         trees.gpu_build.as_secs_f64(),
         prepare_time.as_secs_f64()
     );
-    let (bvh_bytes, triangle_bytes) = (trees.wide_bytes, trees.wide_triangle_bytes);
-    let buffer_bytes = gpu::Renderer::scene_buffer_bytes(&prepared);
-    let per_triangle = |bytes: u64| bytes as f64 / prepared.triangle_count().max(1) as f64;
     outln!(
         "device:     BVH {} + triangles {} ({:.0} B a triangle); all scene buffers {} ({:.0} B a triangle)",
         specula::units::human_bytes(bvh_bytes),

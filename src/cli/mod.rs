@@ -27,7 +27,7 @@ use std::process::ExitCode;
 
 use anyhow::{Result, bail};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 
 use specula::BvhPreset;
 use specula::Scene;
@@ -60,9 +60,16 @@ enum Command {
         /// Let the scene read files from DIR too. Repeatable.
         #[arg(long, value_name = "DIR")]
         allow_path: Vec<PathBuf>,
+        /// Print the same as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
     },
     /// List the Vulkan devices and their limits.
-    Devices,
+    Devices {
+        /// Print the same as a JSON array on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Measure ray throughput of both backends on standard workloads.
     Bench(bench::BenchArgs),
     /// Compare two images: max difference, share of pixels over a threshold, RMSE, PSNR.
@@ -80,6 +87,9 @@ enum Command {
         /// The share of pixels (0 to 1) allowed over the threshold.
         #[arg(long, default_value_t = 0.0)]
         allow: f64,
+        /// Print the figures as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
     },
     /// Put the pieces of a frame rendered with --crop or --tile together into one PNG,
     /// checking that they belong to the same scene, size, settings and backend.
@@ -89,12 +99,22 @@ enum Command {
         pieces: Vec<PathBuf>,
         #[arg(short, long)]
         output: PathBuf,
+        /// Print a JSON summary on stdout.
+        #[arg(long)]
+        json: bool,
     },
     /// Print a built-in scene as TOML.
     Scene {
         #[arg(value_enum)]
         name: BuiltinScene,
     },
+    /// Print a shell completion script: `specula completions bash > ~/.local/share/bash-completion/completions/specula`.
+    Completions {
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff): `specula man > specula.1 && man ./specula.1`.
+    Man,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -306,8 +326,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
             scene,
             bvh,
             allow_path,
-        } => info::info(&scene, bvh, &allow_path),
-        Command::Devices => info::devices(),
+            json,
+        } => info::info(&scene, bvh, &allow_path, json),
+        Command::Devices { json } => info::devices(json),
         Command::Bench(b) => bench::bench(b),
         Command::Diff {
             a,
@@ -315,16 +336,49 @@ pub fn run(args: Args) -> Result<ExitCode> {
             heatmap,
             threshold,
             allow,
-        } => return Ok(images::diff(&a, &b, heatmap.as_deref(), threshold, allow)),
-        Command::Merge { pieces, output } => images::merge(&pieces, &output),
+            json,
+        } => {
+            return Ok(images::diff(
+                &a,
+                &b,
+                heatmap.as_deref(),
+                threshold,
+                allow,
+                json,
+            ));
+        }
+        Command::Merge {
+            pieces,
+            output,
+            json,
+        } => images::merge(&pieces, &output, json),
         Command::Scene { name } => {
             match name {
                 BuiltinScene::Default => out!("{}", scene::builtin::DEFAULT_SCENE_TOML),
             }
             Ok(())
         }
+        Command::Completions { shell } => {
+            let mut script = Vec::new();
+            clap_complete::generate(shell, &mut Args::command(), "specula", &mut script);
+            write_stdout(&script)
+        }
+        Command::Man => {
+            let mut page = Vec::new();
+            clap_mangen::Man::new(Args::command()).render(&mut page)?;
+            write_stdout(&page)
+        }
     }
     .map(|()| ExitCode::SUCCESS)
+}
+
+/// Writes `bytes` to stdout; a closed pipe is not an error.
+fn write_stdout(bytes: &[u8]) -> Result<()> {
+    use std::io::Write as _;
+    match std::io::stdout().lock().write_all(bytes) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
 }
 
 /// Loads the scene at `path`: the built-in default scene when there is none or it is

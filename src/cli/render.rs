@@ -2,9 +2,9 @@
 //! asked for.
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use specula::Aov;
@@ -23,9 +23,9 @@ pub(crate) struct RenderArgs {
     /// Output image: .png (8 or 16 bits, clamped), .exr or .hdr (linear, unclamped).
     #[arg(short, long, default_value = "out.png")]
     output: PathBuf,
-    /// Bits per channel of a PNG output: 8 or 16.
-    #[arg(long, default_value_t = 8)]
-    bit_depth: u8,
+    /// Bits per channel of a PNG output: 8 (the default) or 16.
+    #[arg(long)]
+    bit_depth: Option<u8>,
     /// Print a JSON summary of the render on stdout (the only thing printed there).
     #[arg(long)]
     json: bool,
@@ -116,7 +116,9 @@ impl Choice for Aov {
 }
 
 pub(super) fn render(args: RenderArgs) -> Result<()> {
+    let start = Instant::now();
     let format = image_io::OutputFormat::for_path(&args.output, args.bit_depth)?;
+    refuse_what_cannot_apply(&args, format)?;
     let scene = load_scene(
         args.scene.as_deref(),
         args.camera,
@@ -143,6 +145,7 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
         device: args.device.clone(),
         ..ContextOptions::default()
     };
+    let loaded = Instant::now();
     let mut engine = Engine::new(args.backend, &device)?;
     if let Some(reason) = engine.fallback() {
         eprintln!("warning: rendering on the CPU: {reason}");
@@ -150,6 +153,7 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
     let prepared = engine
         .prepare(&scene, &options)
         .map_err(about_scene(args.scene.as_deref()))?;
+    let built = Instant::now();
     let srgb = if args.srgb {
         true
     } else if args.linear {
@@ -180,6 +184,7 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
         bar.finish_and_clear();
     }
     let (image, stats) = rendered.next().expect("the image is rendered first");
+    let rendered_at = Instant::now();
     let mut written = vec![args.output.display().to_string()];
     for (&aov, (values, _)) in args.aov.iter().zip(rendered) {
         let stem = args
@@ -200,22 +205,37 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
                 frame_height: prepared.height(),
                 crop: prepared.crop(),
                 srgb,
-                bit_depth: args.bit_depth,
+                bit_depth: args.bit_depth.unwrap_or(8),
                 backend: if engine.is_gpu() { "gpu" } else { "cpu" }.to_string(),
             };
             tiles::write_png(&args.output, &image, &info)?;
         }
         _ => image_io::write_image(&args.output, &image, srgb, format)?,
     }
+    let done = Instant::now();
+    let times = Times {
+        load: loaded - start,
+        build: built - loaded,
+        render: rendered_at - built,
+        write: done - rendered_at,
+        total: done - start,
+    };
     let backend = engine.description();
-    print_summary(&args.output, &prepared, &backend, &stats);
+    print_summary(&args.output, &prepared, &backend, &stats, &times);
     if args.json {
+        let c = prepared.crop();
         let summary = serde_json::json!({
             "width": prepared.width(),
             "height": prepared.height(),
+            "crop": [c.x0, c.y0, c.x1, c.y1],
             "spp": prepared.spp(),
             "backend": backend,
             "seconds": stats.seconds,
+            "load_seconds": times.load.as_secs_f64(),
+            "build_seconds": times.build.as_secs_f64(),
+            "render_seconds": times.render.as_secs_f64(),
+            "write_seconds": times.write.as_secs_f64(),
+            "total_seconds": times.total.as_secs_f64(),
             "gpu_seconds": stats.gpu_seconds,
             "camera_rays": stats.primary_rays,
             "mrays_per_second": stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6,
@@ -224,6 +244,25 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
             "outputs": written,
         });
         outln!("{summary}");
+    }
+    Ok(())
+}
+
+/// Options that would be ignored are refused, so that a user never believes they applied.
+fn refuse_what_cannot_apply(args: &RenderArgs, format: image_io::OutputFormat) -> Result<()> {
+    let float = matches!(
+        format,
+        image_io::OutputFormat::Exr | image_io::OutputFormat::Hdr
+    );
+    if float && (args.srgb || args.linear) {
+        let flag = if args.srgb { "--srgb" } else { "--linear" };
+        bail!(
+            "{}: {flag} chooses a PNG's encoding; EXR and HDR files always hold linear values",
+            args.output.display()
+        );
+    }
+    if args.backend == Backend::Cpu && args.device.is_some() {
+        bail!("--device picks a Vulkan device; --backend cpu uses none");
     }
     Ok(())
 }
@@ -297,23 +336,54 @@ fn progress_bar(rows: u64) -> ProgressBar {
     bar
 }
 
+/// Where the time of a render went, from the command's start to the file written.
+struct Times {
+    /// Reading and checking the scene and its files.
+    load: Duration,
+    /// The BVH builds and the flat arrays (and the upload, on a GPU).
+    build: Duration,
+    /// The frame and its outputs.
+    render: Duration,
+    /// Encoding and writing every output.
+    write: Duration,
+    total: Duration,
+}
+
 fn print_summary(
     output: &Path,
     prepared: &specula::PreparedScene,
     backend: &str,
     stats: &RenderStats,
+    times: &Times,
 ) {
     let mrays = stats.primary_rays as f64 / stats.seconds.max(1e-9) / 1e6;
     let gpu = stats
         .gpu_seconds
         .map(|s| format!(" (GPU {s:.3} s)"))
         .unwrap_or_default();
+    let c = prepared.crop();
+    let size = if (c.width(), c.height()) == (prepared.width(), prepared.height()) {
+        format!("{}x{}", prepared.width(), prepared.height())
+    } else {
+        format!(
+            "{}x{} at ({}, {}) of {}x{}",
+            c.width(),
+            c.height(),
+            c.x0,
+            c.y0,
+            prepared.width(),
+            prepared.height()
+        )
+    };
+    let s = |d: Duration| d.as_secs_f64();
     eprintln!(
-        "{}: {}x{}, {} spp, {backend}, {:.3} s{gpu}, {mrays:.2} Mrays/s (camera rays)",
+        "{}: {size}, {} spp, {backend}; load {:.3} s, build {:.3} s, render {:.3} s{gpu}, write {:.3} s, total {:.3} s; {mrays:.2} Mrays/s (camera rays)",
         output.display(),
-        prepared.width(),
-        prepared.height(),
         prepared.spp(),
-        stats.seconds,
+        s(times.load),
+        s(times.build),
+        s(times.render),
+        s(times.write),
+        s(times.total),
     );
 }

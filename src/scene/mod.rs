@@ -437,10 +437,25 @@ pub struct Mesh {
     pub shading: Option<ShadingMode>,
 }
 
+/// A camera a glTF file offers (`--camera index`), as its first node places it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraChoice {
+    /// The index into the file's `cameras`, which `--camera` takes.
+    pub index: usize,
+    pub name: Option<String>,
+    /// `None` when no node uses the camera (it cannot be chosen).
+    pub camera: Option<Camera>,
+}
+
 /// Everything a renderer needs to make an image.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     pub camera: Camera,
+    /// The cameras of a glTF file, to choose from; empty for other scenes.
+    pub cameras: Vec<CameraChoice>,
+    /// Which of `cameras` `camera` is; `None` for a camera of another kind of scene or one
+    /// made to frame a glTF without cameras.
+    pub camera_index: Option<usize>,
     pub width: u32,
     pub height: u32,
     pub render: RenderSettings,
@@ -460,6 +475,8 @@ impl Default for Scene {
     fn default() -> Self {
         Scene {
             camera: Camera::default(),
+            cameras: Vec::new(),
+            camera_index: None,
             width: 800,
             height: 600,
             render: RenderSettings::default(),

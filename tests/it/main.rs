@@ -5,6 +5,7 @@ mod backends;
 mod bad_input;
 mod bench_compare;
 mod bench_export;
+mod cli;
 mod common;
 mod diff;
 mod fuzz_regressions;

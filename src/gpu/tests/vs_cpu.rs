@@ -236,7 +236,7 @@ fn leave_evidence(name: &str, gpu: &crate::Image, cpu: &crate::Image, srgb: bool
             .collect()
     };
     let report = crate::compare::diff_rgb(&to_unit(gpu), &to_unit(cpu), gpu.width, gpu.height, 2.0);
-    let heat = crate::compare::heatmap(&report, 2.0);
+    let heat = crate::compare::heatmap(&report, 2.0, &to_unit(cpu));
     let _ = crate::image_io::write_rgb8_png(
         &dir.join(format!("{stem}.heatmap.png")),
         gpu.width,

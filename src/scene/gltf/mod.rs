@@ -17,8 +17,8 @@ use super::resources::{
     Resources, read_regular_file,
 };
 use super::{
-    Bounds, Camera, Light, LightKind, LoadOptions, Material, Mesh, Projection, Scene, Texture,
-    TextureError, Wrap,
+    Bounds, Camera, CameraChoice, Light, LightKind, LoadOptions, Material, Mesh, Projection, Scene,
+    Texture, TextureError, Wrap,
 };
 use crate::error::Error;
 
@@ -49,10 +49,23 @@ pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
         let c = node.camera()?;
         (camera.is_none() || camera == Some(c.index())).then_some((c, *world))
     });
+    scene.cameras = gltf
+        .document
+        .cameras()
+        .map(|c| CameraChoice {
+            index: c.index(),
+            name: c.name().map(str::to_string),
+            camera: instances.iter().find_map(|(node, world)| {
+                let used = node.camera()?.index() == c.index();
+                used.then(|| camera_from_gltf(&c, world).0)
+            }),
+        })
+        .collect();
     match chosen {
         Some((c, world)) => {
             let (camera, aspect) = camera_from_gltf(&c, &world);
             scene.camera = camera;
+            scene.camera_index = Some(c.index());
             if let Some(aspect) = aspect.filter(|a| a.is_finite() && *a > 0.0) {
                 scene.height = DEFAULT_HEIGHT;
                 scene.width = ((DEFAULT_HEIGHT as f32 * aspect).round() as u32).max(1);
