@@ -9,6 +9,7 @@ mod cli;
 mod common;
 mod diff;
 mod fuzz_regressions;
+mod gl_oracle;
 mod golden;
 mod hostile;
 mod hostile_outputs;
