@@ -20,6 +20,8 @@ macro_rules! out {
 mod bench;
 mod images;
 mod info;
+mod montage;
+mod previews;
 mod render;
 
 use std::path::{Path, PathBuf};

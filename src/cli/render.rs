@@ -35,9 +35,14 @@ pub(crate) struct RenderArgs {
     /// Render tile I of N (0 <= I < N): the frame's rows split into N bands.
     #[arg(long, value_parser = parse_tile)]
     tile: Option<(u32, u32)>,
-    /// Also write these outputs, each as `<stem>.<aov>.exr` beside the image.
+    /// Also write these outputs, each as `<stem>.<aov>.exr` (or `.png`) beside the image.
     #[arg(long, value_parser = choice::<Aov>(), value_delimiter = ',')]
     aov: Vec<Aov>,
+    /// How --aov outputs are written: `exr`, the values themselves, or `png`, previews
+    /// any viewer shows (depth from white to dark grey, normals as 0.5·n + 0.5, one
+    /// colour per primitive).
+    #[arg(long, value_enum, default_value = "exr")]
+    aov_format: AovFormat,
     /// Refuse a frame buffer and BVH needing more host memory than this (bytes, or with
     /// a K, M or G suffix).
     #[arg(long, value_parser = parse_size)]
@@ -54,16 +59,18 @@ pub(crate) struct RenderArgs {
     /// Vulkan device: an index from `specula devices` or part of its name.
     #[arg(long)]
     device: Option<DeviceSelector>,
-    /// Shade every mesh this way, whatever the scene says.
-    #[arg(long, value_parser = choice::<ShadingMode>())]
-    shading: Option<ShadingMode>,
-    /// Samples per pixel (jittered strata; 1 traces the pixel centre).
-    #[arg(long)]
-    spp: Option<u32>,
+    /// Shade every mesh this way, whatever the scene says. Several, comma-separated,
+    /// render a labelled montage of them side by side.
+    #[arg(long, value_parser = choice::<ShadingMode>(), value_delimiter = ',')]
+    shading: Vec<ShadingMode>,
+    /// Samples per pixel (jittered strata; 1 traces the pixel centre). Several,
+    /// comma-separated, render a montage.
+    #[arg(long, value_delimiter = ',')]
+    spp: Vec<u32>,
     /// Deepest reflection/refraction ray tree (default: the scene's, 5); 0 for local
-    /// shading only.
-    #[arg(long)]
-    max_depth: Option<u32>,
+    /// shading only. Several, comma-separated, render a montage.
+    #[arg(long, value_delimiter = ',')]
+    max_depth: Vec<u32>,
     /// glTF camera index (into the file's `cameras`).
     #[arg(long)]
     camera: Option<usize>,
@@ -80,6 +87,15 @@ pub(crate) struct RenderArgs {
     /// BVH build preset.
     #[arg(long, value_parser = choice::<BvhPreset>(), default_value = "auto")]
     bvh: BvhPreset,
+}
+
+/// The file format of the outputs beside the image.
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
+enum AovFormat {
+    /// The values, 32-bit float.
+    Exr,
+    /// A preview of the values, mapped to visible colours.
+    Png,
 }
 
 /// The outputs beside the image, by the names `--aov` takes and their files carry.
@@ -125,12 +141,13 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
         &args.allow_path,
         args.max_memory,
     )?;
+    let variants = variants(&args)?;
     let mut options = RenderOptions {
         width: args.width,
         height: args.height,
-        shading: args.shading,
-        spp: args.spp,
-        max_depth: args.max_depth,
+        shading: args.shading.first().copied(),
+        spp: args.spp.first().copied(),
+        max_depth: args.max_depth.first().copied(),
         crop: args.crop,
         max_memory: args.max_memory,
         bvh_preset: args.bvh,
@@ -150,10 +167,6 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
     if let Some(reason) = engine.fallback() {
         eprintln!("warning: rendering on the CPU: {reason}");
     }
-    let prepared = engine
-        .prepare(&scene, &options)
-        .map_err(about_scene(args.scene.as_deref()))?;
-    let built = Instant::now();
     let srgb = if args.srgb {
         true
     } else if args.linear {
@@ -161,6 +174,21 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
     } else {
         scene.render.srgb
     };
+    if variants.len() > 1 {
+        return render_montage(
+            &args,
+            &scene,
+            &options,
+            &variants,
+            &mut engine,
+            srgb,
+            format,
+        );
+    }
+    let prepared = engine
+        .prepare(&scene, &options)
+        .map_err(about_scene(args.scene.as_deref()))?;
+    let built = Instant::now();
     // The prepared arrays are all the render reads: the loaded meshes go before the
     // upload, which holds the scene twice on a device in host memory.
     drop(scene);
@@ -191,11 +219,23 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
             .output
             .file_stem()
             .map_or("out".into(), |s| s.to_string_lossy());
-        let path = args
-            .output
-            .with_file_name(format!("{stem}.{}.exr", aov.name()));
-        image_io::write_image(&path, &values, false, image_io::OutputFormat::Exr)?;
-        written.push(path.display().to_string());
+        match args.aov_format {
+            AovFormat::Exr => {
+                let path = args
+                    .output
+                    .with_file_name(format!("{stem}.{}.exr", aov.name()));
+                image_io::write_image(&path, &values, false, image_io::OutputFormat::Exr)?;
+                written.push(path.display().to_string());
+            }
+            AovFormat::Png => {
+                let path = args
+                    .output
+                    .with_file_name(format!("{stem}.{}.png", aov.name()));
+                let (preview, srgb) = super::previews::preview(aov, &values);
+                image_io::write_png(&path, &preview, srgb)?;
+                written.push(path.display().to_string());
+            }
+        }
     }
     match format {
         image_io::OutputFormat::Png8 | image_io::OutputFormat::Png16 => {
@@ -242,6 +282,125 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
             "bvh_preset": prepared.trees().preset.name(),
             "bvh_build_seconds": prepared.tree_build_time(engine.is_gpu()).as_secs_f64(),
             "outputs": written,
+        });
+        outln!("{summary}");
+    }
+    Ok(())
+}
+
+/// One render of a montage: its label and the options that differ.
+struct Variant {
+    label: String,
+    shading: Option<ShadingMode>,
+    spp: Option<u32>,
+    max_depth: Option<u32>,
+}
+
+/// The renders a command asks for: one, or one for each value of the one option that
+/// lists several.
+fn variants(args: &RenderArgs) -> Result<Vec<Variant>> {
+    let lists = [args.shading.len(), args.spp.len(), args.max_depth.len()];
+    if lists.iter().filter(|&&n| n > 1).count() > 1 {
+        bail!("only one of --shading, --spp and --max-depth may list several values");
+    }
+    let one = Variant {
+        label: String::new(),
+        shading: args.shading.first().copied(),
+        spp: args.spp.first().copied(),
+        max_depth: args.max_depth.first().copied(),
+    };
+    let variants: Vec<Variant> = if args.shading.len() > 1 {
+        args.shading
+            .iter()
+            .map(|&mode| Variant {
+                label: mode.name().to_string(),
+                shading: Some(mode),
+                ..one
+            })
+            .collect()
+    } else if args.spp.len() > 1 {
+        args.spp
+            .iter()
+            .map(|&spp| Variant {
+                label: format!("{spp} spp"),
+                spp: Some(spp),
+                ..one
+            })
+            .collect()
+    } else if args.max_depth.len() > 1 {
+        args.max_depth
+            .iter()
+            .map(|&depth| Variant {
+                label: format!("max depth {depth}"),
+                max_depth: Some(depth),
+                ..one
+            })
+            .collect()
+    } else {
+        vec![one]
+    };
+    if variants.len() > 1 {
+        if args.crop.is_some() || args.tile.is_some() {
+            bail!(
+                "a montage (several values of one option) is one image: --crop and --tile do not apply"
+            );
+        }
+        if !args.aov.is_empty() {
+            bail!("a montage (several values of one option) has no --aov outputs");
+        }
+    }
+    Ok(variants)
+}
+
+/// Renders each variant and writes them side by side, labelled, as one image.
+fn render_montage(
+    args: &RenderArgs,
+    scene: &specula::Scene,
+    options: &RenderOptions,
+    variants: &[Variant],
+    engine: &mut Engine,
+    srgb: bool,
+    format: image_io::OutputFormat,
+) -> Result<()> {
+    let start = Instant::now();
+    let mut panels = Vec::with_capacity(variants.len());
+    for variant in variants {
+        let options = RenderOptions {
+            shading: variant.shading,
+            spp: variant.spp,
+            max_depth: variant.max_depth,
+            ..*options
+        };
+        let prepared = engine
+            .prepare(scene, &options)
+            .map_err(about_scene(args.scene.as_deref()))?;
+        let (image, _) = engine
+            .render(&prepared, &|_| {})
+            .map_err(about_scene(args.scene.as_deref()))?;
+        panels.push((variant.label.clone(), image));
+    }
+    let montage = super::montage::montage(&panels);
+    image_io::write_image(&args.output, &montage, srgb, format)?;
+    let labels: Vec<&str> = variants.iter().map(|v| v.label.as_str()).collect();
+    eprintln!(
+        "{}: {}x{}, a montage of {} ({}x{} each), {}; total {:.3} s",
+        args.output.display(),
+        montage.width,
+        montage.height,
+        labels.join(", "),
+        panels[0].1.width,
+        panels[0].1.height,
+        engine.description(),
+        start.elapsed().as_secs_f64()
+    );
+    if args.json {
+        let summary = serde_json::json!({
+            "width": montage.width,
+            "height": montage.height,
+            "panels": labels,
+            "backend": engine.description(),
+            "total_seconds": start.elapsed().as_secs_f64(),
+            "outputs": [args.output.display().to_string()],
         });
         outln!("{summary}");
     }

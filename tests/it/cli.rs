@@ -249,3 +249,105 @@ fn bench_from_an_empty_folder_measures_the_embedded_scenes() {
     assert_eq!(triangles, 1_040_213);
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
+
+#[test]
+fn a_montage_puts_each_variant_beside_the_others_as_rendered_alone() {
+    let dir = TempDir::new("cli-montage");
+    let size = ["--width", "40", "--height", "30", "--backend", "cpu"];
+    let run_in = |args: &[&str]| {
+        let output = specula_in(dir.path(), &[args, &size].concat());
+        assert!(
+            output.status.success(),
+            "{args:?}: {}",
+            text(&output.stderr)
+        );
+    };
+    run_in(&["render", "-o", "m.png", "--shading", "flat,gouraud,phong"]);
+    run_in(&["render", "-o", "g.png", "--shading", "gouraud"]);
+    let read = |name: &str| specula::image_io::read_rgb_f32(&dir.path().join(name)).unwrap();
+    let (mw, mh, montage) = read("m.png");
+    let (gw, gh, alone) = read("g.png");
+    // Three 40-pixel panels and two 4-pixel gaps.
+    assert_eq!((mw, mh, gw, gh), (128, 30, 40, 30));
+    let at = |pixels: &[f32], width: u32, x: u32, y: u32| {
+        let i = 3 * (y * width + x) as usize;
+        [pixels[i], pixels[i + 1], pixels[i + 2]]
+    };
+    // Below the label (an 8-pixel glyph with a 2-pixel margin: 12 rows), the middle
+    // panel is the Gouraud render itself.
+    for y in 12..30 {
+        for x in 0..40 {
+            assert_eq!(
+                at(&montage, mw, 44 + x, y),
+                at(&alone, gw, x, y),
+                "({x}, {y})"
+            );
+        }
+        assert_eq!(
+            at(&montage, mw, 41, y),
+            [128.0 / 255.0; 3],
+            "the gap at row {y}"
+        );
+    }
+    let refused = specula_in(
+        dir.path(),
+        &[
+            "render",
+            "-o",
+            "x.png",
+            "--shading",
+            "flat,phong",
+            "--spp",
+            "1,4",
+        ],
+    );
+    assert!(text(&refused.stderr).contains("only one of --shading, --spp and --max-depth"));
+}
+
+#[test]
+fn png_previews_of_the_outputs_map_their_values_to_visible_colours() {
+    let dir = TempDir::new("cli-previews");
+    let args = [
+        "render",
+        "-o",
+        "out.png",
+        "--width",
+        "48",
+        "--height",
+        "27",
+        "--backend",
+        "cpu",
+        "--aov",
+        "normal,depth",
+    ];
+    for format in ["exr", "png"] {
+        let output = specula_in(dir.path(), &[&args[..], &["--aov-format", format]].concat());
+        assert!(output.status.success(), "{}", text(&output.stderr));
+    }
+    let read = |name: &str| specula::image_io::read_rgb_f32(&dir.path().join(name)).unwrap();
+    let (_, _, values) = read("out.normal.exr");
+    let (_, _, preview) = read("out.normal.png");
+    let (_, _, depth) = read("out.depth.png");
+    let mut hits = 0;
+    for ((n, p), d) in values
+        .chunks_exact(3)
+        .zip(preview.chunks_exact(3))
+        .zip(depth.chunks_exact(3))
+    {
+        if n == [0.0; 3] {
+            assert_eq!(p, [0.0; 3], "a miss is black");
+            assert_eq!(d, [0.0; 3], "a miss is black in the depth preview too");
+        } else {
+            hits += 1;
+            for c in 0..3 {
+                // 0.5·n + 0.5, written linear to 8 bits.
+                assert!(
+                    (p[c] - (0.5 * n[c] + 0.5)).abs() <= 0.5 / 255.0 + 1e-6,
+                    "{n:?} {p:?}"
+                );
+            }
+            assert!(d[0] >= 0.2 - 1e-6 && d[0] <= 1.0, "depth preview {d:?}");
+        }
+    }
+    assert!(hits > 100, "{hits} hits");
+}
