@@ -66,3 +66,8 @@ pub struct RenderStats {
     /// Camera rays traced (pixels × samples per pixel).
     pub primary_rays: u64,
 }
+
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -8,6 +8,7 @@ mod bench_export;
 mod cli;
 mod common;
 mod diff;
+mod docs;
 mod fuzz_regressions;
 mod gl_oracle;
 mod golden;
