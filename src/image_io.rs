@@ -174,7 +174,17 @@ pub fn write_image(
             let pixels: Vec<image::Rgb<f32>> = image
                 .pixels
                 .iter()
-                .map(|p| image::Rgb(p.max(Vec3::ZERO).to_array()))
+                .map(|p| {
+                    // RGBE shares one 8-bit exponent: a pixel below its smallest one
+                    // (about 2^-128) would wrap around to a huge value, so it is black.
+                    let p = p.max(Vec3::ZERO);
+                    let p = if p.max_element() < MIN_RGBE {
+                        Vec3::ZERO
+                    } else {
+                        p
+                    };
+                    image::Rgb(p.to_array())
+                })
                 .collect();
             image::codecs::hdr::HdrEncoder::new(&mut encoded)
                 .encode(&pixels, image.width as usize, image.height as usize)
@@ -183,6 +193,9 @@ pub fn write_image(
     }
     write_atomically(path, &encoded)
 }
+
+/// Below this, a Radiance HDR pixel is written black (the encoding's convention).
+const MIN_RGBE: f32 = 1e-32;
 
 /// One linear channel to a 16-bit level, as [`quantize`] does for 8 bits.
 pub fn quantize16(linear: f32, srgb: bool) -> u16 {

@@ -180,7 +180,7 @@ pub(super) fn bench(args: BenchArgs) -> Result<()> {
                         None => continue,
                     },
                 };
-                eprintln!("bench: {name} {backend:?} {workload:?}");
+                eprintln!("bench: {name} {} {}", backend.name(), workload.name());
                 let row = bench::run_row(&prepared_rays, workload, engine, &options)?;
                 rows.push(row);
             }

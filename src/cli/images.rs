@@ -52,7 +52,8 @@ pub(super) fn diff(
             "b": b.display().to_string(),
             "width": wa,
             "height": ha,
-            "max_difference": report.max_difference,
+            // Levels of 255, to a millionth (8-bit images differ by whole levels).
+            "max_difference": (report.max_difference * 1e6).round() / 1e6,
             "threshold": threshold,
             "pixels_over": report.pixels_over,
             "fraction_over": report.fraction_over,

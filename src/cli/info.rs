@@ -69,6 +69,28 @@ pub(super) fn devices(json: bool) -> Result<()> {
     Ok(())
 }
 
+/// An f32 in JSON as it reads in the scene (0.3, not 0.30000001192092896).
+fn f(x: f32) -> serde_json::Value {
+    x.to_string()
+        .parse::<f64>()
+        .ok()
+        .and_then(serde_json::Number::from_f64)
+        .map_or(serde_json::Value::Null, serde_json::Value::Number)
+}
+
+fn a(v: Vec3) -> serde_json::Value {
+    serde_json::Value::Array(v.to_array().into_iter().map(f).collect())
+}
+
+/// `n` and the noun, singular or plural.
+fn count(n: usize, one: &str, many: &str) -> String {
+    if n == 1 {
+        format!("1 {one}")
+    } else {
+        format!("{n} {many}")
+    }
+}
+
 fn v3(v: Vec3) -> String {
     format!("[{:.4}, {:.4}, {:.4}]", v.x, v.y, v.z)
 }
@@ -85,17 +107,19 @@ fn camera_words(c: &Camera) -> String {
 
 fn camera_json(c: &Camera) -> serde_json::Value {
     let (projection, value) = match c.projection {
-        Projection::Perspective { fov_y_deg } => ("perspective", json!({ "fov_y_deg": fov_y_deg })),
+        Projection::Perspective { fov_y_deg } => {
+            ("perspective", json!({ "fov_y_deg": f(fov_y_deg) }))
+        }
         Projection::Orthographic { half_height } => {
-            ("orthographic", json!({ "half_height": half_height }))
+            ("orthographic", json!({ "half_height": f(half_height) }))
         }
     };
     json!({
         "projection": projection,
         "lens": value,
-        "eye": c.eye.to_array(),
-        "target": c.target.to_array(),
-        "up": c.up.to_array(),
+        "eye": a(c.eye),
+        "target": a(c.target),
+        "up": a(c.up),
     })
 }
 
@@ -216,20 +240,20 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
             "lights": scene.lights.iter().zip(&lights).map(|(light, (kind, words))| json!({
                 "type": kind,
                 "description": words,
-                "ambient": light.ambient.to_array(),
-                "diffuse": light.diffuse.to_array(),
-                "specular": light.specular.to_array(),
+                "ambient": a(light.ambient),
+                "diffuse": a(light.diffuse),
+                "specular": a(light.specular),
             })).collect::<Vec<_>>(),
             "materials": scene.materials.iter().map(|m| json!({
                 "name": m.name,
-                "ambient": m.ambient.to_array(),
-                "diffuse": m.diffuse.to_array(),
-                "specular": m.specular.to_array(),
-                "shininess": m.shininess,
-                "emission": m.emission.to_array(),
-                "reflectivity": m.reflectivity.to_array(),
-                "transparency": m.transparency.to_array(),
-                "ior": m.ior,
+                "ambient": a(m.ambient),
+                "diffuse": a(m.diffuse),
+                "specular": a(m.specular),
+                "shininess": f(m.shininess),
+                "emission": a(m.emission),
+                "reflectivity": a(m.reflectivity),
+                "transparency": a(m.transparency),
+                "ior": f(m.ior),
                 "fresnel": m.fresnel,
                 "texture": m.texture,
             })).collect::<Vec<_>>(),
@@ -238,7 +262,7 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
                 "width": t.width,
                 "height": t.height,
             })).collect::<Vec<_>>(),
-            "bounds": (!bounds.is_empty()).then(|| [bounds.min.to_array(), bounds.max.to_array()]),
+            "bounds": (!bounds.is_empty()).then(|| [a(bounds.min), a(bounds.max)]),
             "bvh": {
                 "preset": trees.preset.name(),
                 "binary_nodes": trees.binary_nodes,
@@ -285,12 +309,12 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
         }
     }
     outln!(
-        "geometry:   {} triangles in {} meshes, {} vertices, {} spheres, {} planes",
-        scene.triangle_count(),
-        scene.meshes.len(),
-        prepared.vertex_count(),
-        scene.spheres.len(),
-        scene.planes.len()
+        "geometry:   {} in {}, {}, {}, {}",
+        count(scene.triangle_count(), "triangle", "triangles"),
+        count(scene.meshes.len(), "mesh", "meshes"),
+        count(prepared.vertex_count(), "vertex", "vertices"),
+        count(scene.spheres.len(), "sphere", "spheres"),
+        count(scene.planes.len(), "plane", "planes")
     );
     let mut kinds: Vec<(&str, usize)> = Vec::new();
     for (kind, _) in &lights {
@@ -305,8 +329,13 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
         scene.lights.len(),
         by_kind.join(", ")
     );
-    for (i, (kind, words)) in lights.iter().enumerate() {
-        outln!("  {i}: {kind} {words}");
+    for (i, (light, (kind, words))) in scene.lights.iter().zip(&lights).enumerate() {
+        outln!(
+            "  {i}: {kind} {words}; ambient {}, diffuse {}, specular {}",
+            v3(light.ambient),
+            v3(light.diffuse),
+            v3(light.specular)
+        );
     }
     outln!("materials:  {}", scene.materials.len());
     for (i, m) in scene.materials.iter().enumerate() {
@@ -321,6 +350,14 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
             v3(m.diffuse),
             v3(m.specular),
             m.shininess
+        );
+        outln!(
+            "     emission {}, reflectivity {}, transparency {}, ior {}, fresnel {}",
+            v3(m.emission),
+            v3(m.reflectivity),
+            v3(m.transparency),
+            m.ior,
+            if m.fresnel { "on" } else { "off" }
         );
     }
     outln!("textures:   {}", scene.textures.len());

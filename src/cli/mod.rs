@@ -50,7 +50,7 @@ pub struct Args {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Render a scene (the built-in default when none is given) to a PNG.
+    /// Render a scene (the built-in default when none is given) to a PNG, EXR or HDR image.
     Render(render::RenderArgs),
     /// Print a scene's triangles, lights, materials, bounds and BVH statistics.
     Info {
@@ -115,8 +115,12 @@ enum Command {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
     },
-    /// Print the manual page (roff): `specula man > specula.1 && man ./specula.1`.
-    Man,
+    /// Print the manual page (roff) of specula, or of one subcommand:
+    /// `specula man render > specula-render.1 && man ./specula-render.1`.
+    Man {
+        /// A subcommand, for its own page (specula-render(1), ...).
+        command: Option<String>,
+    },
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -365,9 +369,28 @@ pub fn run(args: Args) -> Result<ExitCode> {
             clap_complete::generate(shell, &mut Args::command(), "specula", &mut script);
             write_stdout(&script)
         }
-        Command::Man => {
+        Command::Man { command } => {
+            let top = Args::command();
+            let page_of = match &command {
+                None => top,
+                Some(name) => {
+                    let Some(sub) = top.find_subcommand(name) else {
+                        let names: Vec<&str> =
+                            top.get_subcommands().map(|c| c.get_name()).collect();
+                        bail!(
+                            "specula man {name}: no such subcommand (one of {})",
+                            names.join(", ")
+                        );
+                    };
+                    // The page of `specula render` is specula-render(1), as the top
+                    // page's SEE ALSO names it.
+                    let sub = sub.clone();
+                    let title = format!("specula-{}", sub.get_name());
+                    sub.name(title).version(env!("CARGO_PKG_VERSION"))
+                }
+            };
             let mut page = Vec::new();
-            clap_mangen::Man::new(Args::command()).render(&mut page)?;
+            clap_mangen::Man::new(page_of).render(&mut page)?;
             write_stdout(&page)
         }
     }

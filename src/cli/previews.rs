@@ -5,8 +5,8 @@ use glam::Vec3;
 
 use specula::{Aov, Image};
 
-/// The preview of `aov`'s values, and whether to encode it as sRGB.
-pub(super) fn preview(aov: Aov, values: &Image) -> (Image, bool) {
+/// The preview of `aov`'s values, in linear [0, 1].
+pub(super) fn preview(aov: Aov, values: &Image) -> Image {
     let pixels = match aov {
         Aov::Depth => {
             // Near white, far dark grey, logarithmic from the nearest hit to the 99th
@@ -44,15 +44,11 @@ pub(super) fn preview(aov: Aov, values: &Image) -> (Image, bool) {
             Vec3::new(channel(0), channel(8), channel(16))
         }),
     };
-    let srgb = matches!(aov, Aov::Albedo | Aov::Color);
-    (
-        Image {
-            width: values.width,
-            height: values.height,
-            pixels,
-        },
-        srgb,
-    )
+    Image {
+        width: values.width,
+        height: values.height,
+        pixels,
+    }
 }
 
 /// `f` of every pixel a camera ray hit (its values are not all zero), black elsewhere.

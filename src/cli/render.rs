@@ -162,11 +162,12 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
         device: args.device.clone(),
         ..ContextOptions::default()
     };
-    let loaded = Instant::now();
+    // Opening the device (probing Vulkan, for --backend auto) counts as loading.
     let mut engine = Engine::new(args.backend, &device)?;
     if let Some(reason) = engine.fallback() {
         eprintln!("warning: rendering on the CPU: {reason}");
     }
+    let loaded = Instant::now();
     let srgb = if args.srgb {
         true
     } else if args.linear {
@@ -231,8 +232,10 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
                 let path = args
                     .output
                     .with_file_name(format!("{stem}.{}.png", aov.name()));
-                let (preview, srgb) = super::previews::preview(aov, &values);
-                image_io::write_png(&path, &preview, srgb)?;
+                let preview = super::previews::preview(aov, &values);
+                // Albedo is a colour, encoded as the image is; the rest are maps.
+                let encode_srgb = srgb && aov == Aov::Albedo;
+                image_io::write_png(&path, &preview, encode_srgb)?;
                 written.push(path.display().to_string());
             }
         }
@@ -422,6 +425,16 @@ fn refuse_what_cannot_apply(args: &RenderArgs, format: image_io::OutputFormat) -
     }
     if args.backend == Backend::Cpu && args.device.is_some() {
         bail!("--device picks a Vulkan device; --backend cpu uses none");
+    }
+    // A render that cannot be written is refused before it starts, not after.
+    if let Some(folder) = args.output.parent().filter(|f| !f.as_os_str().is_empty())
+        && !folder.is_dir()
+    {
+        bail!(
+            "{}: the folder {} does not exist",
+            args.output.display(),
+            folder.display()
+        );
     }
     Ok(())
 }

@@ -641,31 +641,13 @@ impl Scene {
             }
         }
         for (i, m) in self.materials.iter().enumerate() {
-            let what = format!("material {i} ({})", m.name);
-            if !(m.ambient.is_finite()
-                && m.diffuse.is_finite()
-                && m.specular.is_finite()
-                && m.emission.is_finite()
-                && m.shininess.is_finite()
-                && m.reflectivity.is_finite()
-                && m.transparency.is_finite()
-                && m.ior.is_finite())
-            {
-                return fail(format!("{what}: non-finite number"));
-            }
-            if m.shininess < 0.0 {
-                return fail(format!("{what}: shininess {} is negative", m.shininess));
-            }
-            if m.reflectivity.min_element() < 0.0 || m.transparency.min_element() < 0.0 {
-                return fail(format!(
-                    "{what}: reflectivity and transparency must not be negative"
-                ));
-            }
-            if m.ior <= 0.0 {
-                return fail(format!("{what}: ior {} must be positive", m.ior));
-            }
+            validate_material(m)
+                .or_else(|message| fail(format!("material {i} ({}): {message}", m.name)))?;
             if m.texture.is_some_and(|t| t as usize >= self.textures.len()) {
-                return fail(format!("{what}: texture index out of range"));
+                return fail(format!(
+                    "material {i} ({}): texture index out of range",
+                    m.name
+                ));
             }
         }
         for (i, l) in self.lights.iter().enumerate() {
@@ -673,32 +655,12 @@ impl Scene {
         }
         let material_count = self.materials.len() as u32;
         for (i, s) in self.spheres.iter().enumerate() {
-            if !(s.center.is_finite() && s.radius.is_finite()) {
-                return fail(format!("sphere {i}: non-finite number"));
-            }
-            if s.radius <= 0.0 {
-                return fail(format!("sphere {i}: radius {} must be positive", s.radius));
-            }
-            if s.material >= material_count {
-                return fail(format!(
-                    "sphere {i}: material index {} out of range",
-                    s.material
-                ));
-            }
+            validate_sphere(s, material_count)
+                .or_else(|message| fail(format!("sphere {i}: {message}")))?;
         }
         for (i, p) in self.planes.iter().enumerate() {
-            if !(p.normal.is_finite() && p.d.is_finite()) {
-                return fail(format!("plane {i}: non-finite number"));
-            }
-            if (p.normal.length() - 1.0).abs() > 1e-4 {
-                return fail(format!("plane {i}: normal is not a unit vector"));
-            }
-            if p.material >= material_count {
-                return fail(format!(
-                    "plane {i}: material index {} out of range",
-                    p.material
-                ));
-            }
+            validate_plane(p, material_count)
+                .or_else(|message| fail(format!("plane {i}: {message}")))?;
         }
         for (i, m) in self.meshes.iter().enumerate() {
             validate_mesh(m, material_count)
@@ -708,7 +670,59 @@ impl Scene {
     }
 }
 
-fn validate_light(l: &Light) -> Result<(), String> {
+/// A material's numbers: finite, shininess, reflectivity and transparency not negative,
+/// ior positive.
+pub(crate) fn validate_material(m: &Material) -> Result<(), String> {
+    if !(m.ambient.is_finite()
+        && m.diffuse.is_finite()
+        && m.specular.is_finite()
+        && m.emission.is_finite()
+        && m.shininess.is_finite()
+        && m.reflectivity.is_finite()
+        && m.transparency.is_finite()
+        && m.ior.is_finite())
+    {
+        return Err("non-finite number".into());
+    }
+    if m.shininess < 0.0 {
+        return Err(format!("shininess {} is negative", m.shininess));
+    }
+    if m.reflectivity.min_element() < 0.0 || m.transparency.min_element() < 0.0 {
+        return Err("reflectivity and transparency must not be negative".into());
+    }
+    if m.ior <= 0.0 {
+        return Err(format!("ior {} must be positive", m.ior));
+    }
+    Ok(())
+}
+
+pub(crate) fn validate_sphere(s: &Sphere, material_count: u32) -> Result<(), String> {
+    if !(s.center.is_finite() && s.radius.is_finite()) {
+        return Err("non-finite number".into());
+    }
+    if s.radius <= 0.0 {
+        return Err(format!("radius {} must be positive", s.radius));
+    }
+    if s.material >= material_count {
+        return Err(format!("material index {} out of range", s.material));
+    }
+    Ok(())
+}
+
+pub(crate) fn validate_plane(p: &Plane, material_count: u32) -> Result<(), String> {
+    if !(p.normal.is_finite() && p.d.is_finite()) {
+        return Err("non-finite number".into());
+    }
+    if (p.normal.length() - 1.0).abs() > 1e-4 {
+        return Err("normal is not a unit vector".into());
+    }
+    if p.material >= material_count {
+        return Err(format!("material index {} out of range", p.material));
+    }
+    Ok(())
+}
+
+pub(crate) fn validate_light(l: &Light) -> Result<(), String> {
     if !(l.ambient.is_finite() && l.diffuse.is_finite() && l.specular.is_finite()) {
         return Err("non-finite colour".into());
     }
@@ -840,7 +854,7 @@ pub(crate) fn validate_spot(spot: &Spot) -> Result<(), String> {
     Ok(())
 }
 
-fn validate_mesh(m: &Mesh, material_count: u32) -> Result<(), String> {
+pub(crate) fn validate_mesh(m: &Mesh, material_count: u32) -> Result<(), String> {
     if m.material >= material_count {
         return Err(format!("material index {} out of range", m.material));
     }

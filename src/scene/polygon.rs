@@ -48,10 +48,19 @@ pub(crate) fn triangulate(vertices: &[Vec3]) -> Result<Mesh, String> {
         })
         .ok_or("the polygon has no area (its vertices are collinear or repeated)")?;
     let tolerance = 1e-4 * size;
-    if let Some(i) = vertices
+    // The corner farthest from the plane through the centroid is the one to name: the
+    // plane leans toward an outlier, so the first corner past the tolerance may be a
+    // good one.
+    let centroid = vertices.iter().copied().sum::<Vec3>() / vertices.len() as f32;
+    let farthest = vertices
         .iter()
-        .position(|v| normal.dot(*v - vertices[0]).abs() > tolerance)
-    {
+        .map(|v| normal.dot(*v - centroid).abs())
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    let off_plane = vertices
+        .iter()
+        .any(|v| normal.dot(*v - vertices[0]).abs() > tolerance);
+    if let Some((i, _)) = farthest.filter(|_| off_plane) {
         return Err(format!(
             "the polygon is not planar (vertex {i} is off its plane)"
         ));

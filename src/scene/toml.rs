@@ -6,6 +6,7 @@ use std::path::Path;
 
 use glam::{Mat3, Vec3};
 use serde::Deserialize;
+use toml::Spanned;
 
 use super::LoadOptions;
 use super::resources::{BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, Resources, read_text_file};
@@ -58,9 +59,27 @@ fn parse_with(
             None => Error::scene(source, message),
         }
     })?;
-    let scene = file.into_scene(source, base, resources)?;
+    let scene = file.into_scene(text, source, base, resources)?;
     scene.validate(source)?;
     Ok(scene)
+}
+
+/// " (did you mean \"blue\"?)" for the nearest of `names` to a misspelt `name`, or the
+/// names there are.
+fn suggestion(name: &str, names: &[String]) -> String {
+    let nearest = names
+        .iter()
+        .map(|n| (strsim::jaro_winkler(name, n), n))
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    match nearest {
+        Some((score, n)) if score > 0.8 => format!(" (did you mean \"{n}\"?)"),
+        _ if names.is_empty() => " (the scene defines no materials)".to_string(),
+        _ => {
+            let list: Vec<String> = names.iter().take(8).map(|n| format!("\"{n}\"")).collect();
+            let more = if names.len() > 8 { ", ..." } else { "" };
+            format!(" (the scene's materials: {}{more})", list.join(", "))
+        }
+    }
 }
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
@@ -102,19 +121,19 @@ struct SceneFile {
     #[serde(default)]
     render: RenderEntry,
     #[serde(default)]
-    material: Vec<MaterialEntry>,
+    material: Vec<Spanned<MaterialEntry>>,
     #[serde(default)]
-    light: Vec<LightEntry>,
+    light: Vec<Spanned<LightEntry>>,
     #[serde(default)]
-    area_light: Vec<AreaLightEntry>,
+    area_light: Vec<Spanned<AreaLightEntry>>,
     #[serde(default)]
-    sphere: Vec<SphereEntry>,
+    sphere: Vec<Spanned<SphereEntry>>,
     #[serde(default)]
-    plane: Vec<PlaneEntry>,
+    plane: Vec<Spanned<PlaneEntry>>,
     #[serde(default)]
-    mesh: Vec<MeshEntry>,
+    mesh: Vec<Spanned<MeshEntry>>,
     #[serde(default)]
-    polygon: Vec<PolygonEntry>,
+    polygon: Vec<Spanned<PolygonEntry>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -122,7 +141,7 @@ struct SceneFile {
 struct PolygonEntry {
     /// The corners in order, convex or not, in one plane.
     vertices: Vec<[f32; 3]>,
-    material: Option<String>,
+    material: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -299,7 +318,7 @@ impl AreaLightEntry {
 struct SphereEntry {
     center: [f32; 3],
     radius: f32,
-    material: Option<String>,
+    material: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -308,7 +327,7 @@ struct PlaneEntry {
     normal: [f32; 3],
     #[serde(default)]
     d: f32,
-    material: Option<String>,
+    material: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -346,7 +365,7 @@ struct MeshEntry {
     normals: Option<Vec<[f32; 3]>>,
     /// Texture coordinates per position (v = 0 at the image's top row).
     uvs: Option<Vec<[f32; 2]>>,
-    material: Option<String>,
+    material: Option<Spanned<String>>,
     shading: Option<ShadingMode>,
     translate: Option<[f32; 3]>,
     scale: Option<Scale>,
@@ -355,8 +374,17 @@ struct MeshEntry {
 }
 
 impl SceneFile {
-    fn into_scene(self, source: &Path, base: &Path, resources: &Resources) -> Result<Scene, Error> {
+    fn into_scene(
+        self,
+        text: &str,
+        source: &Path,
+        base: &Path,
+        resources: &Resources,
+    ) -> Result<Scene, Error> {
         let fail = |message: String| Error::scene(source, message);
+        // Where an entry or value starts, for messages: "line 12".
+        let line =
+            |span: std::ops::Range<usize>| format!("line {}", line_column(text, span.start).0);
         let mut scene = Scene::default();
 
         let defaults = RenderSettings::default();
@@ -375,11 +403,13 @@ impl SceneFile {
 
         let mut material_index = HashMap::new();
         for (i, m) in self.material.into_iter().enumerate() {
+            let at = line(m.span());
+            let m = m.into_inner();
             let d = Material::default();
             let index = scene.materials.len() as u32;
             if material_index.insert(m.name.clone(), index).is_some() {
                 return Err(fail(format!(
-                    "material {i}: name \"{}\" used twice",
+                    "{at}: material {i}: name \"{}\" used twice",
                     m.name
                 )));
             }
@@ -411,59 +441,94 @@ impl SceneFile {
                 fresnel: m.fresnel.unwrap_or(d.fresnel),
                 texture,
             });
+            let material = scene.materials.last().expect("just pushed");
+            super::validate_material(material).map_err(|message| {
+                fail(format!(
+                    "{at}: material {i} (\"{}\"): {message}",
+                    material.name
+                ))
+            })?;
         }
-        let lookup = |what: &str, name: &Option<String>| -> Result<u32, Error> {
+        let names: Vec<String> = scene.materials[1..]
+            .iter()
+            .map(|m| m.name.clone())
+            .collect();
+        let lookup = |what: &str, name: &Option<Spanned<String>>| -> Result<u32, Error> {
             match name {
                 None => Ok(0),
-                Some(name) => material_index
-                    .get(name)
-                    .copied()
-                    .ok_or_else(|| fail(format!("{what}: unknown material \"{name}\""))),
+                Some(name) => material_index.get(name.get_ref()).copied().ok_or_else(|| {
+                    let (line, column) = line_column(text, name.span().start);
+                    fail(format!(
+                        "line {line}, column {column}: {what}: unknown material \"{}\"{}",
+                        name.get_ref(),
+                        suggestion(name.get_ref(), &names)
+                    ))
+                }),
             }
         };
 
         for (i, l) in self.light.into_iter().enumerate() {
-            scene.lights.push(
-                l.into_light()
-                    .map_err(|message| fail(format!("light {i}: {message}")))?,
-            );
+            let at = line(l.span());
+            let light = l
+                .into_inner()
+                .into_light()
+                .and_then(|light| super::validate_light(&light).map(|()| light))
+                .map_err(|message| fail(format!("{at}: light {i}: {message}")))?;
+            scene.lights.push(light);
         }
         for (i, l) in self.area_light.into_iter().enumerate() {
-            scene.lights.push(
-                l.into_light()
-                    .map_err(|message| fail(format!("area_light {i}: {message}")))?,
-            );
+            let at = line(l.span());
+            let light = l
+                .into_inner()
+                .into_light()
+                .and_then(|light| super::validate_light(&light).map(|()| light))
+                .map_err(|message| fail(format!("{at}: area_light {i}: {message}")))?;
+            scene.lights.push(light);
         }
+        let material_count = scene.materials.len() as u32;
         for (i, s) in self.sphere.iter().enumerate() {
-            scene.spheres.push(Sphere {
-                center: Vec3::from(s.center),
-                radius: s.radius,
-                material: lookup(&format!("sphere {i}"), &s.material)?,
-            });
+            let what = format!("sphere {i}");
+            let sphere = Sphere {
+                center: Vec3::from(s.get_ref().center),
+                radius: s.get_ref().radius,
+                material: lookup(&what, &s.get_ref().material)?,
+            };
+            super::validate_sphere(&sphere, material_count)
+                .map_err(|message| fail(format!("{}: {what}: {message}", line(s.span()))))?;
+            scene.spheres.push(sphere);
         }
         for (i, p) in self.plane.iter().enumerate() {
+            let at = line(p.span());
+            let p = p.get_ref();
             let normal = Vec3::from(p.normal);
             let length = normal.length();
             if !(length > 0.0 && length.is_finite()) {
                 return Err(fail(format!(
-                    "plane {i}: normal must be non-zero and finite"
+                    "{at}: plane {i}: normal must be non-zero and finite"
                 )));
             }
-            scene.planes.push(Plane {
+            let plane = Plane {
                 normal: normal / length,
                 d: p.d / length,
                 material: lookup(&format!("plane {i}"), &p.material)?,
-            });
+            };
+            super::validate_plane(&plane, material_count)
+                .map_err(|message| fail(format!("{at}: plane {i}: {message}")))?;
+            scene.planes.push(plane);
         }
         for (i, p) in self.polygon.iter().enumerate() {
+            let at = line(p.span());
+            let p = p.get_ref();
             let vertices: Vec<Vec3> = p.vertices.iter().copied().map(Vec3::from).collect();
             let mut mesh = super::polygon::triangulate(&vertices)
-                .map_err(|m| fail(format!("polygon {i}: {m}")))?;
+                .map_err(|m| fail(format!("{at}: polygon {i}: {m}")))?;
             mesh.name = format!("polygon {i}");
             mesh.material = lookup(&format!("polygon {i}"), &p.material)?;
             scene.meshes.push(mesh);
         }
         for (i, m) in self.mesh.into_iter().enumerate() {
+            let at = line(m.span());
+            let m = m.into_inner();
             let what = format!("mesh {i}");
             let material = match &m.material {
                 Some(_) => Some(lookup(&what, &m.material)?),
@@ -472,9 +537,13 @@ impl SceneFile {
             let meshes = m
                 .build(&mut scene, source, base, resources, material)
                 .map_err(|e| match e {
-                    MeshError::Message(message) => fail(format!("{what}: {message}")),
+                    MeshError::Message(message) => fail(format!("{at}: {what}: {message}")),
                     MeshError::Scene(e) => e,
                 })?;
+            for mesh in &meshes {
+                super::validate_mesh(mesh, scene.materials.len() as u32)
+                    .map_err(|message| fail(format!("{at}: {what}: {message}")))?;
+            }
             scene.meshes.extend(meshes);
         }
 
@@ -506,6 +575,9 @@ impl LightEntry {
     fn into_light(self) -> Result<Light, String> {
         let d = Light::default();
         let [x, y, z, w] = self.position.unwrap_or([0.0, 0.0, 1.0, 0.0]);
+        if ![x, y, z, w].iter().all(|c| c.is_finite()) {
+            return Err(format!("position [{x}, {y}, {z}, {w}] must be finite"));
+        }
         let xyz = Vec3::new(x, y, z);
         let kind = if w == 0.0 {
             let length = xyz.length();

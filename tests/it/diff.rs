@@ -51,7 +51,11 @@ fn figures_and_exit_codes() {
     assert!(out.contains("RMSE: 0.6733/255"), "{out}");
     let (w, h, heat_pixels) = specula::image_io::read_png_rgb8(&heat).unwrap();
     assert_eq!((w, h), (10, 10));
-    assert!(heat_pixels[..3] != [0, 0, 0] && heat_pixels[3 * 55..3 * 56] == [0, 0, 0]);
+    // Where the images agree, a faint grey copy of the first: 56/255 at white, so
+    // ⌊56 × 100/255⌋ = 21 here; beyond the threshold, the ramp from red to white.
+    assert_eq!(heat_pixels[3 * 55..3 * 56], [21, 21, 21]);
+    // Pixel (0, 0) differs by 10 levels, over four times the threshold: white.
+    assert_eq!(heat_pixels[..3], [255, 255, 255]);
 
     let (code, ..) = diff(&[
         a.as_os_str(),

@@ -71,6 +71,36 @@ fn exr_and_hdr_keep_the_linear_values() {
 }
 
 #[test]
+fn hdr_writes_values_too_small_for_rgbe_as_black_not_as_huge_ones() {
+    // RGBE's one shared exponent bottoms out near 2^-128; a specular term raised to a
+    // high power on a terminator gives such values, which once wrapped to about 1e31.
+    let path = dir().join("tiny.hdr");
+    let pixels = vec![
+        glam::Vec3::new(1e-39, 1e-40, 0.0),
+        glam::Vec3::new(3e-38, 0.0, 1e-45),
+        glam::Vec3::new(1.0, 0.5, 0.25),
+        glam::Vec3::splat(1e-6),
+    ];
+    let image = specula::Image {
+        width: 2,
+        height: 2,
+        pixels,
+    };
+    specula::image_io::write_image(&path, &image, false, specula::image_io::OutputFormat::Hdr)
+        .unwrap();
+    let (_, _, values) = specula::image_io::read_rgb_f32(&path).unwrap();
+    for (i, v) in values.chunks_exact(3).enumerate() {
+        let expected = image.pixels[i];
+        for c in 0..3 {
+            assert!(
+                (v[c] - expected[c]).abs() <= 0.01 * expected.max_element() + 1e-30,
+                "pixel {i}: {v:?}, expected {expected:?}"
+            );
+        }
+    }
+}
+
+#[test]
 fn sixteen_bit_png_levels() {
     let scene = bright_scene();
     let out = specula(&[

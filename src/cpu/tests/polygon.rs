@@ -133,7 +133,7 @@ fn bad_polygons_are_refused() {
     ] {
         let error = scene_with(vertices).unwrap_err();
         assert!(
-            error.starts_with("polygon.toml: polygon 0: ") && error.contains(expected),
+            error.starts_with("polygon.toml: line 1: polygon 0: ") && error.contains(expected),
             "{vertices}: {error}"
         );
     }
