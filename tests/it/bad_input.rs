@@ -381,3 +381,47 @@ fn empty_scene_renders_the_background() {
         assert_eq!(pixel, background, "pixel {i}");
     }
 }
+
+#[test]
+fn toml_errors_name_the_line_and_the_nearest_material_name() {
+    let parse = |text: &str| {
+        specula::scene::toml::parse(text, Path::new("s.toml"), Path::new("."))
+            .expect_err("refused")
+            .to_string()
+    };
+    let materials = "[[material]]\nname = \"blue\"\n\n[[material]]\nname = \"red\"\n\n";
+    let error = parse(&format!(
+        "{materials}[[sphere]]\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"bleu\"\n"
+    ));
+    assert_eq!(
+        error,
+        "s.toml: line 10, column 12: sphere 0: unknown material \"bleu\" (did you mean \"blue\"?)"
+    );
+    let error = parse(&format!(
+        "{materials}[[plane]]\nnormal = [0.0, 1.0, 0.0]\nmaterial = \"green\"\n"
+    ));
+    assert!(
+        error.ends_with(
+            "plane 0: unknown material \"green\" (the scene's materials: \"blue\", \"red\")"
+        ),
+        "{error}"
+    );
+    // Each table counts its own entries from 0, on the line the entry starts.
+    let error = parse(
+        "[[light]]\n\n[[area_light]]\nshape = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nsamples = 0\n",
+    );
+    assert!(
+        error.starts_with("s.toml: line 3: area_light 0: samples 0"),
+        "{error}"
+    );
+    let error = parse("[[material]]\nname = \"a\"\nshininess = -1.0\n");
+    assert_eq!(
+        error,
+        "s.toml: line 1: material 0 (\"a\"): shininess -1 is negative"
+    );
+    let error = parse("[[light]]\nposition = [1.0, 2.0, 3.0, inf]\n");
+    assert!(
+        error.contains("line 1: light 0: position [1, 2, 3, inf] must be finite"),
+        "{error}"
+    );
+}
