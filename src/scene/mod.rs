@@ -821,7 +821,7 @@ pub(crate) fn validate_light(l: &Light) -> Result<(), String> {
 }
 
 /// GL's three attenuation factors: finite, none negative, not all zero.
-fn validate_attenuation(attenuation: [f32; 3]) -> Result<(), String> {
+pub(crate) fn validate_attenuation(attenuation: [f32; 3]) -> Result<(), String> {
     if attenuation.iter().any(|a| !a.is_finite()) {
         return Err("non-finite attenuation factor".into());
     }

@@ -50,7 +50,7 @@ fn parse_with(
     resources: &Resources,
 ) -> Result<Scene, Error> {
     let file: SceneFile = ::toml::from_str(text).map_err(|e| {
-        let message = e.message().trim().replace('\n', " ");
+        let message = plain_words(&e.message().trim().replace('\n', " "));
         match e.span() {
             Some(span) => {
                 let (line, column) = line_column(text, span.start);
@@ -62,6 +62,26 @@ fn parse_with(
     let scene = file.into_scene(text, source, base, resources)?;
     scene.validate(source)?;
     Ok(scene)
+}
+
+/// serde's type names in a TOML error as a scene's author knows them.
+fn plain_words(message: &str) -> String {
+    let mut text = message
+        .replace("expected u32", "expected a whole number, 0 or more")
+        .replace("expected f32", "expected a number")
+        .replace("expected a sequence", "expected an array")
+        .replace(
+            "data did not match any variant of untagged enum Scale",
+            "expected a number or an array of three numbers",
+        );
+    // "expected struct CameraEntry": the loader's own type names mean "a table".
+    while let Some(start) = text.find("struct ") {
+        let name_end = text[start + 7..]
+            .find(|c: char| !c.is_ascii_alphanumeric())
+            .map_or(text.len(), |i| start + 7 + i);
+        text.replace_range(start..name_end, "a table");
+    }
+    text
 }
 
 /// " (did you mean \"blue\"?)" for the nearest of `names` to a misspelt `name`, or the
@@ -549,6 +569,19 @@ impl SceneFile {
 
         match self.camera {
             Some(c) => {
+                // Both lenses' values are checked, whichever is used.
+                if !(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
+                    return Err(fail(format!(
+                        "camera: fov_y_deg {} must be between 0 and 180 (exclusive)",
+                        c.fov_y_deg
+                    )));
+                }
+                if !(c.half_height > 0.0 && c.half_height.is_finite()) {
+                    return Err(fail(format!(
+                        "camera: half_height {} must be positive",
+                        c.half_height
+                    )));
+                }
                 scene.camera = Camera {
                     eye: Vec3::from(c.eye),
                     target: Vec3::from(c.target),
@@ -579,6 +612,24 @@ impl LightEntry {
             return Err(format!("position [{x}, {y}, {z}, {w}] must be finite"));
         }
         let xyz = Vec3::new(x, y, z);
+        // Every value written is checked, also those a directional light ignores: a bad
+        // number is a mistake wherever it stands.
+        let axis = self.spot_direction.unwrap_or([0.0, 0.0, -1.0]);
+        if !axis.iter().all(|c| c.is_finite()) {
+            return Err(format!("spot_direction {axis:?} must be finite"));
+        }
+        let spot = Spot {
+            direction: Vec3::from(axis).try_normalize().unwrap_or(Vec3::ZERO),
+            cutoff_deg: self.spot_cutoff.unwrap_or(180.0),
+            exponent: self.spot_exponent.unwrap_or(0.0),
+        };
+        super::validate_spot(&spot)?;
+        let attenuation = [
+            self.constant_attenuation.unwrap_or(1.0),
+            self.linear_attenuation.unwrap_or(0.0),
+            self.quadratic_attenuation.unwrap_or(0.0),
+        ];
+        super::validate_attenuation(attenuation)?;
         let kind = if w == 0.0 {
             let length = xyz.length();
             if !(length > 0.0 && length.is_finite()) {
@@ -588,19 +639,17 @@ impl LightEntry {
                 direction: xyz / length,
             }
         } else {
-            let axis = Vec3::from(self.spot_direction.unwrap_or([0.0, 0.0, -1.0]));
-            let spot = Spot {
-                direction: axis.try_normalize().unwrap_or(Vec3::ZERO),
-                cutoff_deg: self.spot_cutoff.unwrap_or(180.0),
-                exponent: self.spot_exponent.unwrap_or(0.0),
-            };
-            super::validate_spot(&spot)?;
+            let [
+                constant_attenuation,
+                linear_attenuation,
+                quadratic_attenuation,
+            ] = attenuation;
             LightKind::Positional {
                 position: xyz / w,
                 spot,
-                constant_attenuation: self.constant_attenuation.unwrap_or(1.0),
-                linear_attenuation: self.linear_attenuation.unwrap_or(0.0),
-                quadratic_attenuation: self.quadratic_attenuation.unwrap_or(0.0),
+                constant_attenuation,
+                linear_attenuation,
+                quadratic_attenuation,
             }
         };
         Ok(Light {

@@ -424,4 +424,23 @@ fn toml_errors_name_the_line_and_the_nearest_material_name() {
         error.contains("line 1: light 0: position [1, 2, 3, inf] must be finite"),
         "{error}"
     );
+    // Values a directional light or an orthographic camera ignores are checked too.
+    let error = parse("[[light]]\nposition = [1.0, 1.0, 1.0, 0.0]\nconstant_attenuation = -1.0\n");
+    assert!(
+        error.ends_with("light 0: attenuation factors must not be negative"),
+        "{error}"
+    );
+    let error = parse("[camera]\nprojection = \"orthographic\"\nfov_y_deg = nan\n");
+    assert!(
+        error.contains("camera: fov_y_deg NaN must be between 0 and 180"),
+        "{error}"
+    );
+    // serde's type names become the author's words.
+    let error = parse("[camera]\nwidth = 800.5\n");
+    assert!(
+        error.ends_with("expected a whole number, 0 or more"),
+        "{error}"
+    );
+    let error = parse("camera = 3\n");
+    assert!(error.ends_with("expected a table"), "{error}");
 }

@@ -478,7 +478,8 @@ impl<'p> Document<'p> {
                         }
                         Err(UriError::Error(e @ Error::OutsideScene { .. })) => return Err(e),
                         Err(UriError::Error(e)) => Err(e.to_string()),
-                        Err(UriError::Message(m)) => Err(format!("{name}: {m}")),
+                        // Named once, below.
+                        Err(UriError::Message(m)) => Err(m),
                     }
                 }
                 gltf::image::Source::View { view, .. } => {
