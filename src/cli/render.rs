@@ -220,25 +220,25 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
             .output
             .file_stem()
             .map_or("out".into(), |s| s.to_string_lossy());
+        let extension = match args.aov_format {
+            AovFormat::Exr => "exr",
+            AovFormat::Png => "png",
+        };
+        let path = args
+            .output
+            .with_file_name(format!("{stem}.{}.{extension}", aov.name()));
         match args.aov_format {
             AovFormat::Exr => {
-                let path = args
-                    .output
-                    .with_file_name(format!("{stem}.{}.exr", aov.name()));
-                image_io::write_image(&path, &values, false, image_io::OutputFormat::Exr)?;
-                written.push(path.display().to_string());
+                image_io::write_image(&path, &values, false, image_io::OutputFormat::Exr)?
             }
-            AovFormat::Png => {
-                let path = args
-                    .output
-                    .with_file_name(format!("{stem}.{}.png", aov.name()));
-                let preview = super::previews::preview(aov, &values);
-                // Albedo is a colour, encoded as the image is; the rest are maps.
-                let encode_srgb = srgb && aov == Aov::Albedo;
-                image_io::write_png(&path, &preview, encode_srgb)?;
-                written.push(path.display().to_string());
-            }
+            // Albedo is a colour, encoded as the image is; the rest are maps.
+            AovFormat::Png => image_io::write_png(
+                &path,
+                &super::previews::preview(aov, &values),
+                srgb && aov == Aov::Albedo,
+            )?,
         }
+        written.push(path.display().to_string());
     }
     match format {
         image_io::OutputFormat::Png8 | image_io::OutputFormat::Png16 => {

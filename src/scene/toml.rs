@@ -487,23 +487,23 @@ impl SceneFile {
             }
         };
 
+        // A light as its entry converts it, checked, or the error with its line and table.
+        let checked = |table: &str, i: usize, at: String, light: Result<Light, String>| {
+            light
+                .and_then(|light| super::validate_light(&light).map(|()| light))
+                .map_err(|message| fail(format!("{at}: {table} {i}: {message}")))
+        };
         for (i, l) in self.light.into_iter().enumerate() {
             let at = line(l.span());
-            let light = l
-                .into_inner()
-                .into_light()
-                .and_then(|light| super::validate_light(&light).map(|()| light))
-                .map_err(|message| fail(format!("{at}: light {i}: {message}")))?;
-            scene.lights.push(light);
+            scene
+                .lights
+                .push(checked("light", i, at, l.into_inner().into_light())?);
         }
         for (i, l) in self.area_light.into_iter().enumerate() {
             let at = line(l.span());
-            let light = l
-                .into_inner()
-                .into_light()
-                .and_then(|light| super::validate_light(&light).map(|()| light))
-                .map_err(|message| fail(format!("{at}: area_light {i}: {message}")))?;
-            scene.lights.push(light);
+            scene
+                .lights
+                .push(checked("area_light", i, at, l.into_inner().into_light())?);
         }
         let material_count = scene.materials.len() as u32;
         for (i, s) in self.sphere.iter().enumerate() {
