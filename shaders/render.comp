@@ -21,9 +21,11 @@ Ray primary_ray(uint x, uint y, vec2 offset) {
     float py = 1.0 - 2.0 * (float(y) + offset.y) / float(frame.height);
     vec3 image_offset = px * frame.right + py * frame.up;
     if (not_inlined(frame.projection) == PROJECTION_ORTHOGRAPHIC) {
-        return Ray(frame.eye + image_offset, frame.forward);
+        return Ray(frame.eye + image_offset + frame.near * frame.forward, frame.forward);
     }
-    return Ray(frame.eye, normalize(frame.forward + image_offset));
+    vec3 direction = normalize(frame.forward + image_offset);
+    vec3 origin = frame.near > 0.0 ? frame.eye + direction * (frame.near / dot(direction, frame.forward)) : frame.eye;
+    return Ray(origin, direction);
 }
 
 void main() {

@@ -130,6 +130,120 @@ uint hit_material(Hit hit) {
     return load_triangle(hit.index).material;
 }
 
+struct Attributes {
+    vec2 uv0;
+    vec2 uv1;
+    vec4 color;
+    vec4 tangent;
+};
+
+Attributes attributes_at(uint i0, uint i1, uint i2, float u, float v) {
+    float w = 1.0 - u - v;
+    GpuVertex a = load_vertex(i0);
+    GpuVertex b = load_vertex(i1);
+    GpuVertex c = load_vertex(i2);
+    vec2 uv0 = w * vec2(a.u, a.v) + u * vec2(b.u, b.v) + v * vec2(c.u, c.v);
+    if (frame.vertex_attributes == 0u) {
+        return Attributes(uv0, vec2(0.0), vec4(1.0), vec4(0.0));
+    }
+    GpuVertexAttributes aa = load_vertex_attributes(i0);
+    GpuVertexAttributes ba = load_vertex_attributes(i1);
+    GpuVertexAttributes ca = load_vertex_attributes(i2);
+    return Attributes(uv0, w * vec2(aa.u1, aa.v1) + u * vec2(ba.u1, ba.v1) + v * vec2(ca.u1, ca.v1),
+                      w * aa.color + u * ba.color + v * ca.color, w * aa.tangent + u * ba.tangent + v * ca.tangent);
+}
+
+// The texture in `slot` of `maps` at the attributes' coordinates; `found` false for an empty slot.
+vec4 sample_slot(GpuMaterialMaps maps, uint slot, Attributes attributes, out bool found) {
+    GpuTextureSlot texture_slot = load_texture_slot(maps.first_slot + slot);
+    found = texture_slot.texture != NO_TEXTURE;
+    if (!found) {
+        return vec4(1.0);
+    }
+    return sample_texture(load_texture(texture_slot.texture), slot_uv(texture_slot, attributes.uv0, attributes.uv1));
+}
+
+float hit_coverage(Hit hit, GpuMaterial material) {
+    if (material.maps == NO_MAPS) {
+        return 1.0;
+    }
+    GpuMaterialMaps maps = load_material_maps(material.maps);
+    if (hit.kind != HIT_TRIANGLE) {
+        return maps.alpha;
+    }
+    GpuTriangle tri = load_triangle(hit.index);
+    GpuTriangleIndices ti = load_triangle_indices(tri.scene_index);
+    Attributes attributes = attributes_at(ti.vertices[0], ti.vertices[1], ti.vertices[2], hit.u, hit.v);
+    bool found;
+    vec4 base = sample_slot(maps, SLOT_BASE_COLOR, attributes, found);
+    return maps.alpha * base.a * attributes.color.a;
+}
+
+vec3 oriented_face_normal(GpuTriangle tri) {
+    GpuTriangleIndices ti = load_triangle_indices(tri.scene_index);
+    vec3 face_normal = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
+    vec3 normal_sum = load_vertex(ti.vertices[0]).normal + load_vertex(ti.vertices[1]).normal
+                    + load_vertex(ti.vertices[2]).normal;
+    return dot(face_normal, normal_sum) < 0.0 ? -face_normal : face_normal;
+}
+
+vec3 hit_transmittance(Hit hit) {
+    GpuMaterial material = load_material(hit_material(hit));
+    if (material.alpha_mode == ALPHA_OPAQUE) {
+        return material.transparency;
+    }
+    float coverage = hit_coverage(hit, material);
+    if (material.alpha_mode == ALPHA_MASK) {
+        return coverage < load_material_maps(material.maps).alpha_cutoff ? vec3(1.0) : material.transparency;
+    }
+    return vec3(1.0 - coverage) + coverage * material.transparency;
+}
+
+bool is_see_through(vec3 direction, Hit hit, bool cull_back_faces) {
+    if (hit.kind != HIT_TRIANGLE) {
+        return false;
+    }
+    GpuTriangle tri = load_triangle(hit.index);
+    GpuMaterial material = load_material(tri.material);
+    if (cull_back_faces && material.double_sided == 0u && dot(oriented_face_normal(tri), direction) > 0.0) {
+        return true;
+    }
+    return material.alpha_mode == ALPHA_MASK
+        && hit_coverage(hit, material) < load_material_maps(material.maps).alpha_cutoff;
+}
+
+Hit first_seen(Ray ray, Hit hit, float t_max, bool cull_back_faces) {
+    if (not_inlined(frame.see_through) == 0u) {
+        return hit;
+    }
+    vec3 d = ray.direction;
+    Hit current = hit;
+    vec3 origin = ray.origin;
+    float travelled = 0.0;
+    for (uint k = 0u; k < MAX_SKIPPED_SURFACES; ++k) {
+        if (current.kind == HIT_NONE || !is_see_through(d, current, cull_back_faces)) {
+            break;
+        }
+        vec3 p = origin + current.t * d;
+        float step = shadow_offset(p);
+        origin = p + step * d;
+        travelled += current.t + step;
+        current = closest_hit(Ray(origin, d), t_max - travelled);
+    }
+    if (current.kind != HIT_NONE) {
+        current.t += travelled;
+    }
+    return current;
+}
+
+vec3 background(vec3 d) {
+    if (frame.environment == NO_TEXTURE) {
+        return frame.background;
+    }
+    vec2 uv = environment_uv(d, frame.environment_sin, frame.environment_cos);
+    return sample_texture(load_texture(frame.environment), uv).rgb * frame.environment_intensity;
+}
+
 vec3 shadow_transmittance(Ray ray, float t_max) {
     // Most shadow rays reach their light, which an any-hit query tells exactly (it tests
     // the same primitives over the same interval as the closest hits below) and sooner.
@@ -146,7 +260,7 @@ vec3 shadow_transmittance(Ray ray, float t_max) {
         if (hit.kind == HIT_NONE) {
             return transmittance;
         }
-        transmittance *= load_material(hit_material(hit)).transparency;
+        transmittance *= hit_transmittance(hit);
         if (max_component(transmittance) <= 0.0) {
             return vec3(0.0);
         }
@@ -210,11 +324,95 @@ struct Surface {
     vec3 offset_normal;
     bool back_face;
     uint material;
+    GpuMaterial terms;
     bool has_color;
     vec3 color;
     vec3 tint;
+    float coverage;
     uint seed_key;
 };
+
+void pbr_terms(inout GpuMaterial terms, vec3 base, float metallic, float roughness, float transmission) {
+    metallic = clamp(metallic, 0.0, 1.0);
+    roughness = clamp(roughness, 0.0, 1.0);
+    float alpha = roughness * roughness;
+    terms.shininess = alpha > 0.0 ? clamp(2.0 / (alpha * alpha) - 2.0, 0.0, 128.0) : 128.0;
+    float smooth_share = 1.0 - roughness;
+    terms.ambient = base;
+    terms.diffuse = base * (1.0 - metallic * smooth_share);
+    terms.specular = mix(vec3(0.04), base, metallic) * smooth_share;
+    terms.reflectivity = base * metallic * smooth_share;
+    terms.transparency = base * transmission;
+}
+
+void blend_terms(inout GpuMaterial terms, float coverage) {
+    if (terms.alpha_mode != ALPHA_BLEND) {
+        return;
+    }
+    terms.transparency = vec3(1.0 - coverage) + coverage * terms.transparency;
+    terms.reflectivity = coverage * terms.reflectivity;
+    terms.ior = 1.0;
+    terms.fresnel = 0u;
+}
+
+// The material's terms at a triangle point; mirrors textured_terms in src/cpu/shading.rs.
+GpuMaterial textured_terms(GpuMaterial material, Attributes attributes, out vec3 tint, out float coverage) {
+    GpuMaterial terms = material;
+    tint = attributes.color.rgb;
+    float alpha = attributes.color.a;
+    coverage = 1.0;
+    if (!FEATURE_TEXTURES || material.maps == NO_MAPS) {
+        terms.ambient *= tint;
+        terms.diffuse *= tint;
+        return terms;
+    }
+    GpuMaterialMaps maps = load_material_maps(material.maps);
+    bool found;
+    vec4 base = sample_slot(maps, SLOT_BASE_COLOR, attributes, found);
+    tint *= base.rgb;
+    alpha *= maps.alpha * base.a;
+    if (maps.pbr != 0u) {
+        vec4 mr = sample_slot(maps, SLOT_METALLIC_ROUGHNESS, attributes, found);
+        pbr_terms(terms, maps.base_color * tint, maps.metallic * mr.b, maps.roughness * mr.g, maps.transmission);
+    } else {
+        terms.ambient *= tint;
+        terms.diffuse *= tint;
+    }
+    vec4 emission = sample_slot(maps, SLOT_EMISSION, attributes, found);
+    if (found) {
+        terms.emission *= emission.rgb;
+    }
+    vec4 occlusion = sample_slot(maps, SLOT_OCCLUSION, attributes, found);
+    if (found) {
+        terms.ambient *= 1.0 + maps.occlusion_strength * (occlusion.r - 1.0);
+    }
+    coverage = material.alpha_mode == ALPHA_BLEND ? alpha : 1.0;
+    blend_terms(terms, coverage);
+    return terms;
+}
+
+vec3 normal_mapped(GpuMaterial material, Attributes attributes, vec3 n) {
+    if (!FEATURE_TEXTURES || material.maps == NO_MAPS || attributes.tangent.w == 0.0) {
+        return n;
+    }
+    GpuMaterialMaps maps = load_material_maps(material.maps);
+    bool found;
+    vec4 texel = sample_slot(maps, SLOT_NORMAL, attributes, found);
+    if (!found) {
+        return n;
+    }
+    vec3 t = normalize_or_zero(attributes.tangent.xyz - n * dot(n, attributes.tangent.xyz));
+    if (t == vec3(0.0)) {
+        return n;
+    }
+    float handedness = attributes.tangent.w < 0.0 ? -1.0 : 1.0;
+    vec3 b = cross(n, t) * handedness;
+    vec3 m = texel.rgb * 2.0 - vec3(1.0);
+    m = vec3(m.x * maps.normal_scale, m.y * maps.normal_scale, m.z);
+    vec3 mapped = t * m.x + b * m.y + n * m.z;
+    float len = length(mapped);
+    return len > 0.0 ? mapped * (1.0 / len) : n;
+}
 
 Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
     GpuTriangle tri = load_triangle(hit.index);
@@ -233,13 +431,13 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
     bool front = dot(face_normal, ray.direction) <= 0.0;
     vec3 toward_viewer = front ? face_normal : -face_normal;
     float w = 1.0 - hit.u - hit.v;
-    Surface surface = Surface(p, front, p, toward_viewer, ray_view(ray), toward_viewer, !front, tri.material, false,
-                              vec3(0.0), vec3(1.0), SEED_FROM_PIXEL);
-    uint texture_index = load_material(tri.material).texture;
-    if (FEATURE_TEXTURES && texture_index != NO_TEXTURE) {
-        vec2 uv = w * vec2(a.u, a.v) + hit.u * vec2(b.u, b.v) + hit.v * vec2(c.u, c.v);
-        surface.tint = sample_texture(load_texture(texture_index), uv);
-    }
+    GpuMaterial material = load_material(tri.material);
+    Attributes attributes = attributes_at(i0, i1, i2, hit.u, hit.v);
+    vec3 tint;
+    float coverage;
+    GpuMaterial terms = textured_terms(material, attributes, tint, coverage);
+    Surface surface = Surface(p, front, p, toward_viewer, ray_view(ray), toward_viewer, !front, tri.material, terms,
+                              false, vec3(0.0), tint, coverage, SEED_FROM_PIXEL);
     if (tri.shading == SHADING_FLAT) {
         vec3 tri_centroid = (tri.v0 + tri.v1 + tri.v2) / 3.0;
         vec3 v = view_direction(tri_centroid);
@@ -258,7 +456,7 @@ Surface triangle_surface(Ray ray, Hit hit, vec3 p, bool skip_gouraud) {
                       + hit.v * vertex_colors[2u * i2 + side].rgb;
     } else {
         vec3 interpolated = w * a.normal + hit.u * b.normal + hit.v * c.normal;
-        vec3 n = normalize_or_zero(interpolated);
+        vec3 n = normal_mapped(material, attributes, normalize_or_zero(interpolated));
         surface.n = front ? n : -n;
     }
     return surface;
@@ -282,7 +480,11 @@ Surface surface_at(Ray ray, Hit hit, bool skip_gouraud) {
     }
     bool entering = dot(n, ray.direction) <= 0.0;
     n = entering ? n : -n;
-    return Surface(p, entering, p, n, v, n, !entering, material, false, vec3(0.0), vec3(1.0), SEED_FROM_PIXEL);
+    GpuMaterial terms = load_material(material);
+    float coverage = terms.alpha_mode == ALPHA_BLEND ? load_material_maps(terms.maps).alpha : 1.0;
+    blend_terms(terms, coverage);
+    return Surface(p, entering, p, n, v, n, !entering, material, terms, false, vec3(0.0), vec3(1.0), coverage,
+                   SEED_FROM_PIXEL);
 }
 
 const float MIN_RAY_WEIGHT = 0.5 / 255.0;
@@ -330,23 +532,28 @@ void split_weights(GpuMaterial material, vec3 n, vec3 d, bool entering, out vec3
 vec3 local_color(Ray ray, Hit hit, uint node_seed, out Surface s) {
     s = surface_at(ray, hit, false);
     if (s.has_color) {
-        return s.color * s.tint;
+        return s.color * s.tint * s.coverage;
     }
-    GpuMaterial textured = load_material(s.material);
-    textured.ambient *= s.tint;
-    textured.diffuse *= s.tint;
     uint seed = s.seed_key == SEED_FROM_PIXEL ? node_seed : s.seed_key;
     vec3 n = (s.back_face && frame.two_side == 0u) ? -s.n : s.n;
-    return illuminate(s.p, n, s.v, s.offset_normal, textured, seed);
+    return s.coverage * illuminate(s.p, n, s.v, s.offset_normal, s.terms, seed);
+}
+
+float camera_t_max(Ray ray) {
+    if (frame.far == INFINITY) {
+        return INFINITY;
+    }
+    return (frame.far - frame.near) / dot(ray.direction, frame.forward);
 }
 
 vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
+    float camera_far = camera_t_max(camera_ray);
     if (!FEATURE_WHITTED) {
         // No material reflects or refracts: the camera ray's hit is all there is, and
         // the ray stack below is not compiled in.
-        Hit hit = closest_hit(camera_ray, INFINITY);
+        Hit hit = first_seen(camera_ray, closest_hit(camera_ray, camera_far), camera_far, true);
         if (hit.kind == HIT_NONE) {
-            return frame.background;
+            return background(camera_ray.direction);
         }
         Surface s;
         return local_color(camera_ray, hit, shading_seed(pixel, sample_index, 0u), s);
@@ -361,9 +568,11 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
         uint node_seed = shading_seed(pixel, sample_index, node);
         node += 1u;
         Ray ray = pending.ray;
-        Hit hit = closest_hit(ray, INFINITY);
+        bool camera = node == 1u;
+        float t_max = camera ? camera_far : INFINITY;
+        Hit hit = first_seen(ray, closest_hit(ray, t_max), t_max, camera);
         if (hit.kind == HIT_NONE) {
-            color += pending.weight * frame.background;
+            color += pending.weight * background(ray.direction);
             continue;
         }
         Surface s;
@@ -371,7 +580,7 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
         if (pending.depth >= not_inlined(frame.max_depth)) {
             continue;
         }
-        GpuMaterial material = load_material(s.material);
+        GpuMaterial material = s.terms;
         vec3 reflected_weight;
         vec3 refracted_weight;
         vec3 refracted;
@@ -397,7 +606,8 @@ vec3 trace(Ray camera_ray, uint pixel, uint sample_index) {
 // An output beside the image for the pixel-centre camera ray. Mirrors aov_value in
 // src/cpu/shading.rs.
 vec3 aov_value(Ray ray, uint aov, uint pixel) {
-    Hit hit = closest_hit(ray, INFINITY);
+    float t_max = camera_t_max(ray);
+    Hit hit = first_seen(ray, closest_hit(ray, t_max), t_max, true);
     if (hit.kind == HIT_NONE) {
         return vec3(0.0);
     }
@@ -413,7 +623,7 @@ vec3 aov_value(Ray ray, uint aov, uint pixel) {
         return s.n;
     }
     if (aov == AOV_ALBEDO) {
-        return load_material(s.material).diffuse * s.tint;
+        return s.terms.diffuse;
     }
     uint seed = s.seed_key == SEED_FROM_PIXEL ? shading_seed(pixel, 0u, 0u) : s.seed_key;
     vec3 origin = s.p + s.offset_normal * shadow_offset(s.p);

@@ -42,7 +42,7 @@ fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
 /// The hash recorded as [`TileInfo::scene_hash`].
 pub fn scene_hash(scene: &PreparedScene) -> String {
     let mut h = 0xcbf2_9ce4_8422_2325;
-    let arrays: [&[u8]; 13] = [
+    let arrays: [&[u8]; 16] = [
         bytemuck::bytes_of(&scene.frame),
         bytemuck::cast_slice(&scene.nodes),
         bytemuck::cast_slice(&scene.triangles),
@@ -55,6 +55,9 @@ pub fn scene_hash(scene: &PreparedScene) -> String {
         bytemuck::cast_slice(&scene.planes),
         bytemuck::cast_slice(&scene.textures),
         bytemuck::cast_slice(&scene.texels),
+        bytemuck::cast_slice(&scene.material_maps),
+        bytemuck::cast_slice(&scene.texture_slots),
+        bytemuck::cast_slice(&scene.vertex_attributes),
         scene.bvh_preset.name().as_bytes(),
     ];
     for bytes in arrays {

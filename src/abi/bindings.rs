@@ -3,9 +3,9 @@
 //! declarations both come from [`BINDINGS`].
 
 use super::{
-    Glsl, GlslType, GpuAnalytic, GpuFrame, GpuLight, GpuMaterial, GpuPlane, GpuRay, GpuRayHit,
-    GpuSphere, GpuStruct, GpuTexture, GpuTriangle, GpuTriangleIndices, GpuVertex, GpuWideNode,
-    StructLayout,
+    Glsl, GlslType, GpuAnalytic, GpuFrame, GpuLight, GpuMaterial, GpuMaterialMaps, GpuPlane,
+    GpuRay, GpuRayHit, GpuSphere, GpuStruct, GpuTexture, GpuTextureSlot, GpuTriangle,
+    GpuTriangleIndices, GpuVertex, GpuVertexAttributes, GpuWideNode, StructLayout,
 };
 
 gpu_enum! {
@@ -36,11 +36,19 @@ gpu_enum! {
         /// The trace kernel's hits ([`GpuRayHit`]), where the layout kernel writes too.
         RayHits = 13,
         Textures = 14,
-        /// Every texture's texels, one linear RGBA `vec4` each (lavapipe has no descriptor
-        /// indexing, so all textures share one buffer and are filtered by hand).
+        /// Every texture's texels, one 32-bit word each in its texture's encoding (lavapipe
+        /// has no descriptor indexing, so all textures share one buffer and are decoded and
+        /// filtered by hand).
         Texels = 15,
         /// The spheres and planes of a scene with few of them ([`GpuAnalytic`]).
         Analytic = 16,
+        /// What varies the materials that have maps ([`GpuMaterialMaps`]).
+        MaterialMaps = 17,
+        /// The materials' textures as they read them ([`GpuTextureSlot`]).
+        TextureSlots = 18,
+        /// Tangents, vertex colours and the second texture coordinates
+        /// ([`GpuVertexAttributes`]).
+        VertexAttributes = 19,
     }
 }
 
@@ -306,8 +314,8 @@ pub const BINDINGS: [BindingAbi; BINDING_COUNT] = [
     texels(
         Binding::Texels,
         "texels",
-        Quad,
-        Glsl::Vec4,
+        Word,
+        Glsl::Uint,
         ("texel_words", "load_texel"),
     ),
     uniform(
@@ -315,6 +323,27 @@ pub const BINDINGS: [BindingAbi; BINDING_COUNT] = [
         "spheres and planes (uniform)",
         ("AnalyticBlock", "analytic"),
         GpuAnalytic::LAYOUT,
+    ),
+    texels(
+        Binding::MaterialMaps,
+        "material maps",
+        Quad,
+        GpuMaterialMaps::GLSL,
+        ("material_map_words", "load_material_maps"),
+    ),
+    texels(
+        Binding::TextureSlots,
+        "texture slots",
+        Quad,
+        GpuTextureSlot::GLSL,
+        ("texture_slot_words", "load_texture_slot"),
+    ),
+    texels(
+        Binding::VertexAttributes,
+        "vertex attributes",
+        Quad,
+        GpuVertexAttributes::GLSL,
+        ("vertex_attribute_words", "load_vertex_attributes"),
     ),
 ];
 

@@ -279,6 +279,9 @@ pub const STRUCTS: &[StructLayout] = &[
     GpuSphere::LAYOUT,
     GpuPlane::LAYOUT,
     GpuTexture::LAYOUT,
+    GpuMaterialMaps::LAYOUT,
+    GpuTextureSlot::LAYOUT,
+    GpuVertexAttributes::LAYOUT,
     GpuRay::LAYOUT,
     GpuRayHit::LAYOUT,
 ];

@@ -4,8 +4,38 @@
 gpu_constants! {
     SCENE_CONSTANTS;
 
-    /// `GpuMaterial::texture` of an untextured material.
+    /// `GpuTextureSlot::texture` of a slot without a texture, `GpuFrame::environment`
+    /// without an environment.
     pub const NO_TEXTURE: u32 = u32::MAX;
+    /// `GpuMaterial::maps` of a uniform, opaque, two-sided material.
+    pub const NO_MAPS: u32 = u32::MAX;
+    /// `GpuTexture::encoding`: RGBA8, the colour sRGB-encoded.
+    pub const TEXEL_SRGB8: u32 = 0;
+    /// `GpuTexture::encoding`: RGBA8, linear.
+    pub const TEXEL_LINEAR8: u32 = 1;
+    /// `GpuTexture::encoding`: Radiance's RGBE, R, G, B, E from the lowest byte.
+    pub const TEXEL_RGBE: u32 = 2;
+    /// `GpuTexture::filter_mode`: GL_NEAREST.
+    pub const FILTER_NEAREST: u32 = 0;
+    /// `GpuTexture::filter_mode`: GL_LINEAR (bilinear).
+    pub const FILTER_LINEAR: u32 = 1;
+    /// `GpuMaterial::alpha_mode`: alpha ignored.
+    pub const ALPHA_OPAQUE: u32 = 0;
+    /// `GpuMaterial::alpha_mode`: cut out below `GpuMaterialMaps::alpha_cutoff`.
+    pub const ALPHA_MASK: u32 = 1;
+    /// `GpuMaterial::alpha_mode`: see-through by `1 − alpha`.
+    pub const ALPHA_BLEND: u32 = 2;
+    /// Texture slots of a material's maps, from `GpuMaterialMaps::first_slot`, in order.
+    pub const SLOT_BASE_COLOR: u32 = 0;
+    pub const SLOT_EMISSION: u32 = 1;
+    pub const SLOT_METALLIC_ROUGHNESS: u32 = 2;
+    pub const SLOT_OCCLUSION: u32 = 3;
+    pub const SLOT_NORMAL: u32 = 4;
+    /// Slots a material's maps take.
+    pub const TEXTURE_SLOTS: u32 = 5;
+    /// Most see-through surfaces (cut-outs, back faces of single-sided materials) a ray
+    /// passes before the next surface counts as hit.
+    pub const MAX_SKIPPED_SURFACES: u32 = 16;
     /// `GpuTexture::wrap_s`/`wrap_t`: GL_REPEAT.
     pub const WRAP_REPEAT: u32 = 0;
     /// `GpuTexture::wrap_s`/`wrap_t`: GL_CLAMP_TO_EDGE.
@@ -151,14 +181,70 @@ gpu_struct! {
         /// 1 to split reflection and refraction with Schlick's Fresnel term, 0 not to.
         pub fresnel: u32,
         pub emission: [f32; 3],
-        /// Index into the textures, or `NO_TEXTURE`.
-        pub texture: u32,
+        /// Index into the material maps ([`GpuMaterialMaps`]), or `NO_MAPS`.
+        pub maps: u32,
         /// Weight of the mirror-reflected ray.
         pub reflectivity: [f32; 3],
-        pub _pad1: u32,
+        /// One of the `ALPHA_*` constants.
+        pub alpha_mode: u32,
         /// Weight of the refracted ray, and the tint of shadows through the material.
         pub transparency: [f32; 3],
-        pub _pad2: u32,
+        /// 0 when back faces are invisible to camera, reflected and refracted rays.
+        pub double_sided: u32,
+    }
+}
+
+gpu_struct! {
+    /// What varies a material over a surface: its textures (`TEXTURE_SLOTS` of
+    /// [`GpuTextureSlot`] from `first_slot`, in `SLOT_*` order), its coverage, and with
+    /// `pbr`, the glTF metallic-roughness factors the OpenGL terms are derived from at
+    /// each hit (the mapping of `scene::gltf::material_from_gltf`).
+    #[derive(Default)]
+    pub struct GpuMaterialMaps (48 bytes) {
+        /// glTF's base colour factor (linear RGB); with `pbr` only.
+        pub base_color: [f32; 3],
+        /// Coverage, times the base-colour texture's and the vertex colour's alpha.
+        pub alpha: f32,
+        pub metallic: f32,
+        pub roughness: f32,
+        pub transmission: f32,
+        /// 1 to derive the terms from the factors and textures, 0 for an OpenGL material
+        /// (a base-colour texture multiplies its ambient and diffuse colours).
+        pub pbr: u32,
+        pub occlusion_strength: f32,
+        pub normal_scale: f32,
+        pub alpha_cutoff: f32,
+        pub first_slot: u32,
+    }
+}
+
+gpu_struct! {
+    /// A texture as a material reads it: `uv' = (dot(row_u, (u, v, 1)), dot(row_v, (u, v,
+    /// 1)))` from coordinate set `tex_coord` (KHR_texture_transform), then texture `texture`
+    /// (`NO_TEXTURE` for an empty slot).
+    #[derive(Default)]
+    pub struct GpuTextureSlot (32 bytes) {
+        pub row_u: [f32; 3],
+        pub texture: u32,
+        pub row_v: [f32; 3],
+        /// 0 or 1.
+        pub tex_coord: u32,
+    }
+}
+
+gpu_struct! {
+    /// A vertex's attributes beyond [`GpuVertex`], present for every vertex when some mesh
+    /// has any (`GpuFrame::vertex_attributes`), zero where a mesh lacks one.
+    #[derive(Default)]
+    pub struct GpuVertexAttributes (48 bytes) {
+        /// Unit tangent along +u, and the bitangent's handedness in w (0 without one).
+        pub tangent: [f32; 4],
+        /// Linear RGBA vertex colour (white for a mesh without one).
+        pub color: [f32; 4],
+        /// Texture coordinates, set 1.
+        pub u1: f32,
+        pub v1: f32,
+        pub _pad: [u32; 2],
     }
 }
 
@@ -251,7 +337,7 @@ gpu_struct! {
     /// orthographic: origin `eye + px·right + py·up`, direction `forward`.
     /// `right` and `up` are pre-scaled by the half extent of the image plane.
     #[derive(Default)]
-    pub struct GpuFrame (160 bytes) {
+    pub struct GpuFrame (192 bytes) {
         pub eye: [f32; 3],
         /// One of the `PROJECTION_*` constants.
         pub projection: u32,
@@ -292,7 +378,22 @@ gpu_struct! {
         /// the viewer; 0: with their front normal.
         pub two_side: u32,
         pub bvh_max: [f32; 3],
-        pub _pad_max: u32,
+        /// The environment's texture, or `NO_TEXTURE` for the background colour.
+        pub environment: u32,
+        pub environment_intensity: f32,
+        /// Sine and cosine of the environment's turn about +Y.
+        pub environment_sin: f32,
+        pub environment_cos: f32,
+        /// Distance along the view axis where camera rays start (glTF's `znear`).
+        pub near: f32,
+        /// Distance along the view axis where camera rays end; infinite for none.
+        pub far: f32,
+        /// 1 when `GpuVertexAttributes` holds every vertex's attributes, 0 when it is empty.
+        pub vertex_attributes: u32,
+        /// 1 when some material has see-through parts (alpha masked or blended, or single
+        /// sided): rays then pass through them.
+        pub see_through: u32,
+        pub _pad: u32,
     }
 }
 
@@ -308,6 +409,10 @@ gpu_struct! {
         pub wrap_s: u32,
         /// One of the `WRAP_*` constants, along v.
         pub wrap_t: u32,
-        pub _pad: [u32; 3],
+        /// One of the `TEXEL_*` constants.
+        pub encoding: u32,
+        /// One of the `FILTER_*` constants.
+        pub filter_mode: u32,
+        pub _pad: u32,
     }
 }

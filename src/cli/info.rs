@@ -9,7 +9,7 @@ use glam::Vec3;
 use serde_json::json;
 
 use specula::BvhPreset;
-use specula::scene::{AreaShape, Camera, Light, LightKind, Projection};
+use specula::scene::{AlphaMode, AreaShape, Camera, Light, LightKind, Material, Projection};
 use specula::{RenderOptions, gpu, prepare};
 
 use super::load_scene;
@@ -255,7 +255,18 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
                 "transparency": a(m.transparency),
                 "ior": f(m.ior),
                 "fresnel": m.fresnel,
-                "texture": m.texture,
+                "texture": m.maps.base_color.map(|t| t.texture),
+                "emission_texture": m.maps.emission.map(|t| t.texture),
+                "metallic_roughness_texture": m.maps.metallic_roughness.map(|t| t.texture),
+                "occlusion_texture": m.maps.occlusion.map(|t| t.texture),
+                "normal_texture": m.maps.normal.map(|t| t.texture),
+                "alpha": f(m.maps.alpha),
+                "alpha_mode": match m.maps.alpha_mode {
+                    AlphaMode::Opaque => "opaque",
+                    AlphaMode::Mask { .. } => "mask",
+                    AlphaMode::Blend => "blend",
+                },
+                "double_sided": m.maps.double_sided,
             })).collect::<Vec<_>>(),
             "textures": scene.textures.iter().map(|t| json!({
                 "name": t.name,
@@ -340,8 +351,9 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
     outln!("materials:  {}", scene.materials.len());
     for (i, m) in scene.materials.iter().enumerate() {
         let texture = m
-            .texture
-            .and_then(|t| scene.textures.get(t as usize))
+            .maps
+            .base_color
+            .and_then(|t| scene.textures.get(t.texture as usize))
             .map_or(String::new(), |t| format!(", texture {}", t.name));
         outln!(
             "  {i} {}: ambient {}, diffuse {}, specular {}, shininess {}{texture}",
@@ -359,6 +371,9 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
             m.ior,
             if m.fresnel { "on" } else { "off" }
         );
+        if m.maps.is_some() {
+            outln!("     {}", maps_summary(m));
+        }
     }
     outln!("textures:   {}", scene.textures.len());
     for (i, t) in scene.textures.iter().enumerate() {
@@ -389,4 +404,44 @@ pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bo
         per_triangle(buffer_bytes)
     );
     Ok(())
+}
+
+/// One line on what varies a material over its surface: "maps: base colour (set 0),
+/// normal (scale 1); alpha 0.5, blend; single-sided".
+fn maps_summary(m: &Material) -> String {
+    let maps = &m.maps;
+    let textures: Vec<String> = [
+        ("base colour", maps.base_color),
+        ("emissive", maps.emission),
+        ("metallic-roughness", maps.metallic_roughness),
+        ("occlusion", maps.occlusion),
+        ("normal", maps.normal),
+    ]
+    .into_iter()
+    .filter_map(|(name, t)| {
+        Some(format!(
+            "{name} (texture {}, set {})",
+            t?.texture, t?.tex_coord
+        ))
+    })
+    .collect();
+    let mode = match maps.alpha_mode {
+        AlphaMode::Opaque => "opaque".to_string(),
+        AlphaMode::Mask { cutoff } => format!("mask below {cutoff}"),
+        AlphaMode::Blend => "blend".to_string(),
+    };
+    format!(
+        "maps: {}; alpha {}, {mode}; {}",
+        if textures.is_empty() {
+            "none".to_string()
+        } else {
+            textures.join(", ")
+        },
+        maps.alpha,
+        if maps.double_sided {
+            "double-sided"
+        } else {
+            "single-sided"
+        }
+    )
 }

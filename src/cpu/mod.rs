@@ -27,7 +27,8 @@ use sampling::pixel_sample_offset;
 use traverse::Ray;
 
 /// The primary ray through pixel `(x, y)` at sub-pixel offset `(sx, sy)` in `[0, 1)`,
-/// as `GpuFrame` documents it.
+/// as `GpuFrame` documents it, starting at the camera's near distance along the view axis
+/// (it ends at [`shading::camera_t_max`]).
 pub fn primary_ray(scene: &PreparedScene, x: u32, y: u32, sx: f32, sy: f32) -> Ray {
     let f = &scene.frame;
     let px = 2.0 * (x as f32 + sx) / f.width as f32 - 1.0;
@@ -37,14 +38,17 @@ pub fn primary_ray(scene: &PreparedScene, x: u32, y: u32, sx: f32, sy: f32) -> R
     let offset = px * Vec3::from(f.right) + py * Vec3::from(f.up);
     if f.projection == PROJECTION_ORTHOGRAPHIC {
         Ray {
-            origin: eye + offset,
+            origin: eye + offset + f.near * forward,
             direction: forward,
         }
     } else {
-        Ray {
-            origin: eye,
-            direction: (forward + offset).normalize(),
-        }
+        let direction = (forward + offset).normalize();
+        let origin = if f.near > 0.0 {
+            eye + direction * (f.near / direction.dot(forward))
+        } else {
+            eye
+        };
+        Ray { origin, direction }
     }
 }
 
@@ -90,7 +94,9 @@ pub fn render_span(
                 *ray = primary_ray(scene, x, y, sx, sy);
             }
             let rays = &rays[..lanes];
-            let hits = packet::closest_hit(scene, rays, &[f32::INFINITY; packet::LANES]);
+            let t_max: [f32; packet::LANES] =
+                std::array::from_fn(|i| shading::camera_t_max(scene, &rays[i.min(lanes - 1)]));
+            let hits = packet::closest_hit(scene, rays, &t_max[..lanes]);
             for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
                 let x = x_first + i as u32;
                 if (x0..x_end).contains(&x) {

@@ -17,7 +17,7 @@
 //! `exp2(n·log2(x))`), `normalize` (GLSL may use `inversesqrt`) and fused multiply-adds
 //! the shader compiler may form.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 use crate::abi::HitKind;
 use crate::abi::*;
@@ -211,9 +211,9 @@ pub fn illuminate(
 }
 
 /// How much of a light reaches along a shadow ray: 1 when nothing is in the way, 0 when
-/// an opaque surface is, and the product of the transparencies of the transparent
-/// surfaces crossed otherwise (the shadow is tinted by them; refraction does not bend
-/// shadow rays). Without transparent materials this is a plain any-hit query.
+/// an opaque surface is, and the product of what the see-through surfaces crossed let
+/// pass otherwise ([`hit_transmittance`]; refraction does not bend shadow rays). Without
+/// see-through materials this is a plain any-hit query.
 pub fn shadow_transmittance(scene: &PreparedScene, ray: Ray, t_max: f32) -> Vec3 {
     // Most shadow rays reach their light, which an any-hit query tells exactly (it tests
     // the same primitives over the same interval as the closest hits below) and sooner.
@@ -231,8 +231,7 @@ pub fn shadow_transmittance(scene: &PreparedScene, ray: Ray, t_max: f32) -> Vec3
         if hit.kind == HitKind::None {
             return transmittance;
         }
-        let material = &scene.materials[hit_material(scene, &hit) as usize];
-        transmittance *= Vec3::from(material.transparency);
+        transmittance *= hit_transmittance(scene, &hit);
         if transmittance.max_element() <= 0.0 {
             return Vec3::ZERO;
         }
@@ -244,6 +243,26 @@ pub fn shadow_transmittance(scene: &PreparedScene, ray: Ray, t_max: f32) -> Vec3
     Vec3::ZERO
 }
 
+/// What a surface lets through to a shadow ray at `hit`: all of it at a cut-out, `1 − α`
+/// plus `α` of its transparency where it is blended, its transparency elsewhere.
+pub fn hit_transmittance(scene: &PreparedScene, hit: &Hit) -> Vec3 {
+    let material = &scene.materials[hit_material(scene, hit) as usize];
+    let transparency = Vec3::from(material.transparency);
+    if material.alpha_mode == ALPHA_OPAQUE {
+        return transparency;
+    }
+    let coverage = hit_coverage(scene, hit, material);
+    if material.alpha_mode == ALPHA_MASK {
+        let maps = &scene.material_maps[material.maps as usize];
+        return if coverage < maps.alpha_cutoff {
+            Vec3::ONE
+        } else {
+            transparency
+        };
+    }
+    Vec3::splat(1.0 - coverage) + coverage * transparency
+}
+
 /// The material index of whatever `hit` hit.
 pub fn hit_material(scene: &PreparedScene, hit: &Hit) -> u32 {
     match hit.kind {
@@ -251,6 +270,170 @@ pub fn hit_material(scene: &PreparedScene, hit: &Hit) -> u32 {
         HitKind::Plane => scene.planes[hit.index as usize].material,
         _ => scene.triangles[hit.index as usize].material,
     }
+}
+
+/// A triangle hit's vertex attributes, interpolated with its barycentric weights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attributes {
+    pub uv0: Vec2,
+    pub uv1: Vec2,
+    /// Linear RGBA, white without vertex colours.
+    pub color: Vec4,
+    /// Interpolated tangent (not normalised) and handedness; zero without tangents.
+    pub tangent: Vec4,
+}
+
+/// The attributes at barycentric weights `(w, u, v)` of the vertices `[i0, i1, i2]`.
+pub fn attributes_at(scene: &PreparedScene, vertices: [u32; 3], u: f32, v: f32) -> Attributes {
+    let w = 1.0 - u - v;
+    let [a, b, c] = vertices.map(|i| &scene.vertices[i as usize]);
+    let uv0 = w * Vec2::new(a.u, a.v) + u * Vec2::new(b.u, b.v) + v * Vec2::new(c.u, c.v);
+    if scene.frame.vertex_attributes == 0 {
+        return Attributes {
+            uv0,
+            uv1: Vec2::ZERO,
+            color: Vec4::ONE,
+            tangent: Vec4::ZERO,
+        };
+    }
+    let [a, b, c] = vertices.map(|i| &scene.vertex_attributes[i as usize]);
+    Attributes {
+        uv0,
+        uv1: w * Vec2::new(a.u1, a.v1) + u * Vec2::new(b.u1, b.v1) + v * Vec2::new(c.u1, c.v1),
+        color: w * Vec4::from(a.color) + u * Vec4::from(b.color) + v * Vec4::from(c.color),
+        tangent: w * Vec4::from(a.tangent) + u * Vec4::from(b.tangent) + v * Vec4::from(c.tangent),
+    }
+}
+
+/// The texture in slot `slot` of `maps` at the attributes' coordinates, or `None` for an
+/// empty slot.
+pub fn sample_slot(
+    scene: &PreparedScene,
+    maps: &GpuMaterialMaps,
+    slot: u32,
+    attributes: &Attributes,
+) -> Option<Vec4> {
+    let slot = &scene.texture_slots[(maps.first_slot + slot) as usize];
+    if slot.texture == NO_TEXTURE {
+        return None;
+    }
+    let uv = crate::cpu::texture::slot_uv(slot, attributes.uv0, attributes.uv1);
+    Some(crate::cpu::texture::sample(
+        &scene.textures[slot.texture as usize],
+        &scene.texels,
+        uv,
+    ))
+}
+
+/// The coverage (alpha) of `material` at `hit`: its factor times the base-colour texture's
+/// and the vertex colour's alpha on triangles, its factor on spheres and planes.
+pub fn hit_coverage(scene: &PreparedScene, hit: &Hit, material: &GpuMaterial) -> f32 {
+    if material.maps == NO_MAPS {
+        return 1.0;
+    }
+    let maps = &scene.material_maps[material.maps as usize];
+    if hit.kind != HitKind::Triangle {
+        return maps.alpha;
+    }
+    let tri = &scene.triangles[hit.index as usize];
+    let vertices = scene.triangle_indices[tri.scene_index as usize].vertices;
+    let attributes = attributes_at(scene, vertices, hit.u, hit.v);
+    let base = sample_slot(scene, maps, SLOT_BASE_COLOR, &attributes).unwrap_or(Vec4::ONE);
+    maps.alpha * base.w * attributes.color.w
+}
+
+/// The triangle's face normal, turned to agree with its vertex normals, so that "front"
+/// means the side the mesh's normals point to whatever the winding.
+pub fn oriented_face_normal(scene: &PreparedScene, tri: &GpuTriangle) -> Vec3 {
+    let [i0, i1, i2] = scene.triangle_indices[tri.scene_index as usize].vertices;
+    let [a, b, c] = [i0, i1, i2].map(|i| &scene.vertices[i as usize]);
+    let v0 = Vec3::from(tri.v0);
+    let face_normal = (Vec3::from(tri.v1) - v0)
+        .cross(Vec3::from(tri.v2) - v0)
+        .normalize();
+    let normal_sum = Vec3::from(a.normal) + Vec3::from(b.normal) + Vec3::from(c.normal);
+    if face_normal.dot(normal_sum) < 0.0 {
+        -face_normal
+    } else {
+        face_normal
+    }
+}
+
+/// Whether a ray along `direction` passes through `hit` as if nothing were there: a
+/// cut-out (alpha below the cutoff), or with `cull_back_faces`, the back face of a
+/// single-sided material.
+pub fn is_see_through(
+    scene: &PreparedScene,
+    direction: Vec3,
+    hit: &Hit,
+    cull_back_faces: bool,
+) -> bool {
+    if hit.kind != HitKind::Triangle {
+        return false;
+    }
+    let tri = &scene.triangles[hit.index as usize];
+    let material = &scene.materials[tri.material as usize];
+    if cull_back_faces
+        && material.double_sided == 0
+        && oriented_face_normal(scene, tri).dot(direction) > 0.0
+    {
+        return true;
+    }
+    material.alpha_mode == ALPHA_MASK
+        && hit_coverage(scene, hit, material)
+            < scene.material_maps[material.maps as usize].alpha_cutoff
+}
+
+/// The first surface `ray` sees, from `hit`, the closest one it hits before `t_max`:
+/// see-through surfaces ([`is_see_through`]) are stepped over, up to
+/// `MAX_SKIPPED_SURFACES` of them.
+pub fn first_seen(
+    scene: &PreparedScene,
+    ray: &Ray,
+    hit: Hit,
+    t_max: f32,
+    cull_back_faces: bool,
+) -> Hit {
+    if scene.frame.see_through == 0 {
+        return hit;
+    }
+    let d = ray.direction;
+    let mut current = hit;
+    let mut origin = ray.origin;
+    let mut travelled = 0.0;
+    for _ in 0..MAX_SKIPPED_SURFACES {
+        if current.kind == HitKind::None || !is_see_through(scene, d, &current, cull_back_faces) {
+            break;
+        }
+        let p = origin + current.t * d;
+        let step = shadow_offset(p);
+        origin = p + step * d;
+        travelled += current.t + step;
+        current = traverse::closest_hit(
+            scene,
+            &Ray {
+                origin,
+                direction: d,
+            },
+            t_max - travelled,
+        );
+    }
+    if current.kind != HitKind::None {
+        current.t += travelled;
+    }
+    current
+}
+
+/// What a ray that hits nothing sees along the unit direction `d`: the environment, or
+/// the background colour.
+pub fn background(scene: &PreparedScene, d: Vec3) -> Vec3 {
+    let frame = &scene.frame;
+    if frame.environment == NO_TEXTURE {
+        return Vec3::from(frame.background);
+    }
+    let uv = crate::cpu::texture::environment_uv(d, frame.environment_sin, frame.environment_cos);
+    let texture = &scene.textures[frame.environment as usize];
+    crate::cpu::texture::sample(texture, &scene.texels, uv).truncate() * frame.environment_intensity
 }
 
 /// Unit direction from `p` to the viewer, for a point not on a primary ray: toward the
@@ -294,10 +477,10 @@ pub fn vertex_colors(scene: &PreparedScene, index: usize) -> [Vec3; 2] {
 }
 
 /// What the model needs at a hit: the point, its normal facing the viewer, the direction
-/// to the viewer, the normal shadow rays leave along, and the material; or, for Gouraud
-/// shading, the colour already interpolated from the vertices. [`trace_from`] evaluates the
-/// model at one place for every kind of hit, as the shader does (one inlined copy of
-/// `illuminate` keeps the SIMD kernel small).
+/// to the viewer, the normal shadow rays leave along, and the material's terms there; or,
+/// for Gouraud shading, the colour already interpolated from the vertices. [`trace_from`]
+/// evaluates the model at one place for every kind of hit, as the shader does (one inlined
+/// copy of `illuminate` keeps the SIMD kernel small).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Surface {
     /// Where the ray hit the surface.
@@ -313,11 +496,16 @@ pub struct Surface {
     /// `-n`, which lights it without GL_LIGHT_MODEL_TWO_SIDE.
     pub back_face: bool,
     pub material: u32,
+    /// The material's terms here, its textures and vertex colours applied
+    /// ([`textured_terms`]).
+    pub terms: GpuMaterial,
     /// `Some` when the colour is already known (Gouraud).
     pub color: Option<Vec3>,
-    /// The material's texture at the hit's UV (white without one): it multiplies the
-    /// ambient and diffuse colours, and a Gouraud colour as GL_MODULATE does.
+    /// What multiplies a Gouraud colour, as GL_MODULATE does: the base-colour texture
+    /// times the vertex colour (white without them).
     pub tint: Vec3,
+    /// The share of the surface the ray sees: its alpha where it is blended, else 1.
+    pub coverage: f32,
     /// The seed of the shading point's random numbers, or `SEED_FROM_PIXEL` to take the
     /// ray's (flat triangles keep one seed for all their pixels).
     pub seed_key: u32,
@@ -349,6 +537,13 @@ pub fn surface_at(
     };
     let entering = n.dot(ray.direction) <= 0.0;
     let n = if entering { n } else { -n };
+    let mut terms = scene.materials[material as usize];
+    let coverage = if terms.alpha_mode == ALPHA_BLEND {
+        scene.material_maps[terms.maps as usize].alpha
+    } else {
+        1.0
+    };
+    blend_terms(&mut terms, coverage);
     Surface {
         hit_point: p,
         entering,
@@ -358,10 +553,135 @@ pub fn surface_at(
         offset_normal: n,
         back_face: !entering,
         material,
+        terms,
         color: None,
         tint: Vec3::ONE,
+        coverage,
         seed_key: SEED_FROM_PIXEL,
     }
+}
+
+/// The OpenGL terms of glTF's metallic-roughness model, as `scene::gltf::material_from_gltf`
+/// maps them, for a base colour, metalness and roughness (clamped to [0, 1]) and a
+/// transmission factor.
+pub fn pbr_terms(
+    terms: &mut GpuMaterial,
+    base: Vec3,
+    metallic: f32,
+    roughness: f32,
+    transmission: f32,
+) {
+    let metallic = metallic.clamp(0.0, 1.0);
+    let roughness = roughness.clamp(0.0, 1.0);
+    let alpha = roughness * roughness;
+    terms.shininess = if alpha > 0.0 {
+        (2.0 / (alpha * alpha) - 2.0).clamp(0.0, 128.0)
+    } else {
+        128.0
+    };
+    let smooth = 1.0 - roughness;
+    terms.ambient = base.into();
+    terms.diffuse = (base * (1.0 - metallic * smooth)).into();
+    terms.specular = (Vec3::splat(0.04).lerp(base, metallic) * smooth).into();
+    terms.reflectivity = (base * metallic * smooth).into();
+    terms.transparency = (base * transmission).into();
+}
+
+/// A blended surface's terms for the share `coverage` of it a ray sees: the rest is seen
+/// through, straight on (index of refraction 1), and its reflections are that much weaker.
+pub fn blend_terms(terms: &mut GpuMaterial, coverage: f32) {
+    if terms.alpha_mode != ALPHA_BLEND {
+        return;
+    }
+    let transparency = Vec3::from(terms.transparency);
+    terms.transparency = (Vec3::splat(1.0 - coverage) + coverage * transparency).into();
+    terms.reflectivity = (coverage * Vec3::from(terms.reflectivity)).into();
+    terms.ior = 1.0;
+    terms.fresnel = 0;
+}
+
+/// The material's terms at a triangle point with `attributes`: the base-colour texture and
+/// vertex colour multiply the ambient and diffuse colours (or, for a glTF material, the
+/// base colour the terms derive from, with the metallic-roughness texture's metalness in B
+/// and roughness in G), the emissive texture the emission, and occlusion (R) the ambient.
+/// Returns the terms, the tint (base colour texture times vertex colour) and the coverage.
+pub fn textured_terms(
+    scene: &PreparedScene,
+    material: &GpuMaterial,
+    attributes: &Attributes,
+) -> (GpuMaterial, Vec3, f32) {
+    let mut terms = *material;
+    let mut tint = attributes.color.truncate();
+    let mut coverage = attributes.color.w;
+    if material.maps == NO_MAPS {
+        terms.ambient = (Vec3::from(terms.ambient) * tint).into();
+        terms.diffuse = (Vec3::from(terms.diffuse) * tint).into();
+        return (terms, tint, 1.0);
+    }
+    let maps = &scene.material_maps[material.maps as usize];
+    let base = sample_slot(scene, maps, SLOT_BASE_COLOR, attributes).unwrap_or(Vec4::ONE);
+    tint *= base.truncate();
+    coverage *= maps.alpha * base.w;
+    if maps.pbr != 0 {
+        let mr = sample_slot(scene, maps, SLOT_METALLIC_ROUGHNESS, attributes).unwrap_or(Vec4::ONE);
+        pbr_terms(
+            &mut terms,
+            Vec3::from(maps.base_color) * tint,
+            maps.metallic * mr.z,
+            maps.roughness * mr.y,
+            maps.transmission,
+        );
+    } else {
+        terms.ambient = (Vec3::from(terms.ambient) * tint).into();
+        terms.diffuse = (Vec3::from(terms.diffuse) * tint).into();
+    }
+    if let Some(emission) = sample_slot(scene, maps, SLOT_EMISSION, attributes) {
+        terms.emission = (Vec3::from(terms.emission) * emission.truncate()).into();
+    }
+    if let Some(occlusion) = sample_slot(scene, maps, SLOT_OCCLUSION, attributes) {
+        let scale = 1.0 + maps.occlusion_strength * (occlusion.x - 1.0);
+        terms.ambient = (Vec3::from(terms.ambient) * scale).into();
+    }
+    let coverage = if material.alpha_mode == ALPHA_BLEND {
+        coverage
+    } else {
+        1.0
+    };
+    blend_terms(&mut terms, coverage);
+    (terms, tint, coverage)
+}
+
+/// The shading normal with the material's normal map applied: the map's tangent-space
+/// normal (`2·texel − 1`, X and Y scaled by `normal_scale`) carried into the frame of the
+/// interpolated normal `n` (unit), the tangent (made orthogonal to `n`) and the bitangent
+/// `cross(n, t) · w`. `n` as it is without a map or a tangent.
+pub fn normal_mapped(
+    scene: &PreparedScene,
+    material: &GpuMaterial,
+    attributes: &Attributes,
+    n: Vec3,
+) -> Vec3 {
+    if material.maps == NO_MAPS || attributes.tangent.w == 0.0 {
+        return n;
+    }
+    let maps = &scene.material_maps[material.maps as usize];
+    let Some(texel) = sample_slot(scene, maps, SLOT_NORMAL, attributes) else {
+        return n;
+    };
+    let t = attributes.tangent.truncate();
+    let t = (t - n * n.dot(t)).normalize_or_zero();
+    if t == Vec3::ZERO {
+        return n;
+    }
+    let handedness = if attributes.tangent.w < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    let b = n.cross(t) * handedness;
+    let m = texel.truncate() * 2.0 - Vec3::ONE;
+    let m = Vec3::new(m.x * maps.normal_scale, m.y * maps.normal_scale, m.z);
+    (t * m.x + b * m.y + n * m.z).normalize_or(n)
 }
 
 fn triangle_surface(
@@ -377,16 +697,13 @@ fn triangle_surface(
     let v0 = Vec3::from(tri.v0);
     let v1 = Vec3::from(tri.v1);
     let v2 = Vec3::from(tri.v2);
-    // The face normal, turned to agree with the vertex normals, so that "front" means the
-    // side the mesh's normals point to whatever the winding.
-    let mut face_normal = (v1 - v0).cross(v2 - v0).normalize();
-    let normal_sum = Vec3::from(a.normal) + Vec3::from(b.normal) + Vec3::from(c.normal);
-    if face_normal.dot(normal_sum) < 0.0 {
-        face_normal = -face_normal;
-    }
+    let face_normal = oriented_face_normal(scene, tri);
     let front = face_normal.dot(ray.direction) <= 0.0;
     let toward_viewer = if front { face_normal } else { -face_normal };
     let w = 1.0 - hit.u - hit.v;
+    let material = &scene.materials[tri.material as usize];
+    let attributes = attributes_at(scene, [i0, i1, i2], hit.u, hit.v);
+    let (terms, tint, coverage) = textured_terms(scene, material, &attributes);
     let mut surface = Surface {
         hit_point: p,
         entering: front,
@@ -396,17 +713,12 @@ fn triangle_surface(
         offset_normal: toward_viewer,
         back_face: !front,
         material: tri.material,
+        terms,
         color: None,
-        tint: Vec3::ONE,
+        tint,
+        coverage,
         seed_key: SEED_FROM_PIXEL,
     };
-    let texture = scene.materials[tri.material as usize].texture;
-    if texture != NO_TEXTURE {
-        let uv =
-            w * Vec2::new(a.u, a.v) + hit.u * Vec2::new(b.u, b.v) + hit.v * Vec2::new(c.u, c.v);
-        surface.tint =
-            crate::cpu::texture::sample(&scene.textures[texture as usize], &scene.texels, uv);
-    }
     if tri.shading == SHADING_FLAT {
         let centroid = (v0 + v1 + v2) / 3.0;
         let v = view_direction(scene, centroid);
@@ -433,7 +745,12 @@ fn triangle_surface(
     } else {
         let interpolated =
             w * Vec3::from(a.normal) + hit.u * Vec3::from(b.normal) + hit.v * Vec3::from(c.normal);
-        let n = interpolated.normalize_or_zero();
+        let n = normal_mapped(
+            scene,
+            material,
+            &attributes,
+            interpolated.normalize_or_zero(),
+        );
         surface.n = if front { n } else { -n };
     }
     surface
@@ -496,6 +813,17 @@ pub fn split_weights(
     )
 }
 
+/// How far along a camera ray its camera sees: to `far` along the view axis, from where
+/// the ray starts at `near` ([`crate::cpu::primary_ray`]).
+pub fn camera_t_max(scene: &PreparedScene, ray: &Ray) -> f32 {
+    let frame = &scene.frame;
+    if frame.far == f32::INFINITY {
+        return f32::INFINITY;
+    }
+    let along_axis = ray.direction.dot(Vec3::from(frame.forward));
+    (frame.far - frame.near) / along_axis
+}
+
 /// The local model where `ray` hits `hit`, and the surface for the rays that follow.
 pub fn local_color(
     scene: &PreparedScene,
@@ -506,12 +834,8 @@ pub fn local_color(
 ) -> (Vec3, Surface) {
     let s = surface_at(scene, ray, hit, vertex_colors);
     if let Some(c) = s.color {
-        return (c * s.tint, s);
+        return (c * s.tint * s.coverage, s);
     }
-    let material = &scene.materials[s.material as usize];
-    let mut textured = *material;
-    textured.ambient = (Vec3::from(material.ambient) * s.tint).into();
-    textured.diffuse = (Vec3::from(material.diffuse) * s.tint).into();
     let seed = if s.seed_key == SEED_FROM_PIXEL {
         node_seed
     } else {
@@ -525,7 +849,7 @@ pub fn local_color(
         s.n
     };
     (
-        illuminate(scene, s.p, n, s.v, s.offset_normal, &textured, seed),
+        s.coverage * illuminate(scene, s.p, n, s.v, s.offset_normal, &s.terms, seed),
         s,
     )
 }
@@ -547,10 +871,12 @@ pub fn trace_from(
     pixel: u32,
     sample: u32,
 ) -> Vec3 {
+    let t_max = camera_t_max(scene, &camera_ray);
+    let first_hit = first_seen(scene, &camera_ray, first_hit, t_max, true);
     if first_hit.kind == HitKind::None {
         // What the walk below adds for a camera ray that hits nothing (its weight is
         // one), without setting up its stack.
-        return Vec3::ZERO + Vec3::ONE * Vec3::from(scene.frame.background);
+        return Vec3::ZERO + Vec3::ONE * background(scene, camera_ray.direction);
     }
     let mut stack = [PendingRay {
         ray: camera_ray,
@@ -569,14 +895,15 @@ pub fn trace_from(
         let hit = if node == 1 {
             first_hit
         } else {
-            traverse::closest_hit(scene, &ray, f32::INFINITY)
+            let hit = traverse::closest_hit(scene, &ray, f32::INFINITY);
+            first_seen(scene, &ray, hit, f32::INFINITY, false)
         };
         if hit.kind == HitKind::None {
-            color += pending.weight * Vec3::from(scene.frame.background);
+            color += pending.weight * background(scene, ray.direction);
             continue;
         }
         let (local, s) = local_color(scene, &ray, &hit, vertex_colors, node_seed);
-        let material = &scene.materials[s.material as usize];
+        let material = &s.terms;
         color += pending.weight * local;
         if pending.depth >= scene.frame.max_depth {
             continue;
@@ -618,7 +945,14 @@ pub fn trace_from(
 /// An output beside the image for the pixel-centre camera `ray` of pixel `pixel`: depth,
 /// normal, albedo, primitive or shadow at the first hit ([`Aov::Color`] is not one).
 pub fn aov_value(scene: &PreparedScene, ray: &Ray, aov: Aov, pixel: u32) -> Vec3 {
-    let hit = traverse::closest_hit(scene, ray, f32::INFINITY);
+    let t_max = camera_t_max(scene, ray);
+    let hit = first_seen(
+        scene,
+        ray,
+        traverse::closest_hit(scene, ray, t_max),
+        t_max,
+        true,
+    );
     if hit.kind == HitKind::None {
         return Vec3::ZERO;
     }
@@ -639,7 +973,7 @@ pub fn aov_value(scene: &PreparedScene, ray: &Ray, aov: Aov, pixel: u32) -> Vec3
         return s.n;
     }
     if aov == Aov::Albedo {
-        return Vec3::from(scene.materials[s.material as usize].diffuse) * s.tint;
+        return Vec3::from(s.terms.diffuse);
     }
     let seed = if s.seed_key == SEED_FROM_PIXEL {
         shading_seed(pixel, 0, 0)

@@ -1,10 +1,14 @@
-//! Bilinear texture sampling with glTF's wrap modes, done by hand so that both backends
-//! filter identically (lavapipe has no descriptor indexing, so the GPU keeps every
-//! texture's texels in one texel buffer). Mirrors `shaders/texture.glsl`.
+//! Texture sampling with glTF's wrap modes and filters, done by hand so that both backends
+//! decode and filter identically (lavapipe has no descriptor indexing, so the GPU keeps
+//! every texture's texels in one texel buffer). Mirrors `shaders/texture.glsl`.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
-use crate::abi::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT};
+use crate::abi::{
+    FILTER_NEAREST, GpuTexture, GpuTextureSlot, TEXEL_LINEAR8, TEXEL_RGBE, WRAP_CLAMP_TO_EDGE,
+    WRAP_MIRRORED_REPEAT,
+};
+use crate::scene::{TexelEncoding, decode_texel as decode_scene_texel};
 
 /// Brings a coordinate into one period of its wrap mode: `[0, 1)` for repeat, `[0, 2)`
 /// for mirrored repeat, `[0, 1]` for clamp. Done before scaling, so that texel indices
@@ -43,25 +47,64 @@ fn wrap_index(i: i32, n: i32, mode: u32) -> i32 {
     }
 }
 
-/// The texture's colour at `uv`, bilinearly filtered between the four nearest texel
-/// centres (texel `(i, j)` has its centre at `((i + 0.5) / width, (j + 0.5) / height)`).
-pub fn sample(texture: &GpuTexture, texels: &[[f32; 4]], uv: Vec2) -> Vec3 {
+/// One texel word as linear RGBA in the texture's `TEXEL_*` encoding.
+pub fn decode_texel(word: u32, encoding: u32) -> Vec4 {
+    let encoding = if encoding == TEXEL_LINEAR8 {
+        TexelEncoding::Linear8
+    } else if encoding == TEXEL_RGBE {
+        TexelEncoding::Rgbe
+    } else {
+        TexelEncoding::Srgb8
+    };
+    decode_scene_texel(word, encoding)
+}
+
+fn texel_at(texture: &GpuTexture, texels: &[u32], i: i32, j: i32) -> Vec4 {
     let w = texture.width as i32;
-    let h = texture.height as i32;
-    let x = wrap_coordinate(uv.x, texture.wrap_s) * texture.width as f32 - 0.5;
-    let y = wrap_coordinate(uv.y, texture.wrap_t) * texture.height as f32 - 0.5;
+    let i = wrap_index(i, w, texture.wrap_s);
+    let j = wrap_index(j, texture.height as i32, texture.wrap_t);
+    decode_texel(
+        texels[(texture.first_texel + (j * w + i) as u32) as usize],
+        texture.encoding,
+    )
+}
+
+/// The texture's linear RGBA at `uv`: the texel under it (nearest), or bilinearly
+/// filtered between the four nearest texel centres (texel `(i, j)` has its centre at
+/// `((i + 0.5) / width, (j + 0.5) / height)`), each texel decoded before filtering.
+pub fn sample(texture: &GpuTexture, texels: &[u32], uv: Vec2) -> Vec4 {
+    let x = wrap_coordinate(uv.x, texture.wrap_s) * texture.width as f32;
+    let y = wrap_coordinate(uv.y, texture.wrap_t) * texture.height as f32;
+    if texture.filter_mode == FILTER_NEAREST {
+        return texel_at(texture, texels, x.floor() as i32, y.floor() as i32);
+    }
+    let x = x - 0.5;
+    let y = y - 0.5;
     let x0 = x.floor();
     let y0 = y.floor();
     let fx = x - x0;
     let fy = y - y0;
     let (x0, y0) = (x0 as i32, y0 as i32);
-    let texel = |i: i32, j: i32| {
-        let i = wrap_index(i, w, texture.wrap_s);
-        let j = wrap_index(j, h, texture.wrap_t);
-        let t = texels[(texture.first_texel + (j * w + i) as u32) as usize];
-        Vec3::new(t[0], t[1], t[2])
-    };
+    let texel = |i: i32, j: i32| texel_at(texture, texels, i, j);
     let top = texel(x0, y0) * (1.0 - fx) + texel(x0 + 1, y0) * fx;
     let bottom = texel(x0, y0 + 1) * (1.0 - fx) + texel(x0 + 1, y0 + 1) * fx;
     top * (1.0 - fy) + bottom * fy
+}
+
+/// The coordinates a texture slot reads at: its coordinate set, moved by its transform.
+pub fn slot_uv(slot: &GpuTextureSlot, uv0: Vec2, uv1: Vec2) -> Vec2 {
+    let uv = if slot.tex_coord == 1 { uv1 } else { uv0 };
+    let h = uv.extend(1.0);
+    Vec2::new(Vec3::from(slot.row_u).dot(h), Vec3::from(slot.row_v).dot(h))
+}
+
+/// Where an equirectangular image is read for the unit direction `d`, turned by
+/// `-rotation` about +Y (`sin`, `cos`): the image's centre column looks along −Z, `u`
+/// grows toward +X, `v = 0` is straight up.
+pub fn environment_uv(d: Vec3, sin: f32, cos: f32) -> Vec2 {
+    let x = cos * d.x + sin * d.z;
+    let z = -sin * d.x + cos * d.z;
+    let u = 0.5 + x.atan2(-z) * (0.5 / std::f32::consts::PI);
+    let v = d.y.clamp(-1.0, 1.0).acos() * (1.0 / std::f32::consts::PI);
+    Vec2::new(u, v)
 }

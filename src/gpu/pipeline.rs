@@ -7,8 +7,9 @@ use ash::vk;
 use super::context::Context;
 use super::vk_error;
 use crate::abi::{
-    ANALYTIC_PLANES, ANALYTIC_SPHERES, GpuSpecialization, GpuStruct, Kernel, LIGHT_AREA_RECT,
-    LIGHT_AREA_SPHERE, NO_TEXTURE, PUSH_CONSTANT_BYTES, SpecBool,
+    ALPHA_BLEND, ANALYTIC_PLANES, ANALYTIC_SPHERES, GpuMaterial, GpuSpecialization, GpuStruct,
+    Kernel, LIGHT_AREA_RECT, LIGHT_AREA_SPHERE, NO_MAPS, NO_TEXTURE, PUSH_CONSTANT_BYTES,
+    SLOT_METALLIC_ROUGHNESS, SpecBool,
 };
 use crate::error::Error;
 use crate::prepare::PreparedScene;
@@ -27,12 +28,25 @@ pub(crate) fn spirv(kernel: Kernel, texels: super::texels::TexelBuffers) -> &'st
 
 /// What `scene` needs of the pipelines; `aov` is set per pipeline.
 pub(super) fn specialization(scene: &PreparedScene) -> GpuSpecialization {
+    // A glTF material whose metalness a texture varies may reflect where its factors
+    // alone do not (a rough metal's texels may be smooth); a blended one is seen through.
+    let varies_into_mirror = |m: &GpuMaterial| {
+        m.maps != NO_MAPS && {
+            let maps = &scene.material_maps[m.maps as usize];
+            let textured =
+                scene.texture_slots[(maps.first_slot + SLOT_METALLIC_ROUGHNESS) as usize].texture
+                    != NO_TEXTURE;
+            maps.pbr != 0 && (maps.transmission > 0.0 || (textured && maps.metallic > 0.0))
+        }
+    };
     let whitted = scene.frame.max_depth > 0
         && scene.materials.iter().any(|m| {
-            m.reflectivity
-                .iter()
-                .chain(&m.transparency)
-                .any(|&w| w > 0.0)
+            m.alpha_mode == ALPHA_BLEND
+                || varies_into_mirror(m)
+                || m.reflectivity
+                    .iter()
+                    .chain(&m.transparency)
+                    .any(|&w| w > 0.0)
         });
     GpuSpecialization {
         stack_size: scene.wide_depth.max(1),
@@ -42,11 +56,7 @@ pub(super) fn specialization(scene: &PreparedScene) -> GpuSpecialization {
             .iter()
             .any(|l| l.kind == LIGHT_AREA_RECT || l.kind == LIGHT_AREA_SPHERE)
             .into(),
-        feature_textures: scene
-            .materials
-            .iter()
-            .any(|m| m.texture != NO_TEXTURE)
-            .into(),
+        feature_textures: scene.materials.iter().any(|m| m.maps != NO_MAPS).into(),
         feature_transparent_shadows: (scene.frame.transparent_shadows != 0).into(),
         feature_aov: SpecBool(0),
         feature_gouraud: scene.has_gouraud().into(),

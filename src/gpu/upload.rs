@@ -87,7 +87,7 @@ impl SceneArray<'_> {
 }
 
 /// The scene's arrays, one for each texel binding.
-pub(super) fn scene_arrays(scene: &PreparedScene) -> [SceneArray<'_>; 11] {
+pub(super) fn scene_arrays(scene: &PreparedScene) -> [SceneArray<'_>; 14] {
     [
         SceneArray::new(Binding::Nodes, &scene.wide_nodes),
         SceneArray {
@@ -104,6 +104,9 @@ pub(super) fn scene_arrays(scene: &PreparedScene) -> [SceneArray<'_>; 11] {
         SceneArray::new(Binding::Planes, &scene.planes),
         SceneArray::new(Binding::Textures, &scene.textures),
         SceneArray::new(Binding::Texels, &scene.texels),
+        SceneArray::new(Binding::MaterialMaps, &scene.material_maps),
+        SceneArray::new(Binding::TextureSlots, &scene.texture_slots),
+        SceneArray::new(Binding::VertexAttributes, &scene.vertex_attributes),
     ]
 }
 

@@ -2,7 +2,96 @@
 
 use crate::abi::*;
 use crate::bvh;
-use crate::scene::{AreaShape, LightKind, Projection, Scene, ShadingMode, SpecularModel, Wrap};
+use crate::scene::{
+    AlphaMode, AreaShape, Filter, LightKind, Projection, Scene, ShadingMode, SpecularModel,
+    TexelEncoding, TextureRef, Wrap,
+};
+
+/// The materials, and the maps and texture slots of those that have any.
+pub(super) fn gpu_materials(
+    scene: &Scene,
+) -> (Vec<GpuMaterial>, Vec<GpuMaterialMaps>, Vec<GpuTextureSlot>) {
+    let mut all_maps = Vec::new();
+    let mut slots = Vec::new();
+    let slot = |t: Option<TextureRef>| match t {
+        None => GpuTextureSlot {
+            texture: NO_TEXTURE,
+            ..GpuTextureSlot::default()
+        },
+        Some(t) => {
+            let [row_u, row_v] = t.transform.rows();
+            GpuTextureSlot {
+                row_u,
+                texture: t.texture,
+                row_v,
+                tex_coord: t.tex_coord,
+            }
+        }
+    };
+    let materials = scene
+        .materials
+        .iter()
+        .map(|m| {
+            let maps = &m.maps;
+            let index = if maps.is_some() {
+                let first_slot = slots.len() as u32;
+                slots.extend(
+                    [
+                        maps.base_color,
+                        maps.emission,
+                        maps.metallic_roughness,
+                        maps.occlusion,
+                        maps.normal,
+                    ]
+                    .map(slot),
+                );
+                let pbr = maps.pbr.unwrap_or(crate::scene::Pbr {
+                    base_color: glam::Vec3::ONE,
+                    metallic: 0.0,
+                    roughness: 1.0,
+                    transmission: 0.0,
+                });
+                all_maps.push(GpuMaterialMaps {
+                    base_color: pbr.base_color.into(),
+                    alpha: maps.alpha,
+                    metallic: pbr.metallic,
+                    roughness: pbr.roughness,
+                    transmission: pbr.transmission,
+                    pbr: maps.pbr.is_some() as u32,
+                    occlusion_strength: maps.occlusion_strength,
+                    normal_scale: maps.normal_scale,
+                    alpha_cutoff: match maps.alpha_mode {
+                        AlphaMode::Mask { cutoff } => cutoff,
+                        _ => 0.0,
+                    },
+                    first_slot,
+                });
+                all_maps.len() as u32 - 1
+            } else {
+                NO_MAPS
+            };
+            GpuMaterial {
+                ambient: m.ambient.into(),
+                shininess: m.shininess,
+                diffuse: m.diffuse.into(),
+                ior: m.ior,
+                specular: m.specular.into(),
+                fresnel: m.fresnel as u32,
+                emission: m.emission.into(),
+                maps: index,
+                reflectivity: m.reflectivity.into(),
+                alpha_mode: match maps.alpha_mode {
+                    AlphaMode::Opaque => ALPHA_OPAQUE,
+                    AlphaMode::Mask { .. } => ALPHA_MASK,
+                    AlphaMode::Blend => ALPHA_BLEND,
+                },
+                transparency: m.transparency.into(),
+                double_sided: maps.double_sided as u32,
+            }
+        })
+        .collect();
+    (materials, all_maps, slots)
+}
 
 pub(super) fn gpu_textures(scene: &Scene) -> Vec<GpuTexture> {
     let wrap = |w: Wrap| match w {
@@ -21,7 +110,16 @@ pub(super) fn gpu_textures(scene: &Scene) -> Vec<GpuTexture> {
                 height: t.height,
                 wrap_s: wrap(t.wrap_s),
                 wrap_t: wrap(t.wrap_t),
-                _pad: [0; 3],
+                encoding: match t.encoding {
+                    TexelEncoding::Srgb8 => TEXEL_SRGB8,
+                    TexelEncoding::Linear8 => TEXEL_LINEAR8,
+                    TexelEncoding::Rgbe => TEXEL_RGBE,
+                },
+                filter_mode: match t.filter {
+                    Filter::Nearest => FILTER_NEAREST,
+                    Filter::Linear => FILTER_LINEAR,
+                },
+                _pad: 0,
             };
             first_texel += t.width * t.height;
             g
@@ -85,7 +183,19 @@ pub(super) fn frame(
         bvh_min: root.aabb_min,
         two_side: r.two_side as u32,
         bvh_max: root.aabb_max,
-        _pad_max: 0,
+        environment: r.environment.map_or(NO_TEXTURE, |e| e.texture),
+        environment_intensity: r.environment.map_or(0.0, |e| e.intensity),
+        environment_sin: r
+            .environment
+            .map_or(0.0, |e| e.rotation_deg.to_radians().sin()),
+        environment_cos: r
+            .environment
+            .map_or(1.0, |e| e.rotation_deg.to_radians().cos()),
+        near: c.near,
+        far: c.far,
+        vertex_attributes: 0,
+        see_through: 0,
+        _pad: 0,
     }
 }
 

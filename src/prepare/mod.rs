@@ -14,7 +14,7 @@ use crate::bvh::eight::Bvh8;
 use crate::bvh::{self, BvhNode, BvhPreset};
 use crate::error::Error;
 use crate::scene::{Scene, ShadingMode};
-use convert::{frame, gpu_light, gpu_textures, shading_constant, wide_slots};
+use convert::{frame, gpu_light, gpu_materials, gpu_textures, shading_constant, wide_slots};
 
 pub use options::{Crop, MAX_PIXELS, RenderOptions};
 
@@ -44,8 +44,14 @@ pub struct PreparedScene {
     pub(crate) spheres: Vec<GpuSphere>,
     pub(crate) planes: Vec<GpuPlane>,
     pub(crate) textures: Vec<GpuTexture>,
-    /// Every texture's texels, linear RGBA (alpha unused).
-    pub(crate) texels: Vec<[f32; 4]>,
+    /// Every texture's texels, a word each in its texture's encoding.
+    pub(crate) texels: Vec<u32>,
+    /// For the materials with maps (`GpuMaterial::maps`).
+    pub(crate) material_maps: Vec<GpuMaterialMaps>,
+    pub(crate) texture_slots: Vec<GpuTextureSlot>,
+    /// One per vertex when some mesh has tangents, vertex colours or a second set of
+    /// texture coordinates; empty otherwise.
+    pub(crate) vertex_attributes: Vec<GpuVertexAttributes>,
     /// Traversal stack entries the BVH needs.
     pub(crate) bvh_depth: u32,
     /// Wall time of the CPU's trees: the binary BVH's build and flattening, and its
@@ -195,6 +201,11 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
     } else {
         flat.build_time + flat.wide_time
     };
+    let has_attributes = scene
+        .meshes
+        .iter()
+        .any(|m| !(m.tangents.is_empty() && m.colors.is_empty() && m.uvs1.is_empty()));
+    let mut vertex_attributes = Vec::with_capacity(if has_attributes { vertex_count } else { 0 });
     let mut vertices = Vec::with_capacity(vertex_count);
     let mut vertex_materials = Vec::with_capacity(vertex_count);
     let mut triangle_indices = Vec::with_capacity(triangle_count);
@@ -213,6 +224,21 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
                 normal: n.into(),
                 v: uv.y,
             });
+            if has_attributes {
+                let uv1 = mesh.uvs1.get(i).copied().unwrap_or_default();
+                vertex_attributes.push(GpuVertexAttributes {
+                    tangent: mesh.tangents.get(i).copied().unwrap_or_default().into(),
+                    color: mesh
+                        .colors
+                        .get(i)
+                        .copied()
+                        .unwrap_or(glam::Vec4::ONE)
+                        .into(),
+                    u1: uv1.x,
+                    v1: uv1.y,
+                    _pad: [0; 2],
+                });
+            }
             vertex_materials.push(if shading == ShadingMode::Gouraud {
                 mesh.material
             } else {
@@ -244,14 +270,21 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         .collect();
 
     let wide_slots = wide_slots(&flat);
+    let (materials, material_maps, texture_slots) = gpu_materials(scene);
+    // Blended surfaces and cut-outs pass light as transparent ones do: shadow rays through
+    // them walk their layers.
+    let transparent_shadows = scene.materials.iter().any(|m| {
+        m.transparency.max_element() > 0.0 || m.maps.alpha_mode != crate::scene::AlphaMode::Opaque
+    });
+    let see_through = materials
+        .iter()
+        .any(|m| m.alpha_mode != ALPHA_OPAQUE || m.double_sided == 0);
     let prepared = PreparedScene {
         frame: GpuFrame {
             max_depth,
-            transparent_shadows: scene
-                .materials
-                .iter()
-                .any(|m| m.transparency.max_element() > 0.0)
-                as u32,
+            transparent_shadows: transparent_shadows as u32,
+            vertex_attributes: has_attributes as u32,
+            see_through: see_through as u32,
             ..frame(scene, width, height, spp, &flat, vertices.len())
         },
         bvh8,
@@ -263,23 +296,10 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         triangle_indices,
         vertices,
         vertex_materials,
-        materials: scene
-            .materials
-            .iter()
-            .map(|m| GpuMaterial {
-                ambient: m.ambient.into(),
-                shininess: m.shininess,
-                diffuse: m.diffuse.into(),
-                ior: m.ior,
-                specular: m.specular.into(),
-                fresnel: m.fresnel as u32,
-                emission: m.emission.into(),
-                reflectivity: m.reflectivity.into(),
-                transparency: m.transparency.into(),
-                texture: m.texture.unwrap_or(NO_TEXTURE),
-                ..GpuMaterial::default()
-            })
-            .collect(),
+        materials,
+        material_maps,
+        texture_slots,
+        vertex_attributes,
         lights: scene.lights.iter().map(gpu_light).collect(),
         spheres: scene
             .spheres
@@ -305,7 +325,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
         texels: scene
             .textures
             .iter()
-            .flat_map(|t| t.texels.iter().map(|c| [c.x, c.y, c.z, 1.0]))
+            .flat_map(|t| t.texels.iter().copied())
             .collect(),
         bvh_depth: flat.depth,
         bvh_build_time,

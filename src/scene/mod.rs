@@ -5,20 +5,30 @@
 
 pub mod builtin;
 pub mod gltf;
+mod material;
+mod obj;
+mod ply;
 mod polygon;
 mod resources;
+mod tangents;
+mod texture;
 pub mod toml;
 
 use std::path::{Path, PathBuf};
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 use crate::error::Error;
-use resources::Resources;
+pub use material::{AlphaMode, Material, MaterialMaps, Pbr, TextureRef, TextureTransform};
 pub(crate) use resources::read_regular_file;
 pub use resources::{
     BYTES_PER_TRIANGLE, LOADED_BYTES_PER_TEXEL, LOADED_BYTES_PER_VERTEX, MAX_IMAGE_FILE_BYTES,
     MAX_SCENE_FILE_BYTES,
+};
+pub(crate) use texture::TextureError;
+pub use texture::{
+    Filter, MAX_TEXTURE_SIDE, Sampler, TexelEncoding, Texture, Wrap, decode_texel, rgbe_encode,
+    srgb_to_linear,
 };
 
 /// How [`Scene::load_with`] reads a scene file.
@@ -36,9 +46,6 @@ pub struct LoadOptions {
     /// than the process has available).
     pub max_memory: Option<u64>,
 }
-
-/// Largest texture side, in texels: what Vulkan devices commonly allow for a 2D image.
-pub const MAX_TEXTURE_SIDE: u32 = 16384;
 
 /// Most samples an area light may ask for.
 pub const MAX_LIGHT_SAMPLES: u32 = 1024;
@@ -97,6 +104,12 @@ pub struct Camera {
     pub target: Vec3,
     pub up: Vec3,
     pub projection: Projection,
+    /// Distance along the view axis where camera rays start (glTF's `znear`): nearer
+    /// surfaces are not seen. 0 or more.
+    pub near: f32,
+    /// Distance along the view axis where camera rays end (glTF's `zfar`); infinite for
+    /// none. More than `near`.
+    pub far: f32,
 }
 
 impl Default for Camera {
@@ -106,8 +119,23 @@ impl Default for Camera {
             target: Vec3::ZERO,
             up: Vec3::Y,
             projection: Projection::Perspective { fov_y_deg: 45.0 },
+            near: 0.0,
+            far: f32::INFINITY,
         }
     }
+}
+
+/// An equirectangular (latitude-longitude) image around the scene, seen by camera,
+/// reflected and refracted rays that hit nothing. +Y is up; the image's centre column
+/// looks along −Z before the rotation, which turns it about +Y.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Environment {
+    /// Index into `Scene::textures`.
+    pub texture: u32,
+    /// Turns the image about +Y, counter-clockwise seen from above, in degrees.
+    pub rotation_deg: f32,
+    /// Multiplies the image's linear values.
+    pub intensity: f32,
 }
 
 /// Scene-wide render settings.
@@ -118,8 +146,10 @@ pub struct RenderSettings {
     pub specular_model: SpecularModel,
     /// GL_LIGHT_MODEL_AMBIENT.
     pub global_ambient: Vec3,
-    /// Colour of rays that hit nothing.
+    /// Colour of rays that hit nothing, where there is no environment.
     pub background: Vec3,
+    /// What rays that hit nothing see: an image around the scene.
+    pub environment: Option<Environment>,
     /// Trace shadow rays; without them every light reaches every point.
     pub shadows: bool,
     /// Encode PNG output as sRGB; otherwise the linear values are written as they are.
@@ -142,178 +172,12 @@ impl Default for RenderSettings {
             specular_model: SpecularModel::Phong,
             global_ambient: Vec3::splat(0.2),
             background: Vec3::ZERO,
+            environment: None,
             shadows: true,
             srgb: false,
             max_depth: 5,
             local_viewer: true,
             two_side: true,
-        }
-    }
-}
-
-/// The OpenGL material (GL_AMBIENT, GL_DIFFUSE, GL_SPECULAR, GL_SHININESS, GL_EMISSION).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Material {
-    pub name: String,
-    pub ambient: Vec3,
-    pub diffuse: Vec3,
-    pub specular: Vec3,
-    /// Specular exponent, 0 or more (OpenGL allows up to 128; more is accepted).
-    pub shininess: f32,
-    pub emission: Vec3,
-    /// Weight of the mirror-reflected ray (Whitted).
-    pub reflectivity: Vec3,
-    /// Weight of the refracted ray, and the tint of shadows cast through the material.
-    pub transparency: Vec3,
-    /// Index of refraction of the inside, relative to the outside.
-    pub ior: f32,
-    /// Split reflection and refraction with Schlick's approximation of Fresnel's terms.
-    pub fresnel: bool,
-    /// Index into `Scene::textures`: a colour texture that multiplies `ambient` and
-    /// `diffuse` at the hit's UV (meshes only; spheres and planes have no UVs).
-    pub texture: Option<u32>,
-}
-
-/// How texture coordinates outside [0, 1] wrap (glTF's sampler modes).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Wrap {
-    #[default]
-    Repeat,
-    ClampToEdge,
-    MirroredRepeat,
-}
-
-/// Why a texture image did not become a texture.
-pub(crate) enum TextureError {
-    /// Its bytes are not an image the decoder reads.
-    Undecodable(String),
-    /// The image it declares is larger than a texture may be, or than memory allows.
-    TooLarge(String),
-}
-
-/// A colour texture in linear RGB, row-major from the top-left texel (the glTF UV
-/// convention: v = 0 is the top row).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Texture {
-    pub name: String,
-    pub width: u32,
-    pub height: u32,
-    pub texels: Vec<Vec3>,
-    pub wrap_s: Wrap,
-    pub wrap_t: Wrap,
-}
-
-impl Texture {
-    /// Loads a PNG or JPEG file whose colours are sRGB-encoded (as glTF base-colour
-    /// textures are), decoding them to linear. `source` is the scene file naming it, and
-    /// `resources` what that scene may read.
-    pub(crate) fn load(
-        source: &Path,
-        path: &Path,
-        resources: &Resources,
-        wrap_s: Wrap,
-        wrap_t: Wrap,
-    ) -> Result<Texture, Error> {
-        let bytes = resources.read(source, path, resources::MAX_IMAGE_FILE_BYTES)?;
-        let name = path.display().to_string();
-        Texture::decode_within(&bytes, &name, wrap_s, wrap_t, resources).map_err(|e| {
-            let (TextureError::Undecodable(m) | TextureError::TooLarge(m)) = e;
-            Error::scene(source, format!("\"{name}\": {m}"))
-        })
-    }
-
-    /// Decodes an encoded PNG or JPEG image whose colours are sRGB-encoded, to linear.
-    pub fn decode(bytes: &[u8], name: &str, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, String> {
-        let unlimited = Resources::for_folder(Path::new("."), &LoadOptions::default())
-            .map_err(|e| e.to_string())?;
-        Texture::decode_within(bytes, name, wrap_s, wrap_t, &unlimited).map_err(|e| {
-            let (TextureError::Undecodable(m) | TextureError::TooLarge(m)) = e;
-            m
-        })
-    }
-
-    /// Decodes as [`Texture::decode`] does, once the memory its size declares is claimed
-    /// from `resources`.
-    pub(crate) fn decode_within(
-        bytes: &[u8],
-        name: &str,
-        wrap_s: Wrap,
-        wrap_t: Wrap,
-        resources: &Resources,
-    ) -> Result<Texture, TextureError> {
-        let undecodable = TextureError::Undecodable;
-        let reader = || {
-            image::ImageReader::new(std::io::Cursor::new(bytes))
-                .with_guessed_format()
-                .map_err(|e| format!("cannot read texture image: {e}"))
-        };
-        // The size an image declares is checked before it is decoded: a small file may
-        // declare a huge image.
-        let (width, height) = reader()
-            .map_err(undecodable)?
-            .into_dimensions()
-            .map_err(|e| undecodable(format!("cannot decode texture image: {e}")))?;
-        if width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE {
-            return Err(TextureError::TooLarge(format!(
-                "texture image is {width}x{height}, larger than {MAX_TEXTURE_SIDE} on a side"
-            )));
-        }
-        resources
-            .claim(
-                width as u64 * height as u64 * resources::LOADED_BYTES_PER_TEXEL,
-                || format!("decoding the {width}x{height} texture image"),
-            )
-            .map_err(TextureError::TooLarge)?;
-        let mut limits = image::Limits::default();
-        limits.max_image_width = Some(MAX_TEXTURE_SIDE);
-        limits.max_image_height = Some(MAX_TEXTURE_SIDE);
-        let mut reader = reader().map_err(undecodable)?;
-        reader.limits(limits);
-        let image = reader
-            .decode()
-            .map_err(|e| undecodable(format!("cannot decode texture image: {e}")))?
-            .to_rgb8();
-        let (width, height) = image.dimensions();
-        if width == 0 || height == 0 {
-            return Err(undecodable("texture image is empty".into()));
-        }
-        let decode = |c: u8| {
-            let c = c as f32 / 255.0;
-            if c <= 0.04045 {
-                c / 12.92
-            } else {
-                ((c + 0.055) / 1.055).powf(2.4)
-            }
-        };
-        let texels = image
-            .pixels()
-            .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])))
-            .collect();
-        Ok(Texture {
-            name: name.to_string(),
-            width,
-            height,
-            texels,
-            wrap_s,
-            wrap_t,
-        })
-    }
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        Material {
-            name: String::new(),
-            ambient: Vec3::splat(0.2),
-            diffuse: Vec3::splat(0.8),
-            specular: Vec3::ZERO,
-            shininess: 0.0,
-            emission: Vec3::ZERO,
-            reflectivity: Vec3::ZERO,
-            transparency: Vec3::ZERO,
-            ior: 1.5,
-            fresnel: false,
-            texture: None,
         }
     }
 }
@@ -422,14 +286,23 @@ pub struct Plane {
 }
 
 /// A triangle mesh in world space. `normals` has one unit normal per position (loaders
-/// fill it in with [`vertex_normals`] when the file has none); `uvs` is empty or has one
-/// entry per position.
+/// fill it in with [`vertex_normals`] when the file has none); each other attribute is
+/// empty or has one entry per position.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
     pub name: String,
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
+    /// Texture coordinates, set 0 (glTF's TEXCOORD_0).
     pub uvs: Vec<Vec2>,
+    /// Texture coordinates, set 1 (TEXCOORD_1).
+    pub uvs1: Vec<Vec2>,
+    /// Unit tangents along +u in xyz, and in w the handedness (±1) of the bitangent
+    /// `cross(normal, tangent) · w` (glTF's TANGENT); what normal maps need.
+    pub tangents: Vec<Vec4>,
+    /// Linear RGBA vertex colours (COLOR_0): RGB multiplies the ambient and diffuse
+    /// colours as the base-colour texture does, A the coverage.
+    pub colors: Vec<Vec4>,
     pub indices: Vec<[u32; 3]>,
     /// Index into `Scene::materials`.
     pub material: u32,
@@ -541,9 +414,15 @@ impl Scene {
             )),
             Some("toml") => toml::load(path, options),
             Some("gltf" | "glb") => gltf::load(path, options),
+            Some("obj" | "ply") if options.camera.is_some() => Err(Error::scene(
+                path,
+                "an OBJ or PLY file has no cameras: choosing one is for glTF files",
+            )),
+            Some("obj") => obj::load(path, options),
+            Some("ply") => ply::load(path, options),
             _ => Err(Error::scene(
                 path,
-                "unknown scene format (expected .toml, .gltf or .glb)",
+                "unknown scene format (expected .toml, .gltf, .glb, .obj or .ply)",
             )),
         }
     }
@@ -614,7 +493,24 @@ impl Scene {
                 }
             }
         }
+        if !(c.near >= 0.0 && c.near.is_finite() && c.far > c.near) {
+            return fail(format!(
+                "camera: near {} and far {} must satisfy 0 <= near < far",
+                c.near, c.far
+            ));
+        }
         let r = &self.render;
+        if let Some(e) = &r.environment {
+            if e.texture as usize >= self.textures.len() {
+                return fail("render: environment texture index out of range".into());
+            }
+            if !(e.intensity.is_finite() && e.intensity >= 0.0 && e.rotation_deg.is_finite()) {
+                return fail(
+                    "render: environment intensity must be finite and not negative, its rotation finite"
+                        .into(),
+                );
+            }
+        }
         if !(r.global_ambient.is_finite() && r.background.is_finite()) {
             return fail("render: non-finite colour".into());
         }
@@ -636,16 +532,16 @@ impl Scene {
                     t.height
                 ));
             }
-            if let Some(k) = t.texels.iter().position(|c| !c.is_finite()) {
-                return fail(format!("texture {i} ({}): texel {k} is not finite", t.name));
-            }
         }
         for (i, m) in self.materials.iter().enumerate() {
             validate_material(m)
                 .or_else(|message| fail(format!("material {i} ({}): {message}", m.name)))?;
-            if m.texture.is_some_and(|t| t as usize >= self.textures.len()) {
+            if m.maps
+                .textures()
+                .any(|t| t.texture as usize >= self.textures.len() || t.tex_coord > 1)
+            {
                 return fail(format!(
-                    "material {i} ({}): texture index out of range",
+                    "material {i} ({}): texture index or coordinate set out of range",
                     m.name
                 ));
             }
@@ -692,6 +588,33 @@ pub(crate) fn validate_material(m: &Material) -> Result<(), String> {
     }
     if m.ior <= 0.0 {
         return Err(format!("ior {} must be positive", m.ior));
+    }
+    let maps = &m.maps;
+    let transforms_finite = maps.textures().all(|t| {
+        t.transform.offset.is_finite()
+            && t.transform.scale.is_finite()
+            && t.transform.rotation.is_finite()
+    });
+    let pbr_finite = maps.pbr.is_none_or(|p| {
+        p.base_color.is_finite()
+            && p.metallic.is_finite()
+            && p.roughness.is_finite()
+            && p.transmission.is_finite()
+    });
+    if !(transforms_finite
+        && pbr_finite
+        && maps.occlusion_strength.is_finite()
+        && maps.normal_scale.is_finite())
+    {
+        return Err("non-finite number".into());
+    }
+    if !(0.0..=1.0).contains(&maps.alpha) {
+        return Err(format!("alpha {} must be between 0 and 1", maps.alpha));
+    }
+    if let AlphaMode::Mask { cutoff } = maps.alpha_mode
+        && !(cutoff.is_finite() && cutoff >= 0.0)
+    {
+        return Err(format!("alpha cutoff {cutoff} must not be negative"));
     }
     Ok(())
 }
@@ -865,15 +788,26 @@ pub(crate) fn validate_mesh(m: &Mesh, material_count: u32) -> Result<(), String>
             m.positions.len()
         ));
     }
-    if !m.uvs.is_empty() && m.uvs.len() != m.positions.len() {
-        return Err(format!(
-            "{} uvs for {} positions",
-            m.uvs.len(),
-            m.positions.len()
-        ));
+    let n = m.positions.len();
+    let attributes = [
+        ("uvs", m.uvs.len()),
+        ("uvs1", m.uvs1.len()),
+        ("tangents", m.tangents.len()),
+        ("colors", m.colors.len()),
+    ];
+    for (name, len) in attributes {
+        if len != 0 && len != n {
+            return Err(format!("{len} {name} for {n} positions"));
+        }
     }
-    if let Some(i) = m.uvs.iter().position(|uv| !uv.is_finite()) {
+    if let Some(i) = m.uvs.iter().chain(&m.uvs1).position(|uv| !uv.is_finite()) {
         return Err(format!("uv {i} is not finite"));
+    }
+    if let Some(i) = m.tangents.iter().position(|t| !t.is_finite()) {
+        return Err(format!("tangent {i} is not finite"));
+    }
+    if let Some(i) = m.colors.iter().position(|c| !c.is_finite()) {
+        return Err(format!("colour {i} is not finite"));
     }
     validate_mesh_indices(m)
 }
@@ -906,6 +840,36 @@ pub fn drop_degenerate_triangles(mesh: &mut Mesh) -> usize {
         area2 > 0.0 && area2.is_finite()
     });
     before - mesh.indices.len()
+}
+
+/// Gives every triangle corner its own vertex, so that each triangle can have its own
+/// normals (a mesh without normals is flat, in glTF). Indices out of range are left for
+/// [`finish_mesh`] to report.
+pub(crate) fn unweld(mesh: &mut Mesh) {
+    let n = mesh.positions.len();
+    if mesh.indices.iter().flatten().any(|&i| i as usize >= n) {
+        return;
+    }
+    fn expand<T: Copy>(values: &mut Vec<T>, indices: &[[u32; 3]]) {
+        if !values.is_empty() {
+            *values = indices
+                .iter()
+                .flatten()
+                .map(|&i| values[i as usize])
+                .collect();
+        }
+    }
+    expand(&mut mesh.positions, &mesh.indices);
+    expand(&mut mesh.normals, &mesh.indices);
+    expand(&mut mesh.uvs, &mesh.indices);
+    expand(&mut mesh.uvs1, &mesh.indices);
+    expand(&mut mesh.tangents, &mesh.indices);
+    expand(&mut mesh.colors, &mesh.indices);
+    let corners = mesh.indices.len() as u32 * 3;
+    mesh.indices = (0..corners / 3)
+        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+        .collect();
+    debug_assert_eq!(mesh.positions.len() as u32, corners);
 }
 
 /// Normalises a mesh that came from a loader: validates indices and positions, drops

@@ -21,9 +21,10 @@ pub const MAX_SCENE_FILE_BYTES: u64 = 4 << 30;
 /// Largest encoded image file read as a texture.
 pub const MAX_IMAGE_FILE_BYTES: u64 = 1 << 30;
 
-/// Host bytes a texel takes from its decoding to the render: the decoder's buffer (up to
-/// 8), the linear RGB texture (12) and the RGBA copy both backends read (16).
-pub const LOADED_BYTES_PER_TEXEL: u64 = 36;
+/// Host bytes a texel takes from its decoding to the render, at the most: the decoder's
+/// buffer (up to 12, for a floating-point RGB image), its conversion to 32-bit texels (4),
+/// the texture (4) and the copy both backends read (4).
+pub const LOADED_BYTES_PER_TEXEL: u64 = 24;
 
 /// Host bytes a loaded vertex takes: position, normal (12 each) and texture coordinates.
 pub const LOADED_BYTES_PER_VERTEX: u64 = 32;

@@ -11,8 +11,9 @@ use toml::Spanned;
 use super::LoadOptions;
 use super::resources::{BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, Resources, read_text_file};
 use super::{
-    AreaShape, Camera, Light, LightKind, Material, Mesh, Plane, Projection, RenderSettings, Scene,
-    ShadingMode, SpecularModel, Sphere, Spot, Texture, Wrap,
+    AreaShape, Camera, Light, LightKind, Material, MaterialMaps, Mesh, Plane, Projection,
+    RenderSettings, Sampler, Scene, ShadingMode, SpecularModel, Sphere, Spot, TexelEncoding,
+    Texture, TextureRef,
 };
 use crate::error::Error;
 
@@ -419,6 +420,7 @@ impl SceneFile {
             max_depth: r.max_depth.unwrap_or(defaults.max_depth),
             local_viewer: r.local_viewer.unwrap_or(defaults.local_viewer),
             two_side: r.two_side.unwrap_or(defaults.two_side),
+            environment: None,
         };
 
         let mut material_index = HashMap::new();
@@ -440,11 +442,11 @@ impl SceneFile {
                         source,
                         &base.join(file),
                         resources,
-                        Wrap::Repeat,
-                        Wrap::Repeat,
+                        Sampler::default(),
+                        TexelEncoding::Srgb8,
                     )?;
                     scene.textures.push(t);
-                    Some(scene.textures.len() as u32 - 1)
+                    Some(TextureRef::new(scene.textures.len() as u32 - 1))
                 }
                 None => None,
             };
@@ -459,7 +461,10 @@ impl SceneFile {
                 transparency: m.transparency.map_or(d.transparency, |c| c.0),
                 ior: m.ior.unwrap_or(d.ior),
                 fresnel: m.fresnel.unwrap_or(d.fresnel),
-                texture,
+                maps: MaterialMaps {
+                    base_color: texture,
+                    ..MaterialMaps::NONE
+                },
             });
             let material = scene.materials.last().expect("just pushed");
             super::validate_material(material).map_err(|message| {
@@ -594,11 +599,18 @@ impl SceneFile {
                             half_height: c.half_height,
                         },
                     },
+                    ..Camera::default()
                 };
                 scene.width = c.width.unwrap_or(scene.width);
                 scene.height = c.height.unwrap_or(scene.height);
             }
             None => scene.camera = super::gltf::framing_camera(&scene.bounds(), 45.0),
+        }
+        if scene.lights.is_empty() {
+            scene.warnings.push(format!(
+                "{}: no [[light]] or [[area_light]]: only emission and the global ambient light the scene",
+                source.display()
+            ));
         }
         Ok(scene)
     }
@@ -726,7 +738,16 @@ impl MeshEntry {
             let path = resources
                 .resolve(source, &base.join(file))
                 .map_err(MeshError::Scene)?;
-            super::gltf::load_meshes_into(&path, resources, scene).map_err(MeshError::Scene)?
+            let extension = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase);
+            match extension.as_deref() {
+                Some("obj") => super::obj::load_meshes_into(&path, resources, scene),
+                Some("ply") => super::ply::load_meshes_into(&path, resources, scene),
+                _ => super::gltf::load_meshes_into(&path, resources, scene),
+            }
+            .map_err(MeshError::Scene)?
         } else if let Some(s) = &self.uv_sphere {
             if s.slices < 3 || s.stacks < 2 {
                 return Err("uv_sphere needs at least 3 slices and 2 stacks"

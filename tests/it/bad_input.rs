@@ -101,8 +101,8 @@ fn missing_file() {
 #[test]
 fn unknown_extension() {
     let dir = TempDir::new("extension");
-    dir.write("scene.obj", "v 0 0 0\n");
-    assert_fails(&dir, &["scene.obj"], &["scene.obj", "unknown scene format"]);
+    dir.write("scene.stl", "v 0 0 0\n");
+    assert_fails(&dir, &["scene.stl"], &["scene.stl", "unknown scene format"]);
 }
 
 #[test]

@@ -14,6 +14,7 @@ mod gl_oracle;
 mod golden;
 mod hostile;
 mod hostile_outputs;
+mod obj_ply;
 mod outputs;
 mod scene_loading;
 mod scenes_in_code;

@@ -15,8 +15,8 @@ use crate::common::{load_scene, toml_scene};
 use glam::Vec3;
 use specula::RenderOptions;
 use specula::scene::{
-    Camera, Light, LightKind, Material, Projection, RenderSettings, Scene, ShadingMode,
-    SpecularModel, Spot,
+    Camera, Light, LightKind, Material, MaterialMaps, Projection, RenderSettings, Scene,
+    ShadingMode, SpecularModel, Spot,
 };
 
 fn assert_vec_close(what: &str, actual: Vec3, expected: Vec3, tolerance: f32) {
@@ -96,12 +96,20 @@ fn box_has_12_triangles_a_framing_camera_and_a_headlight() {
         );
     }
 
-    // No lights: one white directional light shining from the camera.
+    // No lights: one white, unattenuated point light at the eye.
     assert_eq!(
         scene.lights,
         vec![Light {
-            kind: LightKind::Directional {
-                direction: (camera.eye - camera.target).normalize()
+            kind: LightKind::Positional {
+                position: camera.eye,
+                spot: Spot {
+                    direction: (camera.target - camera.eye).normalize(),
+                    cutoff_deg: 180.0,
+                    exponent: 0.0,
+                },
+                constant_attenuation: 1.0,
+                linear_attenuation: 0.0,
+                quadratic_attenuation: 0.0,
             },
             ambient: Vec3::ZERO,
             diffuse: Vec3::ONE,
@@ -349,6 +357,7 @@ position = [1.0, 2.0, 3.0, 1.0]
             target: Vec3::ZERO,
             up: Vec3::new(0.0, 1.0, 0.0),
             projection: Projection::Perspective { fov_y_deg: 45.0 },
+            ..Camera::default()
         }
     );
     assert_eq!((scene.width, scene.height), (800, 600));
@@ -365,6 +374,7 @@ position = [1.0, 2.0, 3.0, 1.0]
             // Not OpenGL's defaults: docs/lighting-model.md says why.
             local_viewer: true,
             two_side: true,
+            environment: None,
         }
     );
     // GL_AMBIENT (0.2), GL_DIFFUSE (0.8), GL_SPECULAR (0), GL_SHININESS (0), GL_EMISSION (0);
@@ -381,7 +391,7 @@ position = [1.0, 2.0, 3.0, 1.0]
         transparency: Vec3::ZERO,
         ior: 1.5,
         fresnel: false,
-        texture: None,
+        maps: MaterialMaps::NONE,
     };
     assert_eq!(
         scene.materials,

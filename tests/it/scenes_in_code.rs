@@ -4,7 +4,8 @@
 
 use glam::{Vec2, Vec3};
 use specula::scene::{
-    AreaShape, Light, LightKind, Material, Mesh, Plane, Scene, Sphere, Texture, Wrap,
+    AreaShape, Filter, Light, LightKind, Material, MaterialMaps, Mesh, Plane, Scene, Sphere,
+    TexelEncoding, Texture, TextureRef, Wrap,
 };
 use specula::{Backend, RenderOptions};
 
@@ -20,13 +21,18 @@ fn good_scene() -> Scene {
         name: "checker".into(),
         width: 2,
         height: 2,
-        texels: vec![Vec3::ONE, Vec3::ZERO, Vec3::ZERO, Vec3::ONE],
+        texels: vec![u32::MAX, 0xff00_0000, 0xff00_0000, u32::MAX],
+        encoding: TexelEncoding::Srgb8,
         wrap_s: Wrap::Repeat,
         wrap_t: Wrap::Repeat,
+        filter: Filter::Linear,
     });
     scene.materials.push(Material {
         name: "textured".into(),
-        texture: Some(0),
+        maps: MaterialMaps {
+            base_color: Some(TextureRef::new(0)),
+            ..MaterialMaps::NONE
+        },
         ..Material::default()
     });
     scene.meshes.push(Mesh {
@@ -36,7 +42,7 @@ fn good_scene() -> Scene {
         uvs: vec![Vec2::ZERO, Vec2::X, Vec2::Y],
         indices: vec![[0, 1, 2]],
         material: 1,
-        shading: None,
+        ..Mesh::default()
     });
     scene.spheres.push(Sphere {
         center: Vec3::new(1.5, 0.5, 0.0),
@@ -87,7 +93,7 @@ fn bad_scenes() -> Vec<BadScene> {
         ),
         (
             "texture index",
-            Box::new(|s| s.materials[1].texture = Some(1)),
+            Box::new(|s| s.materials[1].maps.base_color = Some(TextureRef::new(1))),
             "texture index",
         ),
         (
@@ -131,9 +137,24 @@ fn bad_scenes() -> Vec<BadScene> {
             "uv 2 is not finite",
         ),
         (
-            "NaN texel",
-            Box::new(|s| s.textures[0].texels[3].z = f32::NAN),
-            "texel 3 is not finite",
+            "texel count",
+            Box::new(|s| s.textures[0].texels.truncate(3)),
+            "3 texels for 2x2",
+        ),
+        (
+            "alpha",
+            Box::new(|s| s.materials[1].maps.alpha = 1.5),
+            "alpha 1.5 must be between 0 and 1",
+        ),
+        (
+            "tangents",
+            Box::new(|s| s.meshes[0].tangents = vec![glam::Vec4::X]),
+            "1 tangents for 3 positions",
+        ),
+        (
+            "near plane",
+            Box::new(|s| s.camera.near = -1.0),
+            "near -1 and far inf",
         ),
         (
             "NaN sphere",

@@ -95,10 +95,9 @@ fn rays_through_shared_vertices_and_edges_hit_on_both_backends() {
         name: "grid".into(),
         normals: specula::scene::vertex_normals(&positions, &indices),
         positions,
-        uvs: Vec::new(),
         indices,
         material: 0,
-        shading: None,
+        ..Mesh::default()
     });
     for backend in [Backend::Cpu, Backend::Gpu] {
         let mut engine = match Engine::new(backend, &Default::default()) {

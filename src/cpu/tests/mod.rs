@@ -5,6 +5,7 @@ mod aov;
 mod area_lights;
 mod brute_force;
 mod known_answers;
+mod materials;
 mod packets;
 mod polygon;
 mod textures;

@@ -3,30 +3,70 @@
 
 use std::path::Path;
 
-use crate::abi::{GpuTexture, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT};
-use crate::cpu::texture::sample;
+use crate::abi::{
+    FILTER_LINEAR, FILTER_NEAREST, GpuTexture, TEXEL_LINEAR8, TEXEL_RGBE, TEXEL_SRGB8,
+    WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
+};
 use crate::{RenderOptions, prepare};
 use glam::{Vec2, Vec3};
 
-/// A 2 × 2 texture: red, green on the top row; blue, white below.
-fn checker(wrap: u32) -> (GpuTexture, Vec<[f32; 4]>) {
+/// A 2 × 2 linear texture: red, green on the top row; blue, white below.
+fn checker(wrap: u32) -> (GpuTexture, Vec<u32>) {
     let texture = GpuTexture {
         first_texel: 1,
         width: 2,
         height: 2,
         wrap_s: wrap,
         wrap_t: wrap,
-        _pad: [0; 3],
+        encoding: TEXEL_LINEAR8,
+        filter_mode: FILTER_LINEAR,
+        _pad: 0,
     };
     // Texel 0 belongs to another texture: first_texel must be honoured.
     let texels = vec![
-        [9.0, 9.0, 9.0, 1.0],
-        [1.0, 0.0, 0.0, 1.0],
-        [0.0, 1.0, 0.0, 1.0],
-        [0.0, 0.0, 1.0, 1.0],
-        [1.0, 1.0, 1.0, 1.0],
+        0xff80_8080,
+        0xff00_00ff,
+        0xff00_ff00,
+        0xffff_0000,
+        0xffff_ffff,
     ];
     (texture, texels)
+}
+
+/// The RGB the CPU samples.
+fn sample(texture: &GpuTexture, texels: &[u32], uv: Vec2) -> Vec3 {
+    crate::cpu::texture::sample(texture, texels, uv).truncate()
+}
+
+#[test]
+fn nearest_filtering_takes_the_texel_under_the_coordinate() {
+    let (mut t, texels) = checker(WRAP_REPEAT);
+    t.filter_mode = FILTER_NEAREST;
+    assert_eq!(sample(&t, &texels, Vec2::new(0.49, 0.01)), Vec3::X);
+    assert_eq!(sample(&t, &texels, Vec2::new(0.51, 0.01)), Vec3::Y);
+    assert_eq!(sample(&t, &texels, Vec2::new(0.51, 0.99)), Vec3::ONE);
+    assert_eq!(sample(&t, &texels, Vec2::new(1.01, 0.51)), Vec3::Z);
+}
+
+#[test]
+fn texels_decode_as_their_encoding_says() {
+    // sRGB 188 is linear 0.5029 (IEC 61966-2-1), and 10 is on the linear segment.
+    let srgb = crate::cpu::texture::decode_texel(0x80_0a_00_bc, TEXEL_SRGB8);
+    assert!((srgb.x - 0.502_886).abs() < 1e-5, "{srgb}");
+    assert!((srgb.z - 10.0 / 255.0 / 12.92).abs() < 1e-7);
+    assert!((srgb.w - 128.0 / 255.0).abs() < 1e-7, "alpha is linear");
+    // RGBE: mantissa 128 with exponent byte 129 is (128 + 0.5) / 256 · 2 = 1.00390625.
+    let rgbe = crate::cpu::texture::decode_texel(129 << 24 | 128, TEXEL_RGBE);
+    assert_eq!(rgbe.x, 1.003_906_25);
+    assert_eq!(
+        (rgbe.y, rgbe.z, rgbe.w),
+        (0.5 / 256.0 * 2.0, 0.5 / 256.0 * 2.0, 1.0)
+    );
+    for value in [0.001f32, 0.3, 1.0, 7.5, 1000.0] {
+        let back =
+            crate::cpu::texture::decode_texel(crate::scene::rgbe_encode([value; 3]), TEXEL_RGBE);
+        assert!((back.x - value).abs() <= value / 128.0, "{value} -> {back}");
+    }
 }
 
 fn close(a: Vec3, b: Vec3) -> bool {
@@ -141,9 +181,13 @@ fn the_duck_is_textured() {
     );
     assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
     let material = &scene.materials[scene.meshes[0].material as usize];
-    assert_eq!(material.texture, Some(0));
+    assert_eq!(material.maps.base_color.map(|t| t.texture), Some(0));
     // The texture is mostly yellow: its mean is far from grey.
-    let mean: Vec3 = scene.textures[0].texels.iter().copied().sum::<Vec3>() / (512.0 * 512.0);
+    let t = &scene.textures[0];
+    let mean: Vec3 = (0..512 * 512)
+        .map(|k| t.texel(k % 512, k / 512).truncate())
+        .sum::<Vec3>()
+        / (512.0 * 512.0);
     assert!(
         mean.x > 0.3 && mean.y > 0.3 && mean.z < 0.1 * mean.x,
         "{mean}"

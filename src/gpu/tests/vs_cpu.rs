@@ -591,6 +591,10 @@ fn gltf_samples() {
         "tests/data/Lights/LightsPoint.gltf",
         "tests/data/Lights/LightsSpot.gltf",
         "tests/data/FlightHelmet/FlightHelmet.gltf",
+        "tests/data/NormalTangentTest/NormalTangentTest.gltf",
+        "tests/data/AlphaBlendModeTest/AlphaBlendModeTest.gltf",
+        "tests/data/TextureTransformTest/TextureTransformTest.gltf",
+        "tests/data/obj/scene.toml",
     ] {
         check(path, &load_scene(path), RenderOptions::default());
     }

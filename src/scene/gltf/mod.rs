@@ -8,7 +8,7 @@ mod validate;
 
 use std::path::Path;
 
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use gltf::khr_lights_punctual::Kind as GltfLightKind;
 use gltf::mesh::Mode;
 
@@ -17,8 +17,9 @@ use super::resources::{
     Resources, read_regular_file,
 };
 use super::{
-    Bounds, Camera, CameraChoice, Light, LightKind, LoadOptions, Material, Mesh, Projection, Scene,
-    Texture, TextureError, Wrap,
+    AlphaMode, Bounds, Camera, CameraChoice, Filter, Light, LightKind, LoadOptions, Material,
+    MaterialMaps, Mesh, Pbr, Projection, Sampler, Scene, TexelEncoding, Texture, TextureError,
+    TextureRef, TextureTransform, Wrap,
 };
 use crate::error::Error;
 
@@ -117,15 +118,26 @@ pub(crate) fn framing_camera(bounds: &Bounds, fov_y_deg: f32) -> Camera {
         target: center,
         up: Vec3::Y,
         projection: Projection::Perspective { fov_y_deg },
+        ..Camera::default()
     }
 }
 
-/// The light a glTF without lights gets: a white directional light shining along the
-/// view direction, as if mounted on the camera.
+/// The light a scene without lights gets: a white point light at the eye, as if mounted
+/// on the camera, unattenuated. Every surface the camera sees also sees the light, so it
+/// lights a model inside enclosing geometry (a sky box, a room) too, and its shadows fall
+/// where the eye cannot see them.
 pub(crate) fn headlight(camera: &Camera) -> Light {
     Light {
-        kind: LightKind::Directional {
-            direction: (camera.eye - camera.target).normalize(),
+        kind: LightKind::Positional {
+            position: camera.eye,
+            spot: super::Spot {
+                direction: (camera.target - camera.eye).normalize_or_zero(),
+                cutoff_deg: 180.0,
+                exponent: 0.0,
+            },
+            constant_attenuation: 1.0,
+            linear_attenuation: 0.0,
+            quadratic_attenuation: 0.0,
         },
         ..Light::default()
     }
@@ -139,17 +151,19 @@ pub(crate) fn headlight(camera: &Camera) -> Light {
 ///   normal incidence, fading as the highlight spreads into the diffuse term;
 /// - `shininess = clamp(2 / α² − 2, 0, 128)` with `α = roughness²`, the Phong exponent
 ///   whose lobe matches a Beckmann distribution of that roughness (Walter et al. 2007);
-/// - `emission = emissive_factor`; the base-colour texture (from TEXCOORD_0) multiplies
-///   ambient and diffuse;
+/// - `emission = emissive_factor · emissive_strength` (KHR_materials_emissive_strength),
+///   times the emissive texture;
 /// - `reflectivity = base · metallic · (1 − roughness)`: smooth metals are mirrors tinted
 ///   by their colour, rough ones scatter rather than reflect;
 /// - `transparency = base · transmission_factor` (KHR_materials_transmission), with
 ///   `ior` from KHR_materials_ior (1.5 without it) and Fresnel's split on whenever the
 ///   material transmits.
-pub(crate) fn material_from_gltf(
-    material: &gltf::Material,
-    base_color_texture: Option<u32>,
-) -> Material {
+///
+/// The base colour is the factor times the base-colour texture and the vertex colour,
+/// metalness and roughness the factors times the metallic-roughness texture's B and G:
+/// with textures the terms are derived per texel, by the same formulas
+/// (`cpu::shading::pbr_terms` and its GLSL twin), from `maps.pbr`.
+pub(crate) fn material_from_gltf(material: &gltf::Material, maps: MaterialMaps) -> Material {
     let pbr = material.pbr_metallic_roughness();
     let [r, g, b, _] = pbr.base_color_factor();
     let base = Vec3::new(r, g, b);
@@ -164,13 +178,17 @@ pub(crate) fn material_from_gltf(
     } else {
         128.0
     };
+    let strength = material
+        .emissive_strength()
+        .filter(|s| s.is_finite() && *s >= 0.0)
+        .unwrap_or(1.0);
     Material {
         name: material.name().unwrap_or("").to_string(),
         ambient: base,
         diffuse: base * (1.0 - metallic * (1.0 - roughness)),
         specular: Vec3::splat(0.04).lerp(base, metallic) * (1.0 - roughness),
         shininess,
-        emission: Vec3::from(material.emissive_factor()),
+        emission: Vec3::from(material.emissive_factor()) * strength,
         reflectivity: base * metallic * (1.0 - roughness),
         transparency: base * transmission,
         ior: material
@@ -178,26 +196,77 @@ pub(crate) fn material_from_gltf(
             .filter(|i| i.is_finite() && *i > 0.0)
             .unwrap_or(1.5),
         fresnel: transmission > 0.0,
-        texture: base_color_texture,
+        maps,
     }
+}
+
+/// The default material of a primitive without one (glTF 2.0 §3.9.6: white, fully
+/// metallic and rough, single-sided), in the OpenGL mapping.
+fn default_gltf_material() -> Material {
+    let base = Vec3::ONE;
+    Material {
+        name: "glTF default".into(),
+        ambient: base,
+        diffuse: base,
+        specular: Vec3::ZERO,
+        shininess: 0.0,
+        maps: MaterialMaps {
+            double_sided: false,
+            ..MaterialMaps::NONE
+        },
+        ..Material::default()
+    }
+}
+
+/// KHR_texture_transform as a textureInfo's extension object gives it (normal and
+/// occlusion textures have no accessor for it in the gltf crate).
+fn transform_from_json(value: Option<&serde_json::Value>) -> (TextureTransform, Option<u32>) {
+    let Some(value) = value else {
+        return (TextureTransform::IDENTITY, None);
+    };
+    let pair = |key: &str, default: Vec2| {
+        value
+            .get(key)
+            .and_then(|v| v.as_array())
+            .filter(|a| a.len() == 2)
+            .and_then(|a| Some(Vec2::new(a[0].as_f64()? as f32, a[1].as_f64()? as f32)))
+            .unwrap_or(default)
+    };
+    let transform = TextureTransform {
+        offset: pair("offset", Vec2::ZERO),
+        rotation: value
+            .get("rotation")
+            .and_then(|r| r.as_f64())
+            .unwrap_or(0.0) as f32,
+        scale: pair("scale", Vec2::ONE),
+    };
+    let tex_coord = value
+        .get("texCoord")
+        .and_then(|t| t.as_u64())
+        .map(|t| t.min(u32::MAX as u64) as u32);
+    (transform, tex_coord)
 }
 
 fn camera_from_gltf(camera: &gltf::Camera, world: &Mat4) -> (Camera, Option<f32>) {
     let eye = world.transform_point3(Vec3::ZERO);
     let forward = world.transform_vector3(-Vec3::Z).normalize_or_zero();
     let up = world.transform_vector3(Vec3::Y).normalize_or_zero();
-    let (projection, aspect) = match camera.projection() {
+    let (projection, aspect, near, far) = match camera.projection() {
         gltf::camera::Projection::Perspective(p) => (
             Projection::Perspective {
                 fov_y_deg: p.yfov().to_degrees(),
             },
             p.aspect_ratio(),
+            p.znear(),
+            p.zfar(),
         ),
         gltf::camera::Projection::Orthographic(o) => (
             Projection::Orthographic {
                 half_height: o.ymag().abs(),
             },
             Some(o.xmag().abs() / o.ymag().abs()),
+            o.znear(),
+            Some(o.zfar()),
         ),
     };
     (
@@ -206,6 +275,8 @@ fn camera_from_gltf(camera: &gltf::Camera, world: &Mat4) -> (Camera, Option<f32>
             target: eye + forward,
             up,
             projection,
+            near,
+            far: far.unwrap_or(f32::INFINITY),
         },
         aspect,
     )
@@ -343,21 +414,48 @@ impl<'p> Document<'p> {
         scene: &mut Scene,
     ) -> Result<Vec<Mesh>, Error> {
         let fail = |message: String| Error::scene(self.path, message);
-        let textures = self.load_textures(scene)?;
+        // Only what an instanced primitive uses is decoded.
+        let mut used_materials = std::collections::BTreeSet::new();
+        let mut uses_default_material = false;
+        for (node, _) in instances {
+            for primitive in node.mesh().iter().flat_map(|m| m.primitives()) {
+                match primitive.material().index() {
+                    Some(i) => {
+                        used_materials.insert(i);
+                    }
+                    None => uses_default_material = true,
+                }
+            }
+        }
+        let textures = self.load_textures(scene, &used_materials)?;
         let first_material = scene.materials.len() as u32;
-        scene.materials.extend(self.document.materials().map(|m| {
-            let texture = m
-                .pbr_metallic_roughness()
-                .base_color_texture()
-                .filter(|info| info.tex_coord() == 0)
-                .and_then(|info| textures[info.texture().index()]);
-            material_from_gltf(&m, texture)
-        }));
+        let materials: Vec<Material> = self
+            .document
+            .materials()
+            .map(|m| {
+                let maps = if used_materials.contains(&m.index().unwrap_or(usize::MAX)) {
+                    self.material_maps(&m, &textures, &mut scene.warnings)
+                } else {
+                    MaterialMaps::NONE
+                };
+                material_from_gltf(&m, maps)
+            })
+            .collect();
+        scene.materials.extend(materials);
+        let default_material = if uses_default_material {
+            scene.materials.push(default_gltf_material());
+            scene.materials.len() as u32 - 1
+        } else {
+            0
+        };
 
         let mut meshes = Vec::new();
         for (node, world) in instances {
             let Some(mesh) = node.mesh() else { continue };
             let normal_matrix = Mat3::from_mat4(*world).inverse().transpose();
+            let linear = Mat3::from_mat4(*world);
+            // A mirroring transform turns the handedness of the tangent frame.
+            let mirrored = linear.determinant() < 0.0;
             for primitive in mesh.primitives() {
                 let what = format!("mesh {} primitive {}", mesh.index(), primitive.index());
                 // Every instance is a copy: claim its memory before making it, so that a
@@ -378,17 +476,39 @@ impl<'p> Document<'p> {
                     .ok_or_else(|| fail(format!("{what} has no POSITION attribute")))?
                     .map(|p| world.transform_point3(Vec3::from(p)))
                     .collect();
+                let n = positions.len();
                 let normals: Vec<Vec3> = reader
                     .read_normals()
                     .map(|ns| ns.map(|n| normal_matrix * Vec3::from(n)).collect())
                     .unwrap_or_default();
-                let uvs: Vec<Vec2> = reader
-                    .read_tex_coords(0)
-                    .map(|t| t.into_f32().map(Vec2::from).collect())
+                let tex_coords = |set: u32| -> Vec<Vec2> {
+                    let uvs: Vec<Vec2> = reader
+                        .read_tex_coords(set)
+                        .map(|t| t.into_f32().map(Vec2::from).collect())
+                        .unwrap_or_default();
+                    if uvs.len() == n { uvs } else { Vec::new() }
+                };
+                let (uvs, uvs1) = (tex_coords(0), tex_coords(1));
+                let colors: Vec<Vec4> = reader
+                    .read_colors(0)
+                    .map(|c| c.into_rgba_f32().map(Vec4::from).collect())
+                    .filter(|c: &Vec<Vec4>| c.len() == n)
+                    .unwrap_or_default();
+                let tangents: Vec<Vec4> = reader
+                    .read_tangents()
+                    .map(|ts| {
+                        ts.map(|t| {
+                            let xyz = (linear * Vec3::new(t[0], t[1], t[2])).normalize_or_zero();
+                            let w = if (t[3] < 0.0) != mirrored { -1.0 } else { 1.0 };
+                            xyz.extend(w)
+                        })
+                        .collect()
+                    })
+                    .filter(|t: &Vec<Vec4>| t.len() == n && !normals.is_empty())
                     .unwrap_or_default();
                 let vertex_indices: Vec<u32> = match reader.read_indices() {
                     Some(indices) => indices.into_u32().collect(),
-                    None => (0..positions.len() as u32).collect(),
+                    None => (0..n as u32).collect(),
                 };
                 let indices = match triangles(primitive.mode(), &vertex_indices) {
                     Some(t) => t,
@@ -401,65 +521,240 @@ impl<'p> Document<'p> {
                         continue;
                     }
                 };
-                let uvs = if uvs.len() == positions.len() {
-                    uvs
-                } else {
-                    Vec::new()
-                };
+                let material = primitive
+                    .material()
+                    .index()
+                    .map_or(default_material, |i| first_material + i as u32);
                 let mut out = Mesh {
                     name: mesh.name().unwrap_or("").to_string(),
                     positions,
                     normals,
                     uvs,
+                    uvs1,
+                    tangents,
+                    colors,
                     indices,
-                    material: primitive
-                        .material()
-                        .index()
-                        .map_or(0, |i| first_material + i as u32),
+                    material,
                     shading: None,
                 };
+                let flat = out.normals.is_empty();
+                if flat {
+                    // glTF 2.0 §3.7.2.1: without normals a primitive is flat shaded.
+                    super::unweld(&mut out);
+                }
                 super::finish_mesh(&mut out).map_err(|m| fail(format!("{what}: {m}")))?;
+                if flat {
+                    out.shading = Some(super::ShadingMode::Flat);
+                }
+                let maps = &scene.materials[material as usize].maps;
+                if let Some(normal_map) = maps.normal
+                    && out.tangents.is_empty()
+                {
+                    super::tangents::generate(&mut out, normal_map.tex_coord);
+                }
                 meshes.push(out);
             }
         }
         Ok(meshes)
     }
 
-    /// Loads the image of every texture a material uses as its base colour into
-    /// `scene.textures`; returns, per glTF texture, its index there. A missing or
+    /// The maps of a material: its textures as loaded (`textures` maps a glTF texture and
+    /// encoding to its index in `scene.textures`), coverage and sidedness.
+    fn material_maps(
+        &self,
+        material: &gltf::Material,
+        textures: &std::collections::HashMap<(usize, TexelEncoding), u32>,
+        warnings: &mut Vec<String>,
+    ) -> MaterialMaps {
+        let name = format!(
+            "material {} ({})",
+            material.index().unwrap_or(0),
+            material.name().unwrap_or("")
+        );
+        let mut reference = |what: &str,
+                             texture: gltf::Texture,
+                             tex_coord: u32,
+                             transform: (TextureTransform, Option<u32>),
+                             encoding: TexelEncoding| {
+            let index = *textures.get(&(texture.index(), encoding))?;
+            let tex_coord = transform.1.unwrap_or(tex_coord);
+            if tex_coord > 1 {
+                warnings.push(format!(
+                    "{}: {name}: its {what} texture reads TEXCOORD_{tex_coord}; only sets 0 and 1 are read, so it is left out",
+                    self.path.display()
+                ));
+                return None;
+            }
+            Some(TextureRef {
+                texture: index,
+                tex_coord,
+                transform: transform.0,
+            })
+        };
+        let info_transform = |info: &gltf::texture::Info| {
+            info.texture_transform()
+                .map_or((TextureTransform::IDENTITY, None), |t| {
+                    (
+                        TextureTransform {
+                            offset: Vec2::from(t.offset()),
+                            rotation: t.rotation(),
+                            scale: Vec2::from(t.scale()),
+                        },
+                        t.tex_coord(),
+                    )
+                })
+        };
+        let pbr = material.pbr_metallic_roughness();
+        let base_color = pbr.base_color_texture().and_then(|info| {
+            reference(
+                "base colour",
+                info.texture(),
+                info.tex_coord(),
+                info_transform(&info),
+                TexelEncoding::Srgb8,
+            )
+        });
+        let metallic_roughness = pbr.metallic_roughness_texture().and_then(|info| {
+            reference(
+                "metallic-roughness",
+                info.texture(),
+                info.tex_coord(),
+                info_transform(&info),
+                TexelEncoding::Linear8,
+            )
+        });
+        let emission = material.emissive_texture().and_then(|info| {
+            reference(
+                "emissive",
+                info.texture(),
+                info.tex_coord(),
+                info_transform(&info),
+                TexelEncoding::Srgb8,
+            )
+        });
+        let occlusion_texture = material.occlusion_texture();
+        let occlusion = occlusion_texture.as_ref().and_then(|t| {
+            reference(
+                "occlusion",
+                t.texture(),
+                t.tex_coord(),
+                transform_from_json(t.extension_value("KHR_texture_transform")),
+                TexelEncoding::Linear8,
+            )
+        });
+        let normal_texture = material.normal_texture();
+        let normal = normal_texture.as_ref().and_then(|t| {
+            reference(
+                "normal",
+                t.texture(),
+                t.tex_coord(),
+                transform_from_json(t.extension_value("KHR_texture_transform")),
+                TexelEncoding::Linear8,
+            )
+        });
+        let [r, g, b, a] = pbr.base_color_factor();
+        let textured = base_color.is_some() || metallic_roughness.is_some();
+        MaterialMaps {
+            base_color,
+            emission,
+            metallic_roughness,
+            occlusion,
+            occlusion_strength: occlusion_texture.map_or(1.0, |t| t.strength().clamp(0.0, 1.0)),
+            normal,
+            normal_scale: normal_texture.map_or(1.0, |t| t.scale()),
+            pbr: textured.then(|| Pbr {
+                base_color: Vec3::new(r, g, b),
+                metallic: pbr.metallic_factor().clamp(0.0, 1.0),
+                roughness: pbr.roughness_factor().clamp(0.0, 1.0),
+                transmission: material
+                    .transmission()
+                    .map_or(0.0, |t| t.transmission_factor().clamp(0.0, 1.0)),
+            }),
+            alpha: a.clamp(0.0, 1.0),
+            alpha_mode: match material.alpha_mode() {
+                gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+                gltf::material::AlphaMode::Mask => AlphaMode::Mask {
+                    cutoff: material
+                        .alpha_cutoff()
+                        .filter(|c| c.is_finite() && *c >= 0.0)
+                        .unwrap_or(0.5),
+                },
+                gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+            },
+            double_sided: material.double_sided(),
+        }
+    }
+
+    /// Loads every texture the materials in `used` read, each image once per sampler and
+    /// encoding (sRGB for colours, linear for data), decoding them in parallel. Returns,
+    /// per glTF texture and encoding, its index in `scene.textures`. A missing or
     /// undecodable image gives a warning and no texture (the material factors alone are
     /// used); an image outside the folders the scene may read from is an error.
-    fn load_textures(&self, scene: &mut Scene) -> Result<Vec<Option<u32>>, Error> {
-        let used: std::collections::BTreeSet<usize> = self
-            .document
-            .materials()
-            .filter_map(|m| m.pbr_metallic_roughness().base_color_texture())
-            .filter(|info| info.tex_coord() == 0)
-            .map(|info| info.texture().index())
-            .collect();
-        let mut missing = Vec::new();
-        // Textures sharing an image and wrap modes share one decoded copy.
-        let mut loaded_images: std::collections::HashMap<(usize, Wrap, Wrap), Option<u32>> =
-            Default::default();
-        let wrap = |mode: gltf::texture::WrappingMode| match mode {
-            gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
-            gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
-            gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
-        };
-        let mut result = vec![None; self.document.textures().len()];
-        for texture in self
-            .document
-            .textures()
-            .filter(|t| used.contains(&t.index()))
-        {
-            let image = texture.source();
-            let sampler = texture.sampler();
-            let (wrap_s, wrap_t) = (wrap(sampler.wrap_s()), wrap(sampler.wrap_t()));
-            let key = (image.index(), wrap_s, wrap_t);
-            if let Some(&index) = loaded_images.get(&key) {
-                result[texture.index()] = index;
+    fn load_textures(
+        &self,
+        scene: &mut Scene,
+        used: &std::collections::BTreeSet<usize>,
+    ) -> Result<std::collections::HashMap<(usize, TexelEncoding), u32>, Error> {
+        use rayon::prelude::*;
+        use std::borrow::Cow;
+        let mut wanted: std::collections::BTreeSet<(usize, TexelEncoding)> = Default::default();
+        for material in self.document.materials() {
+            if !used.contains(&material.index().unwrap_or(usize::MAX)) {
                 continue;
             }
+            let pbr = material.pbr_metallic_roughness();
+            let srgb = TexelEncoding::Srgb8;
+            let linear = TexelEncoding::Linear8;
+            let textures = [
+                pbr.base_color_texture()
+                    .map(|i| (i.texture().index(), srgb)),
+                material
+                    .emissive_texture()
+                    .map(|i| (i.texture().index(), srgb)),
+                pbr.metallic_roughness_texture()
+                    .map(|i| (i.texture().index(), linear)),
+                material
+                    .occlusion_texture()
+                    .map(|t| (t.texture().index(), linear)),
+                material
+                    .normal_texture()
+                    .map(|t| (t.texture().index(), linear)),
+            ];
+            wanted.extend(textures.into_iter().flatten());
+        }
+        let mut missing = Vec::new();
+        let sampler_of = |sampler: gltf::texture::Sampler| {
+            let wrap = |mode: gltf::texture::WrappingMode| match mode {
+                gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+                gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+                gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+            };
+            Sampler {
+                wrap_s: wrap(sampler.wrap_s()),
+                wrap_t: wrap(sampler.wrap_t()),
+                filter: match sampler.mag_filter() {
+                    Some(gltf::texture::MagFilter::Nearest) => Filter::Nearest,
+                    _ => Filter::Linear,
+                },
+            }
+        };
+        // Textures sharing an image, sampler and encoding share one decoded copy.
+        type Key = (usize, Sampler, TexelEncoding);
+        let mut keys: Vec<Key> = Vec::new();
+        let mut key_of_texture: Vec<((usize, TexelEncoding), Key)> = Vec::new();
+        let mut pending: Vec<(Key, String, Cow<'_, [u8]>)> = Vec::new();
+        let mut undecodable: Vec<(String, String)> = Vec::new();
+        for &(texture_index, encoding) in &wanted {
+            let Some(texture) = self.document.textures().nth(texture_index) else {
+                continue;
+            };
+            let image = texture.source();
+            let key = (image.index(), sampler_of(texture.sampler()), encoding);
+            key_of_texture.push(((texture_index, encoding), key));
+            if keys.contains(&key) {
+                continue;
+            }
+            keys.push(key);
             let name = format!("image {}", image.index());
             let bytes = match image.source() {
                 gltf::image::Source::Uri { uri, .. } => {
@@ -470,46 +765,61 @@ impl<'p> Document<'p> {
                         MAX_IMAGE_FILE_BYTES,
                         Cap::Refuse,
                     ) {
-                        Ok(bytes) => Ok(bytes),
+                        Ok(bytes) => Cow::Owned(bytes),
                         Err(UriError::Missing) => {
                             missing.push(validate::truncate(uri).to_string());
-                            loaded_images.insert(key, None);
                             continue;
                         }
                         Err(UriError::Error(e @ Error::OutsideScene { .. })) => return Err(e),
-                        Err(UriError::Error(e)) => Err(e.to_string()),
-                        // Named once, below.
-                        Err(UriError::Message(m)) => Err(m),
+                        Err(UriError::Error(e)) => {
+                            undecodable.push((name, e.to_string()));
+                            continue;
+                        }
+                        Err(UriError::Message(m)) => {
+                            undecodable.push((name, m));
+                            continue;
+                        }
                     }
                 }
                 gltf::image::Source::View { view, .. } => {
                     // Views are checked against their buffers when the file is opened.
                     let buffer = &self.buffers[view.buffer().index()];
-                    Ok(buffer[view.offset()..view.offset() + view.length()].to_vec())
+                    Cow::Borrowed(&buffer[view.offset()..view.offset() + view.length()])
                 }
             };
-            let decoded = match bytes {
-                Ok(b) => Texture::decode_within(&b, &name, wrap_s, wrap_t, self.resources),
-                Err(m) => Err(TextureError::Undecodable(m)),
-            };
-            let index = match decoded {
+            match Texture::claim(&bytes, self.resources) {
+                Ok(()) => pending.push((key, name, bytes)),
+                Err(TextureError::TooLarge(message)) => {
+                    return Err(Error::scene(self.path, format!("{name}: {message}")));
+                }
+                Err(TextureError::Undecodable(message)) => undecodable.push((name, message)),
+            }
+        }
+        let decoded: Vec<(Key, String, Result<Texture, TextureError>)> = pending
+            .into_par_iter()
+            .map(|(key, name, bytes)| {
+                let texture = Texture::decode_claimed(&bytes, &name, key.1, key.2);
+                (key, name, texture)
+            })
+            .collect();
+        let mut index_of_key = std::collections::HashMap::new();
+        for (key, name, texture) in decoded {
+            match texture {
                 Ok(t) => {
                     scene.textures.push(t);
-                    Some(scene.textures.len() as u32 - 1)
+                    index_of_key.insert(key, scene.textures.len() as u32 - 1);
                 }
                 Err(TextureError::TooLarge(message)) => {
                     return Err(Error::scene(self.path, format!("{name}: {message}")));
                 }
-                Err(TextureError::Undecodable(message)) => {
-                    scene.warnings.push(format!(
-                        "{}: {name}: {message}; using the material factors",
-                        self.path.display()
-                    ));
-                    None
-                }
-            };
-            loaded_images.insert(key, index);
-            result[texture.index()] = index;
+                Err(TextureError::Undecodable(message)) => undecodable.push((name, message)),
+            }
+        }
+        for (name, message) in undecodable {
+            scene.warnings.push(format!(
+                "{}: {name}: {message}; using the material factors",
+                self.path.display()
+            ));
         }
         if !missing.is_empty() {
             missing.sort();
@@ -521,7 +831,10 @@ impl<'p> Document<'p> {
                 missing.join(", ")
             ));
         }
-        Ok(result)
+        Ok(key_of_texture
+            .into_iter()
+            .filter_map(|(texture, key)| Some((texture, *index_of_key.get(&key)?)))
+            .collect())
     }
 }
 

@@ -11,10 +11,12 @@ use json::validation::Checked;
 
 /// Extensions that change nothing the renderer must understand to draw the file right,
 /// or that it reads: a file that requires any other is refused (§3.12).
-pub(super) const SUPPORTED_EXTENSIONS: [&str; 3] = [
+pub(super) const SUPPORTED_EXTENSIONS: [&str; 5] = [
     "KHR_lights_punctual",
     "KHR_materials_ior",
     "KHR_materials_transmission",
+    "KHR_materials_emissive_strength",
+    "KHR_texture_transform",
 ];
 
 /// §4.4: a `.glb` container's header and chunks lie within the file (the crate's reader
