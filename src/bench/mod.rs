@@ -137,6 +137,24 @@ pub struct BenchOptions {
     pub random_rays: u32,
 }
 
+/// Lights a scene for the benchmarks. A scene without lights of its own gets a headlight
+/// at the eye from its loader, and no shadow ray from a surface the camera sees toward it
+/// is blocked: its shadow workload would trace only misses. Such a scene is lit instead
+/// as the headlight of earlier releases lit it, by a white directional light from the
+/// camera's side (toward `eye − target`), so that the shadow rays measured stay the same
+/// from release to release.
+pub fn use_bench_lights(scene: &mut crate::Scene) {
+    let headlight = crate::scene::gltf::headlight(&scene.camera);
+    if scene.lights.len() == 1 && scene.lights[0] == headlight {
+        scene.lights[0] = crate::scene::Light {
+            kind: crate::scene::LightKind::Directional {
+                direction: (scene.camera.eye - scene.camera.target).normalize(),
+            },
+            ..crate::scene::Light::default()
+        };
+    }
+}
+
 /// Peak resident set since the last [`reset_peak_rss`], from `/proc/self/status`.
 pub fn peak_rss_bytes() -> u64 {
     std::fs::read_to_string("/proc/self/status")

@@ -36,7 +36,8 @@ fn read<T: bytemuck::Pod>(path: &Path, size: usize) -> Vec<T> {
 fn exported_rays_and_hits_match_a_brute_force_trace() {
     let dir = TempDir::new("bench-export");
     // As `specula bench --export-rays DIR --width 48 --height 32 --rays 3000` does.
-    let scene = load_scene(DUCK);
+    let mut scene = load_scene(DUCK);
+    crate::bench::use_bench_lights(&mut scene);
     let options = RenderOptions {
         width: Some(48),
         height: Some(32),

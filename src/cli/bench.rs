@@ -144,7 +144,9 @@ pub(super) fn bench(args: BenchArgs) -> Result<()> {
     }
     let mut rows = Vec::new();
     for (name, path) in &scenes {
-        let scene = load_scene(Some(path), None, &args.allow_path, None)?;
+        let mut scene = load_scene(Some(path), None, &args.allow_path, None)?;
+        super::print_warnings(&scene);
+        specula::bench::use_bench_lights(&mut scene);
         let prepared = prepare(
             &scene,
             &RenderOptions {

@@ -203,6 +203,7 @@ fn range_words(range: Option<f32>) -> String {
 
 pub(super) fn info(path: &Path, preset: BvhPreset, allowed: &[PathBuf], json: bool) -> Result<()> {
     let scene = load_scene(Some(path), None, allowed, None)?;
+    super::print_warnings(&scene);
     let start = Instant::now();
     let prepared = prepare(
         &scene,

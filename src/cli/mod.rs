@@ -443,8 +443,13 @@ fn load_scene(
             Scene::load_with(path, &options)?
         }
     };
+    Ok(scene)
+}
+
+/// Shows what a loader rendered around. `render` shows it once the scene is prepared, so
+/// that a scene refused there gets its one line of error alone.
+fn print_warnings(scene: &Scene) {
     for warning in &scene.warnings {
         eprintln!("warning: {warning}");
     }
-    Ok(scene)
 }

@@ -74,6 +74,21 @@ pub(crate) struct RenderArgs {
     /// glTF camera index (into the file's `cameras`).
     #[arg(long)]
     camera: Option<usize>,
+    /// An equirectangular image around the scene (Radiance HDR, OpenEXR, PNG or JPEG),
+    /// seen by the rays that hit nothing; it replaces the scene's background.
+    #[arg(long, value_name = "FILE")]
+    environment: Option<PathBuf>,
+    /// Turns the --environment image about +Y, in degrees.
+    #[arg(
+        long,
+        value_name = "DEGREES",
+        requires = "environment",
+        allow_negative_numbers = true
+    )]
+    environment_rotation: Option<f32>,
+    /// Multiplies the --environment image's values.
+    #[arg(long, value_name = "FACTOR", requires = "environment")]
+    environment_intensity: Option<f32>,
     /// Let the scene read files from DIR too (textures, meshes, buffers, images); by
     /// default it reads only from its own folder. Repeatable.
     #[arg(long, value_name = "DIR")]
@@ -135,12 +150,19 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
     let start = Instant::now();
     let format = image_io::OutputFormat::for_path(&args.output, args.bit_depth)?;
     refuse_what_cannot_apply(&args, format)?;
-    let scene = load_scene(
+    let mut scene = load_scene(
         args.scene.as_deref(),
         args.camera,
         &args.allow_path,
         args.max_memory,
     )?;
+    if let Some(file) = &args.environment {
+        scene.set_environment(
+            file,
+            args.environment_rotation.unwrap_or(0.0),
+            args.environment_intensity.unwrap_or(1.0),
+        )?;
+    }
     let variants = variants(&args)?;
     let mut options = RenderOptions {
         width: args.width,
@@ -176,6 +198,7 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
         scene.render.srgb
     };
     if variants.len() > 1 {
+        super::print_warnings(&scene);
         return render_montage(
             &args,
             &scene,
@@ -189,6 +212,7 @@ pub(super) fn render(args: RenderArgs) -> Result<()> {
     let prepared = engine
         .prepare(&scene, &options)
         .map_err(about_scene(args.scene.as_deref()))?;
+    super::print_warnings(&scene);
     let built = Instant::now();
     // The prepared arrays are all the render reads: the loaded meshes go before the
     // upload, which holds the scene twice on a device in host memory.

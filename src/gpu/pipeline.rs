@@ -31,13 +31,15 @@ pub(super) fn specialization(scene: &PreparedScene) -> GpuSpecialization {
     // A glTF material whose metalness a texture varies may reflect where its factors
     // alone do not (a rough metal's texels may be smooth); a blended one is seen through.
     let varies_into_mirror = |m: &GpuMaterial| {
-        m.maps != NO_MAPS && {
-            let maps = &scene.material_maps[m.maps as usize];
-            let textured =
-                scene.texture_slots[(maps.first_slot + SLOT_METALLIC_ROUGHNESS) as usize].texture
-                    != NO_TEXTURE;
-            maps.pbr != 0 && (maps.transmission > 0.0 || (textured && maps.metallic > 0.0))
-        }
+        // The maps are read with `get`: the layout test uploads materials of arbitrary words.
+        let Some(maps) = scene.material_maps.get(m.maps as usize) else {
+            return false;
+        };
+        let textured = scene
+            .texture_slots
+            .get(maps.first_slot.wrapping_add(SLOT_METALLIC_ROUGHNESS) as usize)
+            .is_some_and(|slot| slot.texture != NO_TEXTURE);
+        maps.pbr != 0 && (maps.transmission > 0.0 || (textured && maps.metallic > 0.0))
     };
     let whitted = scene.frame.max_depth > 0
         && scene.materials.iter().any(|m| {

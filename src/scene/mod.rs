@@ -427,6 +427,41 @@ impl Scene {
         }
     }
 
+    /// Surrounds the scene with the equirectangular image in `file` (Radiance HDR,
+    /// OpenEXR, PNG or JPEG), turned `rotation_deg` about +Y and scaled by `intensity`:
+    /// what rays that hit nothing see, in place of the background colour.
+    pub fn set_environment(
+        &mut self,
+        file: &Path,
+        rotation_deg: f32,
+        intensity: f32,
+    ) -> Result<(), Error> {
+        if !(intensity.is_finite() && intensity >= 0.0 && rotation_deg.is_finite()) {
+            return Err(Error::scene(
+                file,
+                format!(
+                    "environment intensity {intensity} must be finite and not negative, its rotation {rotation_deg} finite"
+                ),
+            ));
+        }
+        let bytes = read_regular_file(file, MAX_IMAGE_FILE_BYTES)?;
+        let sampler = Sampler {
+            wrap_s: Wrap::Repeat,
+            wrap_t: Wrap::ClampToEdge,
+            filter: Filter::Linear,
+        };
+        let name = file.display().to_string();
+        let texture = Texture::decode(&bytes, &name, sampler, TexelEncoding::Rgbe)
+            .map_err(|m| Error::scene(file, m))?;
+        self.textures.push(texture);
+        self.render.environment = Some(Environment {
+            texture: self.textures.len() as u32 - 1,
+            rotation_deg,
+            intensity,
+        });
+        Ok(())
+    }
+
     /// Number of texels over all textures.
     pub fn texel_count(&self) -> u64 {
         self.textures

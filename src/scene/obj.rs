@@ -30,6 +30,9 @@ use super::resources::{
 use super::{LoadOptions, Material, Mesh, Sampler, Scene, TexelEncoding, Texture, TextureRef};
 use crate::error::Error;
 
+/// A material library as tobj reads it: the materials, and their indices by name.
+type MaterialLibrary = (Vec<tobj::Material>, HashMap<String, usize>);
+
 /// Largest MTL file read: far beyond any material library a tool writes.
 const MAX_MTL_BYTES: u64 = 64 << 20;
 
@@ -95,7 +98,6 @@ fn meshes(
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..tobj::LoadOptions::default()
     };
     // tobj fills a polyline (`l`) of three or more points as a polygon; lines are not
     // drawn, so they are blanked out first (keeping the other lines where they were).
@@ -435,10 +437,7 @@ impl Libraries<'_> {
     }
 
     /// The materials of the library `file`, or `None`, with a warning, when it is missing.
-    fn read_one(
-        &self,
-        file: &str,
-    ) -> Result<Option<(Vec<tobj::Material>, HashMap<String, usize>)>, Error> {
+    fn read_one(&self, file: &str) -> Result<Option<MaterialLibrary>, Error> {
         let path = self.folder.join(file);
         if is_missing(&path) {
             self.missing.set(true);
@@ -660,7 +659,7 @@ fn check_mtl(text: &str) -> Result<String, String> {
             "Ns" | "Ni" | "d" | "Tr" if !is_number(first) => {
                 return Err(at(format!("{key} needs a number")));
             }
-            "illum" if !first.is_some_and(|w| w.parse::<u8>().is_ok()) => {
+            "illum" if first.is_none_or(|w| w.parse::<u8>().is_err()) => {
                 return Err(at("illum needs a whole number from 0 to 10".into()));
             }
             "newmtl" if first.is_none() => return Err(at("newmtl needs a name".into())),

@@ -11,9 +11,9 @@ use toml::Spanned;
 use super::LoadOptions;
 use super::resources::{BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, Resources, read_text_file};
 use super::{
-    AreaShape, Camera, Light, LightKind, Material, MaterialMaps, Mesh, Plane, Projection,
-    RenderSettings, Sampler, Scene, ShadingMode, SpecularModel, Sphere, Spot, TexelEncoding,
-    Texture, TextureRef,
+    AreaShape, Camera, Environment, Filter, Light, LightKind, Material, MaterialMaps, Mesh, Plane,
+    Projection, RenderSettings, Sampler, Scene, ShadingMode, SpecularModel, Sphere, Spot,
+    TexelEncoding, Texture, TextureRef, Wrap,
 };
 use crate::error::Error;
 
@@ -127,6 +127,37 @@ impl<'de> Deserialize<'de> for Rgb {
     }
 }
 
+/// `background = [r, g, b]`, a colour, or `background = "sky.hdr"`, an equirectangular
+/// image around the scene.
+#[derive(Clone, Debug)]
+enum Background {
+    Color(Rgb),
+    Image(String),
+}
+
+impl<'de> Deserialize<'de> for Background {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Background;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a colour [r, g, b] or the file name of an image")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Background, E> {
+                Ok(Background::Image(v.to_string()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> Result<Background, A::Error> {
+                let rgb = Rgb::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))?;
+                Ok(Background::Color(rgb))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
 /// `scale = 2.0` or `scale = [sx, sy, sz]`.
 #[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(untagged)]
@@ -188,6 +219,11 @@ struct CameraEntry {
     /// Half the image plane's height for an orthographic camera.
     #[serde(default = "default_half_height")]
     half_height: f32,
+    /// Distance along the view axis where camera rays start.
+    #[serde(default)]
+    near: f32,
+    /// Distance along the view axis where camera rays end; none for no end.
+    far: Option<f32>,
     width: Option<u32>,
     height: Option<u32>,
 }
@@ -214,7 +250,11 @@ struct RenderEntry {
     shading: Option<ShadingMode>,
     specular_model: Option<SpecularModel>,
     global_ambient: Option<Rgb>,
-    background: Option<Rgb>,
+    background: Option<Background>,
+    /// Turns a background image about +Y, in degrees.
+    background_rotation: Option<f32>,
+    /// Multiplies a background image's values.
+    background_intensity: Option<f32>,
     shadows: Option<bool>,
     srgb: Option<bool>,
     max_depth: Option<u32>,
@@ -410,17 +450,50 @@ impl SceneFile {
 
         let defaults = RenderSettings::default();
         let r = self.render;
+        let (background, environment) = match &r.background {
+            None => (defaults.background, None),
+            Some(Background::Color(c)) => {
+                if r.background_rotation.is_some() || r.background_intensity.is_some() {
+                    return Err(fail(
+                        "render: background_rotation and background_intensity belong to a background image"
+                            .into(),
+                    ));
+                }
+                (c.0, None)
+            }
+            Some(Background::Image(file)) => {
+                let sampler = Sampler {
+                    wrap_s: Wrap::Repeat,
+                    wrap_t: Wrap::ClampToEdge,
+                    filter: Filter::Linear,
+                };
+                let texture = Texture::load(
+                    source,
+                    &base.join(file),
+                    resources,
+                    sampler,
+                    TexelEncoding::Rgbe,
+                )?;
+                scene.textures.push(texture);
+                let environment = Environment {
+                    texture: scene.textures.len() as u32 - 1,
+                    rotation_deg: r.background_rotation.unwrap_or(0.0),
+                    intensity: r.background_intensity.unwrap_or(1.0),
+                };
+                (defaults.background, Some(environment))
+            }
+        };
         scene.render = RenderSettings {
             shading: r.shading.unwrap_or(defaults.shading),
             specular_model: r.specular_model.unwrap_or(defaults.specular_model),
             global_ambient: r.global_ambient.map_or(defaults.global_ambient, |c| c.0),
-            background: r.background.map_or(defaults.background, |c| c.0),
+            background,
             shadows: r.shadows.unwrap_or(defaults.shadows),
             srgb: r.srgb.unwrap_or(defaults.srgb),
             max_depth: r.max_depth.unwrap_or(defaults.max_depth),
             local_viewer: r.local_viewer.unwrap_or(defaults.local_viewer),
             two_side: r.two_side.unwrap_or(defaults.two_side),
-            environment: None,
+            environment,
         };
 
         let mut material_index = HashMap::new();
@@ -599,7 +672,8 @@ impl SceneFile {
                             half_height: c.half_height,
                         },
                     },
-                    ..Camera::default()
+                    near: c.near,
+                    far: c.far.unwrap_or(f32::INFINITY),
                 };
                 scene.width = c.width.unwrap_or(scene.width);
                 scene.height = c.height.unwrap_or(scene.height);

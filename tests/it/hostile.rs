@@ -646,7 +646,11 @@ fn copies_the_builders_cannot_separate_render_as_one_copy() {
 #[test]
 fn errors_name_the_scene_show_sizes_in_their_units_and_do_not_echo_whole_inputs() {
     let dir = TempDir::new("hostile-messages");
-    dir.write("huge.toml", "[camera]\nwidth = 200000\nheight = 200000\n");
+    // Lit, so that no warning precedes the error.
+    dir.write(
+        "huge.toml",
+        "[camera]\nwidth = 200000\nheight = 200000\n[[light]]\nposition = [0.0, 0.0, 1.0, 0.0]\n",
+    );
     let (status, stderr) = run(dir.path(), &["render", "huge.toml", "--backend", "cpu"]);
     assert_one_line_error(
         "a huge size",

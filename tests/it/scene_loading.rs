@@ -632,3 +632,62 @@ fn camera(index: usize) -> specula::scene::LoadOptions {
         ..Default::default()
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Environments.
+
+#[test]
+fn a_background_image_is_seen_where_rays_hit_nothing() {
+    // A sky whose columns are red, green, blue and white from u = 0: an orthographic
+    // camera looking down −z reads it at u = 0.5, half-way between the centres of the
+    // green and blue columns (bilinear: their mean); the same image turned 90° about +y
+    // shows u = 0.25 there, between red and green, and the intensity scales it.
+    let dir = crate::common::TempDir::new("environment");
+    let sky = image::Rgb32FImage::from_fn(4, 2, |x, _| {
+        image::Rgb(
+            [
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+            ][x as usize],
+        )
+    });
+    sky.save(dir.path().join("sky.hdr")).unwrap();
+    let scene_text = |extra: &str| {
+        format!(
+            "[camera]\nprojection = \"orthographic\"\nwidth = 8\nheight = 8\n\
+             [render]\nbackground = \"sky.hdr\"\n{extra}\n\
+             [[light]]\nposition = [0.0, 0.0, 1.0, 0.0]\n"
+        )
+    };
+    let centre = |extra: &str| {
+        dir.write("scene.toml", scene_text(extra));
+        let scene = specula::Scene::load(&dir.path().join("scene.toml")).unwrap();
+        let prepared = specula::prepare(&scene, &RenderOptions::default()).unwrap();
+        crate::common::cpu_render(&prepared, &|_| {}).0.pixel(4, 4)
+    };
+    // RGBE keeps 1.0 as (255 + 0.5) / 256 · 2^0 ≈ 0.998; the bilinear filter between
+    // the two rows of one column changes nothing.
+    let near = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 0.01;
+    let ahead = centre("");
+    assert!(near(ahead, Vec3::new(0.0, 0.5, 0.5)), "{ahead}");
+    let turned = centre("background_rotation = 90.0\nbackground_intensity = 2.0");
+    assert!(near(turned, Vec3::new(1.0, 1.0, 0.0)), "{turned}");
+    dir.write(
+        "colour.toml",
+        "[render]\nbackground = [0.1, 0.2, 0.3]\nbackground_rotation = 10.0\n",
+    );
+    let refused = specula::Scene::load(&dir.path().join("colour.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        refused.contains("belong to a background image"),
+        "{refused}"
+    );
+    dir.write("missing.toml", "[render]\nbackground = \"nowhere.hdr\"\n");
+    let missing = specula::Scene::load(&dir.path().join("missing.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(missing.contains("nowhere.hdr"), "{missing}");
+}

@@ -354,11 +354,49 @@ fn the_headlight_lights_what_the_eye_sees_inside_an_enclosure() {
         .lights
         .push(crate::scene::gltf::headlight(&scene.camera));
     let lit = render(&scene).pixel(16, 16);
-    // Diffuse 0.8 of a white light head on, nothing ambient.
-    assert!(near(lit, Vec3::splat(0.8), 1e-3), "{lit}");
+    // Diffuse 0.8 of a white light nearly head on (the pixel's centre is half a pixel
+    // off the axis), nothing ambient.
+    assert!(near(lit, Vec3::splat(0.8), 5e-3), "{lit}");
     scene.lights[0] = Light {
         kind: LightKind::Directional { direction: Vec3::Z },
         ..Light::default()
     };
     assert_eq!(render(&scene).pixel(16, 16), Vec3::ZERO);
+}
+
+#[test]
+fn rays_that_hit_nothing_see_the_environment_in_their_direction() {
+    // Four texels around the horizon, read nearest: a camera ray along −z reads u = 0.5,
+    // the third texel; turned 90° the image brings the second one there. A mirror facing
+    // the camera sends rays back along +z, to u = 0 (the first texel).
+    let mut scene = dark_scene();
+    let texels = [0xff00_00ff, 0xff00_ff00, 0xffff_0000, 0xffff_ffff];
+    scene.textures.push(Texture {
+        name: "sky".into(),
+        width: 4,
+        height: 1,
+        texels: texels.to_vec(),
+        encoding: TexelEncoding::Linear8,
+        wrap_s: Wrap::Repeat,
+        wrap_t: Wrap::ClampToEdge,
+        filter: Filter::Nearest,
+    });
+    scene.render.environment = Some(crate::scene::Environment {
+        texture: 0,
+        rotation_deg: 0.0,
+        intensity: 2.0,
+    });
+    let centre = |scene: &Scene| render(scene).pixel(16, 16);
+    assert_eq!(centre(&scene), Vec3::new(0.0, 0.0, 2.0));
+    scene.render.environment.as_mut().unwrap().rotation_deg = 90.0;
+    assert_eq!(centre(&scene), Vec3::new(0.0, 2.0, 0.0));
+    scene.render.environment.as_mut().unwrap().rotation_deg = 0.0;
+    scene.materials.push(Material {
+        ambient: Vec3::ZERO,
+        diffuse: Vec3::ZERO,
+        reflectivity: Vec3::ONE,
+        ..Material::default()
+    });
+    scene.meshes.push(quad(0.0, 1));
+    assert_eq!(centre(&scene), Vec3::new(2.0, 0.0, 0.0));
 }

@@ -57,7 +57,7 @@ fn texels_decode_as_their_encoding_says() {
     assert!((srgb.w - 128.0 / 255.0).abs() < 1e-7, "alpha is linear");
     // RGBE: mantissa 128 with exponent byte 129 is (128 + 0.5) / 256 · 2 = 1.00390625.
     let rgbe = crate::cpu::texture::decode_texel(129 << 24 | 128, TEXEL_RGBE);
-    assert_eq!(rgbe.x, 1.003_906_25);
+    assert_eq!(rgbe.x, 1.0 + 1.0 / 256.0);
     assert_eq!(
         (rgbe.y, rgbe.z, rgbe.w),
         (0.5 / 256.0 * 2.0, 0.5 / 256.0 * 2.0, 1.0)

@@ -68,6 +68,9 @@ fn load_functions_read_back(renderer: &mut Renderer) {
     fill(&mut p.planes, &mut word);
     fill(&mut p.textures, &mut word);
     fill(&mut p.texels, &mut word);
+    fill(&mut p.material_maps, &mut word);
+    fill(&mut p.texture_slots, &mut word);
+    fill(&mut p.vertex_attributes, &mut word);
     let bindings: Vec<Binding> = Binding::ALL
         .iter()
         .copied()
@@ -75,7 +78,7 @@ fn load_functions_read_back(renderer: &mut Renderer) {
         .collect();
     assert_eq!(
         bindings.len(),
-        11,
+        14,
         "a texel binding this test does not fill"
     );
     let texels = renderer.context().texel_buffers;

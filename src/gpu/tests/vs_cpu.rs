@@ -461,6 +461,16 @@ fn reflection_and_refraction() {
             ..RenderOptions::default()
         },
     );
+    // A high dynamic range sky seen past the glass and in the mirror.
+    let dir = tempfile::tempdir().unwrap();
+    let sky = image::Rgb32FImage::from_fn(64, 32, |x, y| {
+        image::Rgb([x as f32 / 16.0, y as f32 / 32.0, 0.5 + ((x + y) % 7) as f32])
+    });
+    let path = dir.path().join("sky.hdr");
+    sky.save(&path).unwrap();
+    let mut scene = glass_scene(true, 1.5);
+    scene.set_environment(&path, 30.0, 1.5).unwrap();
+    check("glass under a sky", &scene, RenderOptions::default());
 }
 
 #[test]
