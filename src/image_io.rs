@@ -253,6 +253,9 @@ pub fn write_png_samples(
     {
         let mut encoder = png::Encoder::new(&mut bytes, width, height);
         encoder.set_color(png::ColorType::Rgb);
+        // fdeflate's PNG-tuned compression: several times faster than the default for
+        // files a few percent larger.
+        encoder.set_compression(png::Compression::Fast);
         encoder.set_depth(if bit_depth == 16 {
             png::BitDepth::Sixteen
         } else {

@@ -32,39 +32,39 @@ pub struct TileInfo {
     pub backend: String,
 }
 
-/// 64-bit FNV-1a.
-fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
-    bytes.iter().fold(hash, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-/// The hash recorded as [`TileInfo::scene_hash`].
+/// The hash recorded as [`TileInfo::scene_hash`]: XXH3 (64 bits) over every array the
+/// renderers read, each preceded by its length.
 pub fn scene_hash(scene: &PreparedScene) -> String {
-    let mut h = 0xcbf2_9ce4_8422_2325;
-    let arrays: [&[u8]; 16] = [
-        bytemuck::bytes_of(&scene.frame),
-        bytemuck::cast_slice(&scene.nodes),
-        bytemuck::cast_slice(&scene.triangles),
-        bytemuck::cast_slice(&scene.triangle_indices),
-        bytemuck::cast_slice(&scene.vertices),
-        bytemuck::cast_slice(&scene.vertex_materials),
-        bytemuck::cast_slice(&scene.materials),
-        bytemuck::cast_slice(&scene.lights),
-        bytemuck::cast_slice(&scene.spheres),
-        bytemuck::cast_slice(&scene.planes),
-        bytemuck::cast_slice(&scene.textures),
-        bytemuck::cast_slice(&scene.texels),
-        bytemuck::cast_slice(&scene.material_maps),
-        bytemuck::cast_slice(&scene.texture_slots),
-        bytemuck::cast_slice(&scene.vertex_attributes),
-        scene.bvh_preset.name().as_bytes(),
-    ];
-    for bytes in arrays {
-        h = fnv1a(h, &(bytes.len() as u64).to_le_bytes());
-        h = fnv1a(h, bytes);
-    }
-    format!("{h:016x}")
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
+    let mut add = |parts: &[&[u8]]| {
+        let len: usize = parts.iter().map(|p| p.len()).sum();
+        h.update(&(len as u64).to_le_bytes());
+        for part in parts {
+            h.update(part);
+        }
+    };
+    let texels: Vec<&[u8]> = scene
+        .texels
+        .iter()
+        .map(|t| bytemuck::cast_slice(t))
+        .collect();
+    add(&[bytemuck::bytes_of(&scene.frame)]);
+    add(&[bytemuck::cast_slice(&scene.nodes)]);
+    add(&[bytemuck::cast_slice(&scene.triangles)]);
+    add(&[bytemuck::cast_slice(&scene.triangle_indices)]);
+    add(&[bytemuck::cast_slice(&scene.vertices)]);
+    add(&[bytemuck::cast_slice(&scene.vertex_materials)]);
+    add(&[bytemuck::cast_slice(&scene.materials)]);
+    add(&[bytemuck::cast_slice(&scene.lights)]);
+    add(&[bytemuck::cast_slice(&scene.spheres)]);
+    add(&[bytemuck::cast_slice(&scene.planes)]);
+    add(&[bytemuck::cast_slice(&scene.textures)]);
+    add(&texels);
+    add(&[bytemuck::cast_slice(&scene.material_maps)]);
+    add(&[bytemuck::cast_slice(&scene.texture_slots)]);
+    add(&[bytemuck::cast_slice(&scene.vertex_attributes)]);
+    add(&[scene.bvh_preset.name().as_bytes()]);
+    format!("{:016x}", h.digest())
 }
 
 /// Writes `image` as an 8- or 16-bit PNG with `info` in its metadata, atomically.

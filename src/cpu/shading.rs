@@ -318,9 +318,10 @@ pub fn sample_slot(
         return None;
     }
     let uv = crate::cpu::texture::slot_uv(slot, attributes.uv0, attributes.uv1);
+    let texture = slot.texture as usize;
     Some(crate::cpu::texture::sample(
-        &scene.textures[slot.texture as usize],
-        &scene.texels,
+        &scene.textures[texture],
+        &scene.texels[texture],
         uv,
     ))
 }
@@ -432,8 +433,9 @@ pub fn background(scene: &PreparedScene, d: Vec3) -> Vec3 {
         return Vec3::from(frame.background);
     }
     let uv = crate::cpu::texture::environment_uv(d, frame.environment_sin, frame.environment_cos);
-    let texture = &scene.textures[frame.environment as usize];
-    crate::cpu::texture::sample(texture, &scene.texels, uv).truncate() * frame.environment_intensity
+    let texture = frame.environment as usize;
+    crate::cpu::texture::sample(&scene.textures[texture], &scene.texels[texture], uv).truncate()
+        * frame.environment_intensity
 }
 
 /// Unit direction from `p` to the viewer, for a point not on a primary ray: toward the

@@ -59,29 +59,31 @@ pub fn decode_texel(word: u32, encoding: u32) -> Vec4 {
     decode_scene_texel(word, encoding)
 }
 
+/// Texel `(i, j)` of a texture whose texels are `texels` (the GPU finds them at
+/// `first_texel` in one buffer of all textures).
 fn texel_at(texture: &GpuTexture, texels: &[u32], i: i32, j: i32) -> Vec4 {
     let w = texture.width as i32;
     let i = wrap_index(i, w, texture.wrap_s);
     let j = wrap_index(j, texture.height as i32, texture.wrap_t);
-    decode_texel(
-        texels[(texture.first_texel + (j * w + i) as u32) as usize],
-        texture.encoding,
-    )
+    decode_texel(texels[(j * w + i) as usize], texture.encoding)
 }
 
-/// The texture's linear RGBA at `uv`: the texel under it (nearest), or bilinearly
+/// The linear RGBA at `uv` of the texture whose texels are `texels`: the texel under it (nearest), or bilinearly
 /// filtered between the four nearest texel centres (texel `(i, j)` has its centre at
 /// `((i + 0.5) / width, (j + 0.5) / height)`), each texel decoded before filtering.
 pub fn sample(texture: &GpuTexture, texels: &[u32], uv: Vec2) -> Vec4 {
     let x = wrap_coordinate(uv.x, texture.wrap_s) * texture.width as f32;
     let y = wrap_coordinate(uv.y, texture.wrap_t) * texture.height as f32;
+    // x and y lie in [-0.5, 2·side]: above −1, where truncating `c + 1` and taking 1 away
+    // is `floor(c)`, without the library call `f32::floor` is on x86-64's baseline.
+    let floor = |c: f32| ((c + 1.0) as i32 - 1) as f32;
     if texture.filter_mode == FILTER_NEAREST {
-        return texel_at(texture, texels, x.floor() as i32, y.floor() as i32);
+        return texel_at(texture, texels, floor(x) as i32, floor(y) as i32);
     }
     let x = x - 0.5;
     let y = y - 0.5;
-    let x0 = x.floor();
-    let y0 = y.floor();
+    let x0 = floor(x);
+    let y0 = floor(y);
     let fx = x - x0;
     let fy = y - y0;
     let (x0, y0) = (x0 as i32, y0 as i32);

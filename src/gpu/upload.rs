@@ -24,6 +24,8 @@ pub(super) enum Bytes<'a> {
     Gathered(&'a [GpuTriangle], &'a [u32]),
     /// The slice, then zeros to this many bytes in all.
     Padded(&'a [u8], usize),
+    /// Every texture's texels, one after another, copied from the scene's own.
+    Texels(&'a [std::sync::Arc<[u32]>]),
 }
 
 impl Bytes<'_> {
@@ -32,6 +34,7 @@ impl Bytes<'_> {
             Bytes::Slice(bytes) => bytes.len(),
             Bytes::Gathered(_, slots) => slots.len() * size_of::<GpuTriangle>(),
             Bytes::Padded(bytes, len) => bytes.len().max(*len),
+            Bytes::Texels(textures) => textures.iter().map(|t| t.len() * 4).sum(),
         }
     }
 
@@ -53,6 +56,14 @@ impl Bytes<'_> {
                 let (head, tail) = out.split_at_mut(bytes.len());
                 head.copy_from_slice(bytes);
                 tail.fill(0);
+            }
+            Bytes::Texels(textures) => {
+                let mut rest = out;
+                for texels in textures.iter() {
+                    let (head, tail) = rest.split_at_mut(texels.len() * 4);
+                    head.copy_from_slice(bytemuck::cast_slice(texels));
+                    rest = tail;
+                }
             }
         }
     }
@@ -103,7 +114,11 @@ pub(super) fn scene_arrays(scene: &PreparedScene) -> [SceneArray<'_>; 14] {
         SceneArray::new(Binding::Spheres, &scene.spheres),
         SceneArray::new(Binding::Planes, &scene.planes),
         SceneArray::new(Binding::Textures, &scene.textures),
-        SceneArray::new(Binding::Texels, &scene.texels),
+        SceneArray {
+            binding: Binding::Texels,
+            bytes: Bytes::Texels(&scene.texels),
+            element_bytes: size_of::<u32>(),
+        },
         SceneArray::new(Binding::MaterialMaps, &scene.material_maps),
         SceneArray::new(Binding::TextureSlots, &scene.texture_slots),
         SceneArray::new(Binding::VertexAttributes, &scene.vertex_attributes),

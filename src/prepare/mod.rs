@@ -44,8 +44,9 @@ pub struct PreparedScene {
     pub(crate) spheres: Vec<GpuSphere>,
     pub(crate) planes: Vec<GpuPlane>,
     pub(crate) textures: Vec<GpuTexture>,
-    /// Every texture's texels, a word each in its texture's encoding.
-    pub(crate) texels: Vec<u32>,
+    /// Each texture's texels, a word each in its texture's encoding, shared with the
+    /// scene's textures; the GPU uploads them one after another (`GpuTexture::first_texel`).
+    pub(crate) texels: Vec<std::sync::Arc<[u32]>>,
     /// For the materials with maps (`GpuMaterial::maps`).
     pub(crate) material_maps: Vec<GpuMaterialMaps>,
     pub(crate) texture_slots: Vec<GpuTextureSlot>,
@@ -322,11 +323,7 @@ pub fn prepare(scene: &Scene, options: &RenderOptions) -> Result<PreparedScene, 
             })
             .collect(),
         textures: gpu_textures(scene),
-        texels: scene
-            .textures
-            .iter()
-            .flat_map(|t| t.texels.iter().copied())
-            .collect(),
+        texels: scene.textures.iter().map(|t| t.texels.clone()).collect(),
         bvh_depth: flat.depth,
         bvh_build_time,
         wide_build_time,

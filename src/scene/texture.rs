@@ -2,6 +2,7 @@
 //! calls for, decoded to linear RGBA where a renderer samples them.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use glam::Vec4;
 
@@ -49,12 +50,13 @@ pub enum TexelEncoding {
 
 /// A texture, row-major from the top-left texel (the glTF UV convention: v = 0 is the
 /// top row). Each texel is 32 bits, R in the lowest byte, in the texture's `encoding`.
+/// The texels are shared, not copied, with the scene prepared for rendering.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     pub name: String,
     pub width: u32,
     pub height: u32,
-    pub texels: Vec<u32>,
+    pub texels: Arc<[u32]>,
     pub encoding: TexelEncoding,
     pub wrap_s: Wrap,
     pub wrap_t: Wrap,
@@ -182,19 +184,30 @@ impl Texture {
             image.color(),
             image::ColorType::Rgb32F | image::ColorType::Rgba32F
         );
-        let (encoding, texels) = if floating {
-            let rgb = image.into_rgb32f();
-            let texels = rgb.pixels().map(|p| rgbe_encode(p.0)).collect();
-            (TexelEncoding::Rgbe, texels)
-        } else {
-            let rgba = image.into_rgba8();
-            let texels = rgba.pixels().map(|p| u32::from_le_bytes(p.0)).collect();
-            let encoding = if encoding == TexelEncoding::Rgbe {
-                TexelEncoding::Srgb8
-            } else {
-                encoding
-            };
-            (encoding, texels)
+        let encoding = match (floating, encoding) {
+            (true, _) => TexelEncoding::Rgbe,
+            (false, TexelEncoding::Rgbe) => TexelEncoding::Srgb8,
+            (false, encoding) => encoding,
+        };
+        // Straight into 32-bit texels, without an RGBA copy of an RGB image between.
+        let texels: Arc<[u32]> = match image {
+            image::DynamicImage::ImageRgb8(rgb) => rgb
+                .pixels()
+                .map(|p| u32::from_le_bytes([p[0], p[1], p[2], 255]))
+                .collect(),
+            image::DynamicImage::ImageRgba8(rgba) => {
+                rgba.pixels().map(|p| u32::from_le_bytes(p.0)).collect()
+            }
+            image if floating => image
+                .into_rgb32f()
+                .pixels()
+                .map(|p| rgbe_encode(p.0))
+                .collect(),
+            image => image
+                .into_rgba8()
+                .pixels()
+                .map(|p| u32::from_le_bytes(p.0))
+                .collect(),
         };
         Ok(Texture {
             name: name.to_string(),
@@ -236,16 +249,21 @@ pub fn rgbe_encode(rgb: [f32; 3]) -> u32 {
     m[0] | (m[1] << 8) | (m[2] << 16) | (((e + 128) as u32) << 24)
 }
 
-/// One 32-bit texel as linear RGBA. Mirrors `decode_texel` in `shaders/texture.glsl`.
+/// [`srgb_to_linear`] of every 8-bit value `k / 255`.
+static SRGB8_TO_LINEAR: std::sync::LazyLock<[f32; 256]> =
+    std::sync::LazyLock::new(|| std::array::from_fn(|k| srgb_to_linear(k as f32 / 255.0)));
+
+/// One 32-bit texel as linear RGBA. Mirrors `decode_texel` in `shaders/texture.glsl`
+/// (which computes the sRGB curve where this looks it up: the two may differ by an ulp
+/// of `pow`).
 pub fn decode_texel(word: u32, encoding: TexelEncoding) -> Vec4 {
     let byte = |k: u32| ((word >> (8 * k)) & 0xff) as f32;
     match encoding {
-        TexelEncoding::Srgb8 => Vec4::new(
-            srgb_to_linear(byte(0) / 255.0),
-            srgb_to_linear(byte(1) / 255.0),
-            srgb_to_linear(byte(2) / 255.0),
-            byte(3) / 255.0,
-        ),
+        TexelEncoding::Srgb8 => {
+            let lut = &*SRGB8_TO_LINEAR;
+            let srgb = |k: u32| lut[((word >> (8 * k)) & 0xff) as usize];
+            Vec4::new(srgb(0), srgb(1), srgb(2), byte(3) / 255.0)
+        }
         TexelEncoding::Linear8 => Vec4::new(byte(0), byte(1), byte(2), byte(3)) * (1.0 / 255.0),
         TexelEncoding::Rgbe => {
             let e = word >> 24;

@@ -21,7 +21,7 @@ fn good_scene() -> Scene {
         name: "checker".into(),
         width: 2,
         height: 2,
-        texels: vec![u32::MAX, 0xff00_0000, 0xff00_0000, u32::MAX],
+        texels: vec![u32::MAX, 0xff00_0000, 0xff00_0000, u32::MAX].into(),
         encoding: TexelEncoding::Srgb8,
         wrap_s: Wrap::Repeat,
         wrap_t: Wrap::Repeat,
@@ -108,7 +108,7 @@ fn bad_scenes() -> Vec<BadScene> {
         ),
         (
             "texels",
-            Box::new(|s| s.textures[0].texels.pop().map(drop).unwrap_or(())),
+            Box::new(|s| s.textures[0].texels = s.textures[0].texels[..3].into()),
             "3 texels for 2x2",
         ),
         (
@@ -135,11 +135,6 @@ fn bad_scenes() -> Vec<BadScene> {
             "NaN uv",
             Box::new(|s| s.meshes[0].uvs[2].x = f32::NAN),
             "uv 2 is not finite",
-        ),
-        (
-            "texel count",
-            Box::new(|s| s.textures[0].texels.truncate(3)),
-            "3 texels for 2x2",
         ),
         (
             "alpha",

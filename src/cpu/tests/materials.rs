@@ -41,7 +41,7 @@ fn two_texels(left: u32, right: u32, encoding: TexelEncoding) -> Texture {
         name: "two texels".into(),
         width: 2,
         height: 1,
-        texels: vec![left, right],
+        texels: vec![left, right].into(),
         encoding,
         wrap_s: Wrap::ClampToEdge,
         wrap_t: Wrap::ClampToEdge,
@@ -375,7 +375,7 @@ fn rays_that_hit_nothing_see_the_environment_in_their_direction() {
         name: "sky".into(),
         width: 4,
         height: 1,
-        texels: texels.to_vec(),
+        texels: texels.to_vec().into(),
         encoding: TexelEncoding::Linear8,
         wrap_s: Wrap::Repeat,
         wrap_t: Wrap::ClampToEdge,
@@ -399,4 +399,131 @@ fn rays_that_hit_nothing_see_the_environment_in_their_direction() {
     });
     scene.meshes.push(quad(0.0, 1));
     assert_eq!(centre(&scene), Vec3::new(2.0, 0.0, 0.0));
+}
+
+// ---------------------------------------------------------------------------------------
+// Khronos's conformance models, against what their own data says a correct render shows.
+
+/// Renders `aov` of a glTF sample at `size` × `size` on the CPU.
+fn sample_aov(scene: &Scene, size: u32, aov: Aov) -> crate::Image {
+    let options = RenderOptions {
+        width: Some(size),
+        height: Some(size),
+        ..RenderOptions::default()
+    };
+    crate::cpu::render_aov(&prepare(scene, &options).unwrap(), aov)
+}
+
+#[test]
+fn alpha_cutoffs_keep_the_share_of_the_quad_the_texture_covers() {
+    // Each cut-off quad shows the labels texture over u in [0.125, 0.675] and v in
+    // [0.05, 0.985]: the share of its pixels that survive is the share of those texels
+    // whose alpha reaches the cutoff (the oracle: the image's own alpha, counted), up to
+    // the perspective's slight foreshortening. The blended quad loses none.
+    let path = std::path::Path::new("tests/data/AlphaBlendModeTest/AlphaBlendModeTest.gltf");
+    let scene = Scene::load(path).unwrap();
+    let labels = image::open("tests/data/AlphaBlendModeTest/AlphaBlendLabels.png")
+        .unwrap()
+        .into_rgba8();
+    let (w, h) = labels.dimensions();
+    let texel_share = |cutoff: f32| {
+        let (mut kept, mut all) = (0u32, 0u32);
+        for y in (0.05 * h as f32) as u32..(0.985 * h as f32) as u32 {
+            for x in (0.125 * w as f32) as u32..(0.675 * w as f32) as u32 {
+                all += 1;
+                kept += u32::from(labels.get_pixel(x, y)[3] as f32 / 255.0 >= cutoff);
+            }
+        }
+        kept as f32 / all as f32
+    };
+    // Scene-order triangles of the mesh named `name`.
+    let triangles_of = |scene: &Scene, name: &str| {
+        let mut first = 0;
+        let mut range = None;
+        for mesh in &scene.meshes {
+            let n = mesh.indices.len() as u32;
+            if mesh.name == name {
+                range = Some(first..first + n);
+            }
+            first += n;
+        }
+        range.unwrap_or_else(|| panic!("no mesh {name}"))
+    };
+    let pixels_of = |scene: &Scene, name: &str| {
+        let range = triangles_of(scene, name);
+        let ids = sample_aov(scene, 768, Aov::Primitive);
+        ids.pixels
+            .iter()
+            .filter(|p| p.x == 1.0 && range.contains(&(p.y as u32)))
+            .count() as f32
+    };
+    for (mesh, material, cutoff) in [
+        ("TestCutoff25Mesh", "MatCutoff25", 0.25),
+        ("TestCutoffDefaultMesh", "MatCutoffDefault", 0.5),
+        ("TestCutoff75Mesh", "MatCutoff75", 0.75),
+    ] {
+        let mut opaque = scene.clone();
+        for m in &mut opaque.materials {
+            if m.name == material {
+                m.maps.alpha_mode = AlphaMode::Opaque;
+            }
+        }
+        let share = pixels_of(&scene, mesh) / pixels_of(&opaque, mesh);
+        let expected = texel_share(cutoff);
+        assert!(
+            (share - expected).abs() < 0.05,
+            "{mesh}: {share} of its pixels kept, {expected} of its texels reach {cutoff}"
+        );
+    }
+    let blend = pixels_of(&scene, "TestBlendMesh");
+    let mut opaque = scene.clone();
+    for m in &mut opaque.materials {
+        m.maps.alpha_mode = AlphaMode::Opaque;
+    }
+    assert_eq!(blend, pixels_of(&opaque, "TestBlendMesh"));
+}
+
+#[test]
+fn normal_tangent_test_bumps_lean_alike_in_both_columns() {
+    // Each pair of tiles maps one normal map through differently laid out texture
+    // coordinates (generated tangents here): both bumps rise toward the top of the
+    // tile, so the upper half of each sphere's normals leans up (+y), and a flipped
+    // bitangent would turn the right one down. The first pair's spheres are at these
+    // pixels of a 1024 × 1024 render of the file's framing camera.
+    let path = std::path::Path::new("tests/data/NormalTangentTest/NormalTangentTest.gltf");
+    let scene = Scene::load(path).unwrap();
+    let normals = sample_aov(&scene, 1024, Aov::Normal);
+    for (name, cx, cy) in [("left", 187, 227), ("right", 292, 230)] {
+        let mut lean = 0.0;
+        let mut count = 0.0;
+        for y in cy - 30..cy - 8 {
+            for x in cx - 20..cx + 20 {
+                lean += normals.pixel(x, y).y;
+                count += 1.0;
+            }
+        }
+        let lean = lean / count;
+        assert!(
+            lean > 0.1,
+            "{name} sphere: the upper half's mean normal y is {lean}"
+        );
+    }
+}
+
+#[test]
+fn texture_transform_test_shows_only_its_correct_tiles() {
+    // The top row's three tiles show "correct" images (green, blue and cyan with a
+    // tick) only where the offset is applied; without it, yellow "not supported"
+    // images. Yellow shows on the bottom row only in small markers.
+    let path = std::path::Path::new("tests/data/TextureTransformTest/TextureTransformTest.gltf");
+    let scene = Scene::load(path).unwrap();
+    let albedo = sample_aov(&scene, 256, Aov::Albedo);
+    let is = |p: &Vec3, f: fn(Vec3) -> bool| f(*p);
+    let yellow = |c: Vec3| c.x > 0.4 && c.y > 0.4 && c.z < 0.1;
+    let tick_green = |c: Vec3| c.y > 0.4 && c.x < 0.1 && c.z < 0.1;
+    let share = |f: fn(Vec3) -> bool| {
+        albedo.pixels.iter().filter(|p| is(p, f)).count() as f32 / albedo.pixels.len() as f32
+    };
+    assert!(share(yellow) < 0.01, "yellow: {}", share(yellow));
+    assert!(share(tick_green) > 0.02, "green: {}", share(tick_green));
 }

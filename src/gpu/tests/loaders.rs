@@ -67,7 +67,11 @@ fn load_functions_read_back(renderer: &mut Renderer) {
     fill(&mut p.spheres, &mut word);
     fill(&mut p.planes, &mut word);
     fill(&mut p.textures, &mut word);
-    fill(&mut p.texels, &mut word);
+    let mut texels = vec![0u32; 2];
+    fill(&mut texels, &mut word);
+    let mut more_texels = vec![0u32; 3];
+    fill(&mut more_texels, &mut word);
+    p.texels = vec![texels.into(), more_texels.into()];
     fill(&mut p.material_maps, &mut word);
     fill(&mut p.texture_slots, &mut word);
     fill(&mut p.vertex_attributes, &mut word);

@@ -537,15 +537,13 @@ impl<'p> Document<'p> {
                     material,
                     shading: None,
                 };
-                let flat = out.normals.is_empty();
-                if flat {
-                    // glTF 2.0 §3.7.2.1: without normals a primitive is flat shaded.
+                if out.normals.is_empty() {
+                    // glTF 2.0 §3.7.2.1: without normals a primitive has flat normals. Each
+                    // triangle gets its own vertices, which take its face normal; the
+                    // model is still evaluated per pixel.
                     super::unweld(&mut out);
                 }
                 super::finish_mesh(&mut out).map_err(|m| fail(format!("{what}: {m}")))?;
-                if flat {
-                    out.shading = Some(super::ShadingMode::Flat);
-                }
                 let maps = &scene.materials[material as usize].maps;
                 if let Some(normal_map) = maps.normal
                     && out.tangents.is_empty()
