@@ -371,8 +371,10 @@ GpuMaterial textured_terms(GpuMaterial material, Attributes attributes, out vec3
     vec4 base = sample_slot(maps, SLOT_BASE_COLOR, attributes, found);
     tint *= base.rgb;
     alpha *= maps.alpha * base.a;
+    vec4 mr = vec4(1.0);
+    bool has_mr = false;
     if (maps.pbr != 0u) {
-        vec4 mr = sample_slot(maps, SLOT_METALLIC_ROUGHNESS, attributes, found);
+        mr = sample_slot(maps, SLOT_METALLIC_ROUGHNESS, attributes, has_mr);
         pbr_terms(terms, maps.base_color * tint, maps.metallic * mr.b, maps.roughness * mr.g, maps.transmission);
     } else {
         terms.ambient *= tint;
@@ -382,7 +384,16 @@ GpuMaterial textured_terms(GpuMaterial material, Attributes attributes, out vec3
     if (found) {
         terms.emission *= emission.rgb;
     }
-    vec4 occlusion = sample_slot(maps, SLOT_OCCLUSION, attributes, found);
+    // One sample serves an occlusion packed into the metallic-roughness texture.
+    GpuTextureSlot occlusion_slot = load_texture_slot(maps.first_slot + SLOT_OCCLUSION);
+    GpuTextureSlot mr_slot = load_texture_slot(maps.first_slot + SLOT_METALLIC_ROUGHNESS);
+    bool packed = has_mr && occlusion_slot.texture == mr_slot.texture && occlusion_slot.tex_coord == mr_slot.tex_coord
+                && occlusion_slot.row_u == mr_slot.row_u && occlusion_slot.row_v == mr_slot.row_v;
+    vec4 occlusion = mr;
+    found = packed;
+    if (!packed) {
+        occlusion = sample_slot(maps, SLOT_OCCLUSION, attributes, found);
+    }
     if (found) {
         terms.ambient *= 1.0 + maps.occlusion_strength * (occlusion.r - 1.0);
     }

@@ -65,8 +65,17 @@ vec4 sample_texture(GpuTexture tex, vec2 uv) {
     float fy = y - y0;
     int ix = int(x0);
     int iy = int(y0);
-    vec4 top = texel_at(tex, ix, iy) * (1.0 - fx) + texel_at(tex, ix + 1, iy) * fx;
-    vec4 bottom = texel_at(tex, ix, iy + 1) * (1.0 - fx) + texel_at(tex, ix + 1, iy + 1) * fx;
+    // The footprint's two columns and two rows, each wrapped once.
+    int w = int(tex.width);
+    int h = int(tex.height);
+    int i0 = wrap_index(ix, w, tex.wrap_s);
+    int i1 = wrap_index(ix + 1, w, tex.wrap_s);
+    uint j0 = tex.first_texel + uint(wrap_index(iy, h, tex.wrap_t) * w);
+    uint j1 = tex.first_texel + uint(wrap_index(iy + 1, h, tex.wrap_t) * w);
+    vec4 top = decode_texel(load_texel(j0 + uint(i0)), tex.encoding) * (1.0 - fx)
+             + decode_texel(load_texel(j0 + uint(i1)), tex.encoding) * fx;
+    vec4 bottom = decode_texel(load_texel(j1 + uint(i0)), tex.encoding) * (1.0 - fx)
+                + decode_texel(load_texel(j1 + uint(i1)), tex.encoding) * fx;
     return top * (1.0 - fy) + bottom * fy;
 }
 

@@ -624,8 +624,10 @@ pub fn textured_terms(
     let base = sample_slot(scene, maps, SLOT_BASE_COLOR, attributes).unwrap_or(Vec4::ONE);
     tint *= base.truncate();
     coverage *= maps.alpha * base.w;
+    let mut metallic_roughness = None;
     if maps.pbr != 0 {
-        let mr = sample_slot(scene, maps, SLOT_METALLIC_ROUGHNESS, attributes).unwrap_or(Vec4::ONE);
+        metallic_roughness = sample_slot(scene, maps, SLOT_METALLIC_ROUGHNESS, attributes);
+        let mr = metallic_roughness.unwrap_or(Vec4::ONE);
         pbr_terms(
             &mut terms,
             Vec3::from(maps.base_color) * tint,
@@ -640,7 +642,14 @@ pub fn textured_terms(
     if let Some(emission) = sample_slot(scene, maps, SLOT_EMISSION, attributes) {
         terms.emission = (Vec3::from(terms.emission) * emission.truncate()).into();
     }
-    if let Some(occlusion) = sample_slot(scene, maps, SLOT_OCCLUSION, attributes) {
+    // Occlusion is often packed into the metallic-roughness texture's R (an "ORM"
+    // texture): one sample serves both.
+    let slot = |k: u32| &scene.texture_slots[(maps.first_slot + k) as usize];
+    let occlusion = match metallic_roughness {
+        Some(mr) if slot(SLOT_OCCLUSION) == slot(SLOT_METALLIC_ROUGHNESS) => Some(mr),
+        _ => sample_slot(scene, maps, SLOT_OCCLUSION, attributes),
+    };
+    if let Some(occlusion) = occlusion {
         let scale = 1.0 + maps.occlusion_strength * (occlusion.x - 1.0);
         terms.ambient = (Vec3::from(terms.ambient) * scale).into();
     }

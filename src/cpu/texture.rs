@@ -87,9 +87,19 @@ pub fn sample(texture: &GpuTexture, texels: &[u32], uv: Vec2) -> Vec4 {
     let fx = x - x0;
     let fy = y - y0;
     let (x0, y0) = (x0 as i32, y0 as i32);
-    let texel = |i: i32, j: i32| texel_at(texture, texels, i, j);
-    let top = texel(x0, y0) * (1.0 - fx) + texel(x0 + 1, y0) * fx;
-    let bottom = texel(x0, y0 + 1) * (1.0 - fx) + texel(x0 + 1, y0 + 1) * fx;
+    // The footprint's two columns and two rows, each wrapped once.
+    let (w, h) = (texture.width as i32, texture.height as i32);
+    let (i0, i1) = (
+        wrap_index(x0, w, texture.wrap_s),
+        wrap_index(x0 + 1, w, texture.wrap_s),
+    );
+    let (j0, j1) = (
+        wrap_index(y0, h, texture.wrap_t) * w,
+        wrap_index(y0 + 1, h, texture.wrap_t) * w,
+    );
+    let texel = |k: i32| decode_texel(texels[k as usize], texture.encoding);
+    let top = texel(j0 + i0) * (1.0 - fx) + texel(j0 + i1) * fx;
+    let bottom = texel(j1 + i0) * (1.0 - fx) + texel(j1 + i1) * fx;
     top * (1.0 - fy) + bottom * fy
 }
 
