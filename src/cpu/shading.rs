@@ -563,9 +563,8 @@ pub fn surface_at(
     }
 }
 
-/// The OpenGL terms of glTF's metallic-roughness model, as `scene::gltf::material_from_gltf`
-/// maps them, for a base colour, metalness and roughness (clamped to [0, 1]) and a
-/// transmission factor.
+/// The OpenGL terms of glTF's metallic-roughness model at a textured point
+/// ([`crate::scene::Pbr::terms`], the mapping the glTF loader applies to the factors).
 pub fn pbr_terms(
     terms: &mut GpuMaterial,
     base: Vec3,
@@ -573,20 +572,19 @@ pub fn pbr_terms(
     roughness: f32,
     transmission: f32,
 ) {
-    let metallic = metallic.clamp(0.0, 1.0);
-    let roughness = roughness.clamp(0.0, 1.0);
-    let alpha = roughness * roughness;
-    terms.shininess = if alpha > 0.0 {
-        (2.0 / (alpha * alpha) - 2.0).clamp(0.0, 128.0)
-    } else {
-        128.0
-    };
-    let smooth = 1.0 - roughness;
-    terms.ambient = base.into();
-    terms.diffuse = (base * (1.0 - metallic * smooth)).into();
-    terms.specular = (Vec3::splat(0.04).lerp(base, metallic) * smooth).into();
-    terms.reflectivity = (base * metallic * smooth).into();
-    terms.transparency = (base * transmission).into();
+    let pbr = crate::scene::Pbr {
+        base_color: base,
+        metallic,
+        roughness,
+        transmission,
+    }
+    .terms();
+    terms.ambient = pbr.ambient.into();
+    terms.diffuse = pbr.diffuse.into();
+    terms.specular = pbr.specular.into();
+    terms.shininess = pbr.shininess;
+    terms.reflectivity = pbr.reflectivity.into();
+    terms.transparency = pbr.transparency.into();
 }
 
 /// A blended surface's terms for the share `coverage` of it a ray sees: the rest is seen

@@ -130,6 +130,57 @@ pub struct Pbr {
     pub transmission: f32,
 }
 
+/// The OpenGL terms a set of metallic-roughness parameters maps onto ([`Pbr::terms`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PbrTerms {
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    pub shininess: f32,
+    pub reflectivity: Vec3,
+    pub transparency: Vec3,
+}
+
+impl Pbr {
+    /// The OpenGL terms of these parameters (metalness and roughness clamped to [0, 1]):
+    /// - `ambient = base`;
+    /// - `diffuse = base · (1 − metallic · (1 − roughness))`: a smooth metal has no
+    ///   diffuse lobe, and a rough one scatters its colour as broadly as a diffuse
+    ///   surface does;
+    /// - `specular = mix(0.04, base, metallic) · (1 − roughness)`: the Fresnel
+    ///   reflectance at normal incidence, fading as the highlight spreads into the
+    ///   diffuse term;
+    /// - `shininess = clamp(2 / α² − 2, 0, 128)` with `α = roughness²`, the Phong
+    ///   exponent whose lobe matches a Beckmann distribution of that roughness (Walter
+    ///   et al. 2007);
+    /// - `reflectivity = base · metallic · (1 − roughness)`: smooth metals are mirrors
+    ///   tinted by their colour, rough ones scatter rather than reflect;
+    /// - `transparency = base · transmission` (KHR_materials_transmission).
+    ///
+    /// The glTF loader maps a material's factors with it, and the CPU renderer a
+    /// textured point's values (`shaders/shading.glsl` mirrors it as `pbr_terms`).
+    pub fn terms(&self) -> PbrTerms {
+        let base = self.base_color;
+        let metallic = self.metallic.clamp(0.0, 1.0);
+        let roughness = self.roughness.clamp(0.0, 1.0);
+        let alpha = roughness * roughness;
+        let shininess = if alpha > 0.0 {
+            (2.0 / (alpha * alpha) - 2.0).clamp(0.0, 128.0)
+        } else {
+            128.0
+        };
+        let smooth = 1.0 - roughness;
+        PbrTerms {
+            ambient: base,
+            diffuse: base * (1.0 - metallic * smooth),
+            specular: Vec3::splat(0.04).lerp(base, metallic) * smooth,
+            shininess,
+            reflectivity: base * metallic * smooth,
+            transparency: base * self.transmission,
+        }
+    }
+}
+
 /// How coverage (alpha) shows (glTF's `alphaMode`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AlphaMode {

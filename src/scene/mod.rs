@@ -20,6 +20,7 @@ use glam::{Vec2, Vec3, Vec4};
 
 use crate::error::Error;
 pub use material::{AlphaMode, Material, MaterialMaps, Pbr, TextureRef, TextureTransform};
+use resources::Resources;
 pub(crate) use resources::read_regular_file;
 pub use resources::{
     BYTES_PER_TRIANGLE, LOADED_BYTES_PER_TEXEL, LOADED_BYTES_PER_VERTEX, MAX_IMAGE_FILE_BYTES,
@@ -403,11 +404,7 @@ impl Scene {
 
     /// Loads a scene as [`Scene::load`] does, with `options`.
     pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
-        let extension = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        match extension.as_deref() {
+        match extension(path).as_deref() {
             Some("toml") if options.camera.is_some() => Err(Error::scene(
                 path,
                 "a TOML scene has one camera: choosing one is for glTF files",
@@ -445,13 +442,8 @@ impl Scene {
             ));
         }
         let bytes = read_regular_file(file, MAX_IMAGE_FILE_BYTES)?;
-        let sampler = Sampler {
-            wrap_s: Wrap::Repeat,
-            wrap_t: Wrap::ClampToEdge,
-            filter: Filter::Linear,
-        };
         let name = file.display().to_string();
-        let texture = Texture::decode(&bytes, &name, sampler, TexelEncoding::Rgbe)
+        let texture = Texture::decode(&bytes, &name, Sampler::ENVIRONMENT, TexelEncoding::Rgbe)
             .map_err(|m| Error::scene(file, m))?;
         self.textures.push(texture);
         self.render.environment = Some(Environment {
@@ -875,6 +867,34 @@ pub fn drop_degenerate_triangles(mesh: &mut Mesh) -> usize {
         area2 > 0.0 && area2.is_finite()
     });
     before - mesh.indices.len()
+}
+
+/// A scene of the meshes of a file that has neither camera nor lights (OBJ, PLY), made
+/// by `meshes` from the file's bytes: framed from the front and a little above and lit
+/// by the headlight, as a glTF without them is, with sRGB output. The file named is read
+/// as the glTF and TOML loaders read theirs (a link to it from another folder is fine);
+/// the files it names go through the scene's [`Resources`].
+pub(crate) fn mesh_file_scene(
+    path: &Path,
+    options: &LoadOptions,
+    meshes: impl FnOnce(&Path, &[u8], &Resources, &mut Scene) -> Result<Vec<Mesh>, Error>,
+) -> Result<Scene, Error> {
+    let mut scene = Scene::default();
+    scene.render.srgb = true;
+    let resources = Resources::for_scene(path, options)?;
+    let bytes = read_regular_file(path, MAX_SCENE_FILE_BYTES)?;
+    scene.meshes = meshes(path, &bytes, &resources, &mut scene)?;
+    scene.camera = gltf::framing_camera(&scene.bounds(), 45.0);
+    scene.lights.push(gltf::headlight(&scene.camera));
+    scene.validate(path)?;
+    Ok(scene)
+}
+
+/// The lower-case extension of a file name, by which loaders are chosen.
+pub(crate) fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
 }
 
 /// Gives every triangle corner its own vertex, so that each triangle can have its own

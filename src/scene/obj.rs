@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use glam::{Vec2, Vec3, Vec4};
 
 use super::resources::{
-    BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, MAX_SCENE_FILE_BYTES, Resources, read_regular_file,
+    BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, MAX_SCENE_FILE_BYTES, Resources,
 };
 use super::{LoadOptions, Material, Mesh, Sampler, Scene, TexelEncoding, Texture, TextureRef};
 use crate::error::Error;
@@ -40,17 +40,7 @@ const MAX_MTL_BYTES: u64 = 64 << 20;
 /// front and a little above and lit by a headlight (an OBJ has neither). Its material
 /// libraries and images must lie in its folder or those `options` allows.
 pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
-    let mut scene = Scene::default();
-    scene.render.srgb = true;
-    let resources = Resources::for_scene(path, options)?;
-    // The file named on the command line is read as the glTF and TOML loaders read
-    // theirs (a link to it elsewhere is fine); the files it names go through `resources`.
-    let bytes = read_regular_file(path, MAX_SCENE_FILE_BYTES)?;
-    scene.meshes = meshes(path, &bytes, &resources, &mut scene)?;
-    scene.camera = super::gltf::framing_camera(&scene.bounds(), 45.0);
-    scene.lights.push(super::gltf::headlight(&scene.camera));
-    scene.validate(path)?;
-    Ok(scene)
+    super::mesh_file_scene(path, options, meshes)
 }
 
 /// Loads only the meshes of an OBJ file (for a TOML `[[mesh]] file = ...`), reading it

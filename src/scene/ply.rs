@@ -25,7 +25,7 @@ use ply_rs_bw::ply::{
 };
 
 use super::resources::{
-    BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, MAX_SCENE_FILE_BYTES, Resources, read_regular_file,
+    BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, MAX_SCENE_FILE_BYTES, Resources,
 };
 use super::{LoadOptions, Mesh, Scene, srgb_to_linear};
 use crate::error::Error;
@@ -44,17 +44,7 @@ const UV_PAIRS: [(&str, &str); 4] = [
 /// Loads a PLY file as a scene: its mesh, framed by a camera from the front and a little
 /// above and lit by a headlight (a PLY has neither).
 pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
-    let mut scene = Scene::default();
-    scene.render.srgb = true;
-    let resources = Resources::for_scene(path, options)?;
-    // The file named on the command line is read as the glTF and TOML loaders read
-    // theirs: a link to it from another folder is fine.
-    let bytes = read_regular_file(path, MAX_SCENE_FILE_BYTES)?;
-    scene.meshes = meshes(path, &bytes, &resources, &mut scene)?;
-    scene.camera = super::gltf::framing_camera(&scene.bounds(), 45.0);
-    scene.lights.push(super::gltf::headlight(&scene.camera));
-    scene.validate(path)?;
-    Ok(scene)
+    super::mesh_file_scene(path, options, meshes)
 }
 
 /// Loads only the mesh of a PLY file (for a TOML `[[mesh]] file = ...`), reading it

@@ -71,6 +71,15 @@ pub struct Sampler {
     pub filter: Filter,
 }
 
+impl Sampler {
+    /// An equirectangular environment's: around in u, clamped at the poles in v.
+    pub const ENVIRONMENT: Sampler = Sampler {
+        wrap_s: Wrap::Repeat,
+        wrap_t: Wrap::ClampToEdge,
+        filter: Filter::Linear,
+    };
+}
+
 /// Why a texture image did not become a texture.
 pub(crate) enum TextureError {
     /// Its bytes are not an image the decoder reads.

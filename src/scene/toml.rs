@@ -11,9 +11,9 @@ use toml::Spanned;
 use super::LoadOptions;
 use super::resources::{BYTES_PER_TRIANGLE, LOADED_BYTES_PER_VERTEX, Resources, read_text_file};
 use super::{
-    AreaShape, Camera, Environment, Filter, Light, LightKind, Material, MaterialMaps, Mesh, Plane,
+    AreaShape, Camera, Environment, Light, LightKind, Material, MaterialMaps, Mesh, Plane,
     Projection, RenderSettings, Sampler, Scene, ShadingMode, SpecularModel, Sphere, Spot,
-    TexelEncoding, Texture, TextureRef, Wrap,
+    TexelEncoding, Texture, TextureRef,
 };
 use crate::error::Error;
 
@@ -462,16 +462,11 @@ impl SceneFile {
                 (c.0, None)
             }
             Some(Background::Image(file)) => {
-                let sampler = Sampler {
-                    wrap_s: Wrap::Repeat,
-                    wrap_t: Wrap::ClampToEdge,
-                    filter: Filter::Linear,
-                };
                 let texture = Texture::load(
                     source,
                     &base.join(file),
                     resources,
-                    sampler,
+                    Sampler::ENVIRONMENT,
                     TexelEncoding::Rgbe,
                 )?;
                 scene.textures.push(texture);
@@ -812,11 +807,7 @@ impl MeshEntry {
             let path = resources
                 .resolve(source, &base.join(file))
                 .map_err(MeshError::Scene)?;
-            let extension = path
-                .extension()
-                .and_then(|e| e.to_str())
-                .map(str::to_ascii_lowercase);
-            match extension.as_deref() {
+            match super::extension(&path).as_deref() {
                 Some("obj") => super::obj::load_meshes_into(&path, resources, scene),
                 Some("ply") => super::ply::load_meshes_into(&path, resources, scene),
                 _ => super::gltf::load_meshes_into(&path, resources, scene),

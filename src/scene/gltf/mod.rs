@@ -143,59 +143,53 @@ pub(crate) fn headlight(camera: &Camera) -> Light {
     }
 }
 
-/// Maps a glTF metallic/roughness material to the OpenGL model:
-/// - `ambient = base`;
-/// - `diffuse = base · (1 − metallic · (1 − roughness))`: a smooth metal has no diffuse
-///   lobe, and a rough one scatters its colour as broadly as a diffuse surface does;
-/// - `specular = mix(0.04, base, metallic) · (1 − roughness)`: the Fresnel reflectance at
-///   normal incidence, fading as the highlight spreads into the diffuse term;
-/// - `shininess = clamp(2 / α² − 2, 0, 128)` with `α = roughness²`, the Phong exponent
-///   whose lobe matches a Beckmann distribution of that roughness (Walter et al. 2007);
+/// glTF's metallic-roughness factors of `material` (metalness, roughness and
+/// transmission clamped to [0, 1]).
+fn pbr_factors(material: &gltf::Material) -> Pbr {
+    let pbr = material.pbr_metallic_roughness();
+    let [r, g, b, _] = pbr.base_color_factor();
+    Pbr {
+        base_color: Vec3::new(r, g, b),
+        metallic: pbr.metallic_factor().clamp(0.0, 1.0),
+        roughness: pbr.roughness_factor().clamp(0.0, 1.0),
+        transmission: material
+            .transmission()
+            .map_or(0.0, |t| t.transmission_factor().clamp(0.0, 1.0)),
+    }
+}
+
+/// Maps a glTF metallic/roughness material to the OpenGL model: its factors' terms by
+/// [`Pbr::terms`] (which says why each is what it is), with
 /// - `emission = emissive_factor · emissive_strength` (KHR_materials_emissive_strength),
 ///   times the emissive texture;
-/// - `reflectivity = base · metallic · (1 − roughness)`: smooth metals are mirrors tinted
-///   by their colour, rough ones scatter rather than reflect;
-/// - `transparency = base · transmission_factor` (KHR_materials_transmission), with
-///   `ior` from KHR_materials_ior (1.5 without it) and Fresnel's split on whenever the
+/// - `ior` from KHR_materials_ior (1.5 without it) and Fresnel's split on whenever the
 ///   material transmits.
 ///
 /// The base colour is the factor times the base-colour texture and the vertex colour,
 /// metalness and roughness the factors times the metallic-roughness texture's B and G:
-/// with textures the terms are derived per texel, by the same formulas
+/// with textures the terms are derived per texel by the same mapping
 /// (`cpu::shading::pbr_terms` and its GLSL twin), from `maps.pbr`.
 pub(crate) fn material_from_gltf(material: &gltf::Material, maps: MaterialMaps) -> Material {
-    let pbr = material.pbr_metallic_roughness();
-    let [r, g, b, _] = pbr.base_color_factor();
-    let base = Vec3::new(r, g, b);
-    let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
-    let roughness = pbr.roughness_factor().clamp(0.0, 1.0);
-    let transmission = material
-        .transmission()
-        .map_or(0.0, |t| t.transmission_factor().clamp(0.0, 1.0));
-    let alpha = roughness * roughness;
-    let shininess = if alpha > 0.0 {
-        (2.0 / (alpha * alpha) - 2.0).clamp(0.0, 128.0)
-    } else {
-        128.0
-    };
+    let factors = pbr_factors(material);
+    let terms = factors.terms();
     let strength = material
         .emissive_strength()
         .filter(|s| s.is_finite() && *s >= 0.0)
         .unwrap_or(1.0);
     Material {
         name: material.name().unwrap_or("").to_string(),
-        ambient: base,
-        diffuse: base * (1.0 - metallic * (1.0 - roughness)),
-        specular: Vec3::splat(0.04).lerp(base, metallic) * (1.0 - roughness),
-        shininess,
+        ambient: terms.ambient,
+        diffuse: terms.diffuse,
+        specular: terms.specular,
+        shininess: terms.shininess,
         emission: Vec3::from(material.emissive_factor()) * strength,
-        reflectivity: base * metallic * (1.0 - roughness),
-        transparency: base * transmission,
+        reflectivity: terms.reflectivity,
+        transparency: terms.transparency,
         ior: material
             .ior()
             .filter(|i| i.is_finite() && *i > 0.0)
             .unwrap_or(1.5),
-        fresnel: transmission > 0.0,
+        fresnel: factors.transmission > 0.0,
         maps,
     }
 }
@@ -650,7 +644,7 @@ impl<'p> Document<'p> {
                 TexelEncoding::Linear8,
             )
         });
-        let [r, g, b, a] = pbr.base_color_factor();
+        let alpha = pbr.base_color_factor()[3];
         let textured = base_color.is_some() || metallic_roughness.is_some();
         MaterialMaps {
             base_color,
@@ -660,15 +654,8 @@ impl<'p> Document<'p> {
             occlusion_strength: occlusion_texture.map_or(1.0, |t| t.strength().clamp(0.0, 1.0)),
             normal,
             normal_scale: normal_texture.map_or(1.0, |t| t.scale()),
-            pbr: textured.then(|| Pbr {
-                base_color: Vec3::new(r, g, b),
-                metallic: pbr.metallic_factor().clamp(0.0, 1.0),
-                roughness: pbr.roughness_factor().clamp(0.0, 1.0),
-                transmission: material
-                    .transmission()
-                    .map_or(0.0, |t| t.transmission_factor().clamp(0.0, 1.0)),
-            }),
-            alpha: a.clamp(0.0, 1.0),
+            pbr: textured.then(|| pbr_factors(material)),
+            alpha: alpha.clamp(0.0, 1.0),
             alpha_mode: match material.alpha_mode() {
                 gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
                 gltf::material::AlphaMode::Mask => AlphaMode::Mask {
